@@ -1,0 +1,11 @@
+add_library(valet_lot STATIC
+  generator.cc
+  graph_file.cc
+  lot.cc
+  lot_file.cc
+  lot_writer.cc
+  policy_rules.cc
+  summary.cc
+  text_file.cc)
+target_link_libraries(valet_lot PUBLIC valet_common PRIVATE tomlplusplus::tomlplusplus)
+valet_target_defaults(valet_lot)
