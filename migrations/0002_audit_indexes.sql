@@ -1,0 +1,7 @@
+-- Version 2: indexes for the operators' audit queries (by car, by vertex, by
+-- kind, by time) and for the holds of one car.
+CREATE INDEX audit_by_car    ON audit(car_id, seq);
+CREATE INDEX audit_by_vertex ON audit(vertex_id, seq);
+CREATE INDEX audit_by_kind   ON audit(kind, seq);
+CREATE INDEX audit_by_time   ON audit(at_ms);
+CREATE INDEX holds_by_holder ON holds(holder);

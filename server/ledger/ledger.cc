@@ -1,0 +1,402 @@
+#include "server/ledger/ledger.h"
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "server/ledger/rules.h"
+#include "server/ledger/txn.h"
+
+namespace valet {
+
+std::string Conflict::Describe() const {
+  const std::string who = holder == kOperatorHolder ? std::string("an operator block") : holder;
+  if (queued_behind) {
+    return "vertex " + std::to_string(vertex) + " wanted by earlier request " +
+           std::to_string(*queued_behind) + " of " + who;
+  }
+  return "vertex " + std::to_string(vertex) + " " +
+         std::string(kind ? HoldKindName(*kind) : "held") + " by " + who;
+}
+
+// A unit of work for the writer. `run` decides and mutates through the Txn
+// and returns its status; `finish` delivers the answer once the outcome of
+// the commit is known (`commit` is OK or the store's error).
+struct Ledger::Task {
+  std::function<Status(Txn&, rules::Granted&)> run;
+  std::function<void(const Status& commit)> finish;
+};
+
+class Ledger::Writer {
+ public:
+  Writer(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options, LedgerState state)
+      : lot_(lot), store_(std::move(store)), options_(std::move(options)),
+        state_(std::move(state)) {
+    if (!options_.now_ms) {
+      options_.now_ms = [] {
+        return std::chrono::duration_cast<std::chrono::milliseconds>(
+                   std::chrono::system_clock::now().time_since_epoch())
+            .count();
+      };
+    }
+    if (options_.max_group == 0) options_.max_group = 1;
+    for (auto& cycle : rules::FindDeadlocks(state_)) reported_.insert(cycle);
+    thread_ = std::thread([this] { Loop(); });
+  }
+
+  ~Writer() {
+    {
+      std::lock_guard lock(mu_);
+      stopping_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+  }
+
+  void Post(Task task) {
+    {
+      std::lock_guard lock(mu_);
+      queue_.push_back(std::move(task));
+    }
+    cv_.notify_one();
+  }
+
+  const LedgerState& state() const { return state_; }  // writer thread only
+  LedgerStats stats() {
+    std::lock_guard lock(mu_);
+    return stats_;
+  }
+  const Lot& lot() const { return lot_; }
+
+ private:
+  struct Outcome {
+    Status run;
+    rules::Granted granted;
+    std::size_t audit_rows = 0;
+  };
+
+  void Loop() {
+    while (true) {
+      std::vector<Task> batch;
+      {
+        std::unique_lock lock(mu_);
+        cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // stopping, and everything answered
+        while (!queue_.empty() && batch.size() < options_.max_group) {
+          batch.push_back(std::move(queue_.front()));
+          queue_.pop_front();
+        }
+      }
+      RunBatch(batch);
+    }
+  }
+
+  // Runs tasks against the state, commits their changes together, and
+  // answers them. On any failure the state is reloaded and tasks are redone
+  // one at a time, so one bad task cannot fail its neighbours.
+  void RunBatch(std::vector<Task>& batch) {
+    if (!healthy_ && !Reload()) {
+      for (Task& t : batch) t.finish(unhealthy_);
+      return;
+    }
+    if (batch.size() > 1) {
+      std::vector<Change> changes;
+      std::vector<Outcome> outcomes;
+      bool clean = true;
+      const std::int64_t now = options_.now_ms();
+      for (Task& t : batch) {
+        Txn txn(state_, now);
+        Outcome o;
+        o.run = t.run(txn, o.granted);
+        if (!o.run.ok() && !txn.empty()) clean = false;  // a rule broke its contract
+        o.audit_rows = txn.change().audit.size();
+        if (!txn.empty()) changes.push_back(txn.TakeChange());
+        outcomes.push_back(std::move(o));
+      }
+      if (clean) {
+        Status commit = changes.empty() ? Status::Ok() : store_->Commit(changes);
+        if (commit.ok()) {
+          Count(changes.empty() ? 0 : 1, batch.size(), false);
+          for (std::size_t i = 0; i < batch.size(); ++i) batch[i].finish(Status::Ok());
+          Announce(changes, outcomes);
+          return;
+        }
+        Count(0, 0, true);
+      }
+      if (!Reload()) {
+        for (Task& t : batch) t.finish(unhealthy_);
+        return;
+      }
+    }
+    for (Task& t : batch) RunOne(t);
+  }
+
+  void RunOne(Task& task) {
+    Txn txn(state_, options_.now_ms());
+    Outcome o;
+    o.run = task.run(txn, o.granted);
+    if (txn.empty()) {
+      task.finish(Status::Ok());
+      return;
+    }
+    if (!o.run.ok()) {
+      // A rule mutated and then failed: never commit half an operation.
+      Reload();
+      task.finish(Status::Ok());
+      return;
+    }
+    std::vector<Change> changes;
+    changes.push_back(txn.TakeChange());
+    Status commit = store_->Commit(changes);
+    if (!commit.ok()) {
+      Count(0, 0, true);
+      Reload();
+      task.finish(commit);
+      return;
+    }
+    Count(1, 1, false);
+    task.finish(Status::Ok());
+    std::vector<Outcome> outcomes;
+    outcomes.push_back(std::move(o));
+    Announce(changes, outcomes);
+  }
+
+  void Announce(const std::vector<Change>& changes, const std::vector<Outcome>& outcomes) {
+    const LedgerListener& l = options_.listener;
+    if (l.on_audit) {
+      for (const Change& c : changes) {
+        for (const AuditRecord& row : c.audit) l.on_audit(row);
+      }
+    }
+    if (l.on_granted) {
+      for (const Outcome& o : outcomes) {
+        for (const auto& [request, grant] : o.granted) l.on_granted(request, grant);
+      }
+    }
+    ReportDeadlocks();
+  }
+
+  // Invariant 8: a new wait-for cycle is audited once, when it appears.
+  void ReportDeadlocks() {
+    std::set<std::vector<std::string>> now;
+    for (auto& cycle : rules::FindDeadlocks(state_)) now.insert(std::move(cycle));
+    std::vector<std::vector<std::string>> fresh;
+    for (const auto& cycle : now) {
+      if (reported_.count(cycle) == 0) fresh.push_back(cycle);
+    }
+    reported_ = now;
+    if (fresh.empty()) return;
+    Txn txn(state_, options_.now_ms());
+    for (const auto& cycle : fresh) {
+      std::string text;
+      for (const std::string& car : cycle) text += car + " -> ";
+      text += cycle.front();
+      txn.Audit({.kind = "deadlock", .car_id = cycle.front(), .vertex_id = std::nullopt,
+                 .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "cycle=" + text});
+    }
+    std::vector<Change> changes;
+    changes.push_back(txn.TakeChange());
+    if (!store_->Commit(changes).ok()) {
+      Count(0, 0, true);
+      reported_.clear();  // try again after the next commit
+      Reload();
+      return;
+    }
+    Count(1, 0, false);
+    const LedgerListener& l = options_.listener;
+    if (l.on_audit) {
+      for (const AuditRecord& row : changes[0].audit) l.on_audit(row);
+    }
+    if (l.on_deadlock) {
+      for (const auto& cycle : fresh) l.on_deadlock(cycle);
+    }
+  }
+
+  bool Reload() {
+    auto image = store_->Load();
+    if (!image.ok()) {
+      healthy_ = false;
+      unhealthy_ = Status::Unavailable("ledger store unavailable: " + image.status().message());
+      return false;
+    }
+    state_ = LedgerState::FromImage(*image);
+    healthy_ = true;
+    return true;
+  }
+
+  void Count(std::uint64_t commits, std::uint64_t tasks, bool failed) {
+    std::lock_guard lock(mu_);
+    stats_.commits += commits;
+    stats_.tasks += tasks;
+    if (failed) ++stats_.failed_commits;
+  }
+
+  const Lot& lot_;
+  std::unique_ptr<Store> store_;
+  LedgerOptions options_;
+  LedgerState state_;  // writer thread only
+  bool healthy_ = true;
+  Status unhealthy_;
+  std::set<std::vector<std::string>> reported_;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Task> queue_;  // guarded by mu_
+  bool stopping_ = false;   // guarded by mu_
+  LedgerStats stats_;       // guarded by mu_
+  std::thread thread_;
+};
+
+Result<std::unique_ptr<Ledger>> Ledger::Open(const Lot& lot, std::unique_ptr<Store> store,
+                                             LedgerOptions options) {
+  auto image = store->Load();
+  if (!image.ok()) return image.status();
+  for (const HoldRecord& h : image->holds) {
+    if (!lot.Contains(h.vertex_id)) {
+      return Status::FailedPrecondition(
+          "the database holds vertex " + std::to_string(h.vertex_id) + " which lot '" +
+          lot.name() + "' does not have; is this the database of another lot?");
+    }
+  }
+  LedgerState state = LedgerState::FromImage(*image);
+  return std::unique_ptr<Ledger>(
+      new Ledger(lot, std::move(store), std::move(options), std::move(state)));
+}
+
+Ledger::Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options,
+               LedgerState state)
+    : lot_(lot),
+      writer_(std::make_unique<Writer>(lot, std::move(store), std::move(options),
+                                       std::move(state))) {}
+
+Ledger::~Ledger() = default;
+
+template <typename T>
+Result<T> Ledger::Call(std::function<Result<T>(Txn&, GrantedList&)> op) {
+  std::promise<Result<T>> promise;
+  auto future = promise.get_future();
+  auto out = std::make_shared<std::optional<Result<T>>>();
+  writer_->Post(Task{
+      .run = [op = std::move(op), out](Txn& txn, rules::Granted& granted) {
+        out->emplace(op(txn, granted));
+        return (*out)->status();
+      },
+      .finish = [out, &promise](const Status& commit) {
+        if (!commit.ok()) {
+          promise.set_value(commit);
+        } else if (!out->has_value()) {
+          promise.set_value(Status::Internal("ledger task did not run"));
+        } else {
+          promise.set_value(std::move(**out));
+        }
+      }});
+  return future.get();
+}
+
+namespace {
+struct Done {};  // the value of operations that only succeed or fail
+}  // namespace
+
+Status Ledger::CallStatus(std::function<Status(Txn&, GrantedList&)> op) {
+  return Call<Done>([op = std::move(op)](Txn& txn, GrantedList& g) -> Result<Done> {
+           Status s = op(txn, g);
+           if (!s.ok()) return s;
+           return Done{};
+         })
+      .status();
+}
+
+Result<Session> Ledger::Attach(const std::string& car_id, VertexId vertex) {
+  return Call<Session>([&](Txn& txn, GrantedList& g) {
+    return rules::Attach(lot_, txn, car_id, vertex, g);
+  });
+}
+
+Result<ReserveOutcome> Ledger::Reserve(const ReserveRequest& request) {
+  return Call<ReserveOutcome>(
+      [&](Txn& txn, GrantedList&) { return rules::Reserve(lot_, txn, request); });
+}
+
+Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId request,
+                        std::string reason) {
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::Withdraw(txn, car_id, epoch, request, reason, g);
+  });
+}
+
+Status Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList&) { return rules::Arrive(lot_, txn, car_id, epoch, vertex); });
+}
+
+Status Ledger::Release(const std::string& car_id, Epoch epoch, VertexId vertex) {
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::Release(lot_, txn, car_id, epoch, vertex, g);
+  });
+}
+
+Status Ledger::StopAt(const std::string& car_id, Epoch epoch, VertexId vertex,
+                      std::string reason) {
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::StopAt(lot_, txn, car_id, epoch, vertex, reason, g);
+  });
+}
+
+Status Ledger::Quarantine(const std::string& car_id, std::string reason) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList& g) { return rules::Quarantine(txn, car_id, reason, g); });
+}
+
+Status Ledger::Leave(const std::string& car_id, Epoch epoch, std::string reason) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList& g) { return rules::Leave(txn, car_id, epoch, reason, g); });
+}
+
+Status Ledger::Block(VertexId vertex, std::string reason) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList&) { return rules::Block(lot_, txn, vertex, reason); });
+}
+
+Status Ledger::Unblock(VertexId vertex, std::string reason) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList& g) { return rules::Unblock(lot_, txn, vertex, reason, g); });
+}
+
+Status Ledger::ForceRelease(VertexId vertex, std::string reason) {
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::ForceRelease(lot_, txn, vertex, reason, g);
+  });
+}
+
+Status Ledger::Record(std::string kind, std::optional<std::string> car_id,
+                      std::optional<VertexId> vertex, std::string detail) {
+  return CallStatus([&](Txn& txn, GrantedList&) {
+    return rules::Record(txn, kind, car_id, vertex, detail);
+  });
+}
+
+LedgerSnapshot Ledger::Snapshot() {
+  auto snap = Call<LedgerSnapshot>([](Txn& txn, GrantedList&) -> Result<LedgerSnapshot> {
+    const LedgerState& s = txn.state();
+    LedgerSnapshot out;
+    for (const auto& [v, h] : s.holds) out.holds.push_back(h);
+    std::sort(out.holds.begin(), out.holds.end(),
+              [](const HoldRecord& a, const HoldRecord& b) { return a.vertex_id < b.vertex_id; });
+    for (const auto& [id, c] : s.cars) out.cars.push_back(c);
+    for (const auto& [id, g] : s.active_grants) out.active_grants.push_back(g);
+    for (const auto& [id, r] : s.waiting) out.waiting.push_back(r);
+    out.last_seq = s.last_seq;
+    out.deadlocks = rules::FindDeadlocks(s);
+    return out;
+  });
+  // A read cannot fail to commit: it changes nothing.
+  return snap.ok() ? std::move(snap).value() : LedgerSnapshot{};
+}
+
+LedgerStats Ledger::Stats() { return writer_->stats(); }
+
+}  // namespace valet

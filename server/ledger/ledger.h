@@ -1,0 +1,163 @@
+// The reservation ledger: who holds which vertex of the lot, granted whole
+// paths at a time, with an audit row for every change (DESIGN.md, invariants
+// 1–8). This is a library without gRPC; the RPC layer translates.
+//
+// Threading: one writer thread owns the Store and the in-memory state. Every
+// public method hands it a task and blocks until the task's transaction is
+// durable (or has failed), so callers on any thread see linearizable
+// operations. Tasks queued together are committed as a group in a single
+// transaction; each caller is still answered only after that commit.
+#ifndef VALET_SERVER_LEDGER_LEDGER_H_
+#define VALET_SERVER_LEDGER_LEDGER_H_
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/status.h"
+#include "server/ledger/ledger_state.h"
+#include "server/lot/lot.h"
+#include "server/store/store.h"
+
+namespace valet {
+
+class Txn;
+
+// Why a vertex of a requested path cannot be had now.
+struct Conflict {
+  VertexId vertex = 0;
+  std::string holder;                    // a car id, or kOperatorHolder
+  std::optional<HoldKind> kind;          // set when the vertex is held
+  std::optional<RequestId> queued_behind; // set when an earlier waiting request needs it
+  std::string Describe() const;          // "vertex 10 occupied by car-2"
+};
+
+struct Grant {
+  GrantId grant_id = 0;
+  std::string car_id;
+  Epoch epoch = 0;
+  std::vector<VertexId> path;  // path[0] is where the car stood
+};
+
+struct ReserveRequest {
+  std::string car_id;
+  Epoch epoch = 0;
+  std::vector<VertexId> path;  // starts where the car stands; ends at a role vertex
+  bool wait = false;           // false: fail fast on conflict; true: queue (FIFO)
+};
+
+struct ReserveOutcome {
+  enum class Kind { kGranted, kWaiting, kDenied } kind = Kind::kDenied;
+  RequestId request_id = 0;
+  Grant grant;                       // kGranted
+  std::vector<Conflict> conflicts;   // kWaiting, kDenied
+};
+
+struct Session {
+  std::string car_id;
+  Epoch epoch = 0;
+  VertexId vertex = 0;
+  bool resumed = false;  // true: a known car resynced; false: it entered the lot
+};
+
+// Called on the writer thread after the commit that caused them.
+// REQUIRES: callbacks return quickly and never call back into the Ledger.
+struct LedgerListener {
+  std::function<void(const AuditRecord&)> on_audit;
+  std::function<void(RequestId, const Grant&)> on_granted;  // a waiting request was granted
+  std::function<void(const std::vector<std::string>& cycle)> on_deadlock;
+};
+
+struct LedgerOptions {
+  std::function<std::int64_t()> now_ms;  // default: system clock, ms since the epoch
+  std::size_t max_group = 64;            // tasks committed together at most; 1 disables grouping
+  LedgerListener listener;
+};
+
+// A consistent copy of the ledger's state, for queries.
+struct LedgerSnapshot {
+  std::vector<HoldRecord> holds;           // by vertex id
+  std::vector<CarRecord> cars;             // by car id
+  std::vector<GrantRecord> active_grants;  // by grant id
+  std::vector<RequestRecord> waiting;      // FIFO
+  AuditSeq last_seq = 0;
+  std::vector<std::vector<std::string>> deadlocks;  // current wait-for cycles
+};
+
+struct LedgerStats {
+  std::uint64_t commits = 0;       // transactions
+  std::uint64_t tasks = 0;         // operations committed
+  std::uint64_t failed_commits = 0;
+};
+
+class Ledger {
+ public:
+  // Loads the committed state from `store`. `lot` must outlive the Ledger.
+  static Result<std::unique_ptr<Ledger>> Open(const Lot& lot, std::unique_ptr<Store> store,
+                                              LedgerOptions options = {});
+  ~Ledger();  // finishes queued tasks, then stops the writer
+
+  Ledger(const Ledger&) = delete;
+  Ledger& operator=(const Ledger&) = delete;
+
+  // A car starts a session standing on `vertex`. A new (or departed) car
+  // enters: the vertex must be free. A known car resyncs: its epoch is bumped
+  // (fencing the old session), it keeps `vertex` and the part of its grant
+  // ahead of it, and everything behind is released.
+  Result<Session> Attach(const std::string& car_id, VertexId vertex);
+
+  // All or nothing (invariant 2). Waiting requests hold nothing (3) and are
+  // granted FIFO against conflicting ones (4). A vertex held by another car —
+  // the target included (5) — is a conflict.
+  Result<ReserveOutcome> Reserve(const ReserveRequest& request);
+  // A waiting request is given up (cancelled or expired call).
+  Status Withdraw(const std::string& car_id, Epoch epoch, RequestId request, std::string reason);
+
+  // The car reached a reserved vertex; it now occupies it. Reaching the end
+  // of its grant completes the grant.
+  Status Arrive(const std::string& car_id, Epoch epoch, VertexId vertex);
+  // The car has left `vertex`'s radius (or gives up a reserved vertex ahead).
+  Status Release(const std::string& car_id, Epoch epoch, VertexId vertex);
+  // The car's grant now ends at `vertex` (stop at next vertex); the rest of
+  // the path is released.
+  Status StopAt(const std::string& car_id, Epoch epoch, VertexId vertex, std::string reason);
+  // The car's stream is lost: everything it holds stays blocked, quarantined,
+  // until it resyncs (Attach) or an operator force-releases.
+  Status Quarantine(const std::string& car_id, std::string reason);
+  // The car leaves the lot (handed over to its user): all its holds end.
+  Status Leave(const std::string& car_id, Epoch epoch, std::string reason);
+
+  // Operator overrides.
+  Status Block(VertexId vertex, std::string reason);
+  Status Unblock(VertexId vertex, std::string reason);
+  Status ForceRelease(VertexId vertex, std::string reason);
+
+  // Audits a server event that changes no hold (obstruction, shutdown, …).
+  Status Record(std::string kind, std::optional<std::string> car_id,
+                std::optional<VertexId> vertex, std::string detail);
+
+  LedgerSnapshot Snapshot();
+  LedgerStats Stats();
+  const Lot& lot() const { return lot_; }
+
+ private:
+  struct Task;
+  class Writer;
+  Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options, LedgerState state);
+
+  using GrantedList = std::vector<std::pair<RequestId, Grant>>;
+  template <typename T>
+  Result<T> Call(std::function<Result<T>(Txn&, GrantedList&)> op);
+  Status CallStatus(std::function<Status(Txn&, GrantedList&)> op);
+
+  const Lot& lot_;
+  std::unique_ptr<Writer> writer_;
+};
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_LEDGER_LEDGER_H_

@@ -1,0 +1,590 @@
+#include "server/ledger/rules.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <unordered_set>
+
+namespace valet::rules {
+namespace {
+
+std::string V(VertexId v) { return std::to_string(v); }
+
+bool ValidCarId(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  if (!std::isalnum(static_cast<unsigned char>(id[0]))) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
+  });
+}
+
+// The car must exist, be in the lot, be reachable and speak for its current
+// session (the epoch is a fencing token).
+Result<const CarRecord*> CheckCar(const LedgerState& state, const std::string& car_id,
+                                  Epoch epoch) {
+  const CarRecord* car = state.FindCar(car_id);
+  if (car == nullptr) {
+    return Status::NotFound("unknown car '" + car_id + "'; a car must open a session first");
+  }
+  if (epoch != car->epoch) {
+    return Status::Aborted("stale epoch " + std::to_string(epoch) + " for " + car_id +
+                           " (current " + std::to_string(car->epoch) +
+                           "); the car must resync its session");
+  }
+  if (!car->active) return Status::FailedPrecondition(car_id + " has left the lot");
+  if (car->lost) {
+    return Status::FailedPrecondition(car_id + " is quarantined (lost); it must resync first");
+  }
+  return car;
+}
+
+Status CheckVertex(const Lot& lot, VertexId vertex) {
+  if (!lot.Contains(vertex)) {
+    return Status::InvalidArgument("unknown vertex " + V(vertex) + " in lot '" + lot.name() + "'");
+  }
+  return Status::Ok();
+}
+
+std::string HolderName(const HoldRecord& h) {
+  return h.holder == kOperatorHolder ? std::string("an operator block") : h.holder;
+}
+
+bool Overlaps(const std::vector<VertexId>& a, const std::vector<VertexId>& b,
+              VertexId* shared) {
+  // Paths are short; a.size() * b.size() beats hashing for the usual case.
+  for (std::size_t i = 1; i < a.size(); ++i) {
+    for (std::size_t j = 1; j < b.size(); ++j) {
+      if (a[i] == b[j]) {
+        *shared = a[i];
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+// What stands between `car` and `path`: vertices held by others, and earlier
+// waiting requests of other cars that need a vertex of it (fairness).
+std::vector<Conflict> ConflictsFor(const LedgerState& state, const std::string& car,
+                                   const std::vector<VertexId>& path, RequestId before) {
+  std::vector<Conflict> out;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const HoldRecord* h = state.FindHold(path[i]);
+    if (h != nullptr && h->holder != car) {
+      out.push_back(Conflict{path[i], h->holder, h->kind, std::nullopt});
+    }
+  }
+  for (const auto& [id, w] : state.waiting) {
+    if (id >= before) break;
+    if (w.car_id == car) continue;
+    VertexId shared = 0;
+    if (Overlaps(w.path, path, &shared)) {
+      out.push_back(Conflict{shared, w.car_id, std::nullopt, id});
+    }
+  }
+  return out;
+}
+
+std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
+  std::string out;
+  for (const Conflict& c : conflicts) {
+    if (!out.empty()) out += "; ";
+    out += c.Describe();
+  }
+  return out;
+}
+
+Grant GrantPath(Txn& txn, const std::string& car, Epoch epoch, const std::vector<VertexId>& path,
+                RequestId request) {
+  const GrantId id = txn.NextGrantId();
+  const AuditSeq seq = txn.Audit({.kind = "grant", .car_id = car, .vertex_id = path.back(),
+                                  .grant_id = id, .request_id = request,
+                                  .detail = "path=" + FormatPath(path)});
+  txn.PutGrant(GrantRecord{id, car, epoch, path, GrantState::kActive, seq});
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    // A vertex the car still occupies (it has not yet left it) stays as is.
+    if (txn.state().FindHold(path[i]) != nullptr) continue;
+    txn.InsertHold(HoldRecord{path[i], car, HoldKind::kReserved, id, seq});
+  }
+  return Grant{id, car, epoch, path};
+}
+
+void ReleaseHold(Txn& txn, VertexId vertex, const std::string& why) {
+  const HoldRecord hold = *txn.state().FindHold(vertex);
+  txn.Audit({.kind = "release", .car_id = hold.holder, .vertex_id = vertex,
+             .grant_id = hold.grant_id, .request_id = std::nullopt, .detail = why});
+  txn.EraseHold(vertex);
+}
+
+void EndGrant(Txn& txn, const GrantRecord& grant, GrantState state) {
+  GrantRecord g = grant;
+  g.state = state;
+  txn.PutGrant(std::move(g));
+}
+
+void WithdrawAll(Txn& txn, const std::string& car, const std::string& why) {
+  while (const RequestRecord* r = txn.state().WaitingOf(car)) {
+    RequestRecord w = *r;
+    txn.Audit({.kind = "withdraw", .car_id = car, .vertex_id = std::nullopt,
+               .grant_id = std::nullopt, .request_id = w.request_id, .detail = why});
+    w.state = RequestState::kWithdrawn;
+    txn.PutRequest(std::move(w));
+  }
+}
+
+Status CheckPath(const Lot& lot, const std::vector<VertexId>& path) {
+  if (path.size() < 2) {
+    return Status::InvalidArgument("a path needs at least 2 vertices (where the car stands, "
+                                   "then the target); got " + std::to_string(path.size()));
+  }
+  std::unordered_set<VertexId> seen;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    VALET_RETURN_IF_ERROR(CheckVertex(lot, path[i]));
+    if (!seen.insert(path[i]).second) {
+      return Status::InvalidArgument("path visits vertex " + V(path[i]) + " twice");
+    }
+    if (i > 0 && !lot.Adjacent(path[i - 1], path[i])) {
+      return Status::InvalidArgument("path is not connected: no edge from " + V(path[i - 1]) +
+                                     " to " + V(path[i]));
+    }
+  }
+  const Vertex* target = lot.Find(path.back());
+  if (target->role == Role::kNone) {
+    return Status::InvalidArgument("target " + V(path.back()) +
+                                   " has no role (lane or intersection); targets must be "
+                                   "dropoff, pickup, charging or parking vertices");
+  }
+  return Status::Ok();
+}
+
+// The car's hold of `vertex`, or why it has none.
+Result<const HoldRecord*> OwnHold(const LedgerState& state, const std::string& car,
+                                  VertexId vertex) {
+  const HoldRecord* h = state.FindHold(vertex);
+  if (h == nullptr) {
+    return Status::FailedPrecondition(car + " holds no vertex " + V(vertex) + " (it is free)");
+  }
+  if (h->holder != car) {
+    return Status::PermissionDenied("vertex " + V(vertex) + " is held by " + HolderName(*h) +
+                                    ", not " + car + "; a car can only touch its own holds");
+  }
+  return h;
+}
+
+}  // namespace
+
+bool IsHoldKind(std::string_view kind) {
+  static const std::set<std::string_view> kKinds = {
+      "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
+      "stop", "quarantine", "leave", "block", "unblock", "force_release", "deadlock"};
+  return kKinds.count(kind) > 0;
+}
+
+Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
+                       Granted& granted) {
+  if (!ValidCarId(car_id)) {
+    return Status::InvalidArgument("car id '" + car_id +
+                                   "' is invalid: use 1-64 letters, digits, '-', '_' or '.', "
+                                   "starting with a letter or digit");
+  }
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  const LedgerState& s = txn.state();
+  const CarRecord* known = s.FindCar(car_id);
+  const HoldRecord* here = s.FindHold(vertex);
+  if (here != nullptr && here->holder != car_id) {
+    return Status::FailedPrecondition("vertex " + V(vertex) + " is " +
+                                      std::string(HoldKindName(here->kind)) + " by " +
+                                      HolderName(*here) + "; " + car_id + " cannot stand there");
+  }
+  if (known == nullptr || !known->active) {
+    const Epoch epoch = known == nullptr ? 1 : known->epoch + 1;
+    const AuditSeq seq = txn.Audit({.kind = "enter", .car_id = car_id, .vertex_id = vertex,
+                                    .grant_id = std::nullopt, .request_id = std::nullopt,
+                                    .detail = "epoch=" + std::to_string(epoch)});
+    txn.PutCar(CarRecord{car_id, epoch, false, true});
+    txn.InsertHold(HoldRecord{vertex, car_id, HoldKind::kOccupied, std::nullopt, seq});
+    return Session{car_id, epoch, vertex, false};
+  }
+
+  // Resync: keep `vertex` and what lies ahead of it on the active grant.
+  const Epoch epoch = known->epoch + 1;
+  std::set<VertexId> keep = {vertex};
+  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  std::optional<GrantRecord> ended;
+  if (grant != nullptr) {
+    auto at = std::find(grant->path.begin(), grant->path.end(), vertex);
+    if (at == grant->path.end()) {
+      ended = *grant;
+    } else {
+      for (auto it = at; it != grant->path.end(); ++it) {
+        const HoldRecord* h = s.FindHold(*it);
+        if (h != nullptr && h->holder == car_id) keep.insert(*it);
+      }
+    }
+  }
+  WithdrawAll(txn, car_id, "reason=resync");
+  const std::set<VertexId> held = s.HoldsOf(car_id);
+  for (VertexId v : held) {
+    if (keep.count(v) == 0) ReleaseHold(txn, v, "reason=resync");
+  }
+  if (ended) EndGrant(txn, *ended, GrantState::kRevoked);
+  const AuditSeq seq = txn.Audit({.kind = "resync", .car_id = car_id, .vertex_id = vertex,
+                                  .grant_id = ended ? std::nullopt
+                                                    : (grant ? std::optional(grant->grant_id)
+                                                             : std::nullopt),
+                                  .request_id = std::nullopt,
+                                  .detail = "epoch=" + std::to_string(epoch)});
+  for (VertexId v : keep) {
+    const HoldRecord* h = txn.state().FindHold(v);
+    if (h == nullptr) {
+      txn.InsertHold(HoldRecord{v, car_id, HoldKind::kOccupied, std::nullopt, seq});
+    } else {
+      HoldRecord updated = *h;
+      updated.kind = v == vertex ? HoldKind::kOccupied : HoldKind::kReserved;
+      updated.since_seq = seq;
+      txn.UpdateHold(std::move(updated));
+    }
+  }
+  txn.PutCar(CarRecord{car_id, epoch, false, true});
+  PromoteWaiting(txn, granted);
+  return Session{car_id, epoch, vertex, true};
+}
+
+Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, r.car_id, r.epoch);
+  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckPath(lot, r.path));
+  const HoldRecord* start = s.FindHold(r.path.front());
+  if (start == nullptr || start->holder != r.car_id || start->kind != HoldKind::kOccupied) {
+    std::string stands;
+    for (VertexId v : s.HoldsOf(r.car_id)) {
+      if (s.FindHold(v)->kind == HoldKind::kOccupied) stands += (stands.empty() ? "" : ",") + V(v);
+    }
+    return Status::FailedPrecondition("the path starts at " + V(r.path.front()) + " but " +
+                                      r.car_id + " stands on " +
+                                      (stands.empty() ? std::string("no vertex") : stands) +
+                                      "; a path must start where the car stands");
+  }
+  if (const GrantRecord* g = s.ActiveGrantOf(r.car_id)) {
+    return Status::FailedPrecondition(r.car_id + " already has grant " +
+                                      std::to_string(g->grant_id) + " (" + FormatPath(g->path) +
+                                      ") in progress; finish it or stop it first");
+  }
+  if (const RequestRecord* w = s.WaitingOf(r.car_id)) {
+    return Status::FailedPrecondition(r.car_id + " already waits with request " +
+                                      std::to_string(w->request_id) + "; withdraw it first");
+  }
+
+  ReserveOutcome out;
+  out.request_id = txn.NextRequestId();
+  const std::string path_text = "path=" + FormatPath(r.path);
+  const AuditSeq requested = txn.Audit(
+      {.kind = "request", .car_id = r.car_id, .vertex_id = r.path.back(), .grant_id = std::nullopt,
+       .request_id = out.request_id, .detail = path_text + (r.wait ? " wait=1" : " wait=0")});
+  out.conflicts = ConflictsFor(s, r.car_id, r.path, out.request_id);
+  if (out.conflicts.empty()) {
+    out.kind = ReserveOutcome::Kind::kGranted;
+    out.grant = GrantPath(txn, r.car_id, r.epoch, r.path, out.request_id);
+    return out;
+  }
+  const std::string why = "blocked_by=" + DescribeConflicts(out.conflicts);
+  if (r.wait) {
+    out.kind = ReserveOutcome::Kind::kWaiting;
+    txn.Audit({.kind = "wait", .car_id = r.car_id, .vertex_id = r.path.back(),
+               .grant_id = std::nullopt, .request_id = out.request_id, .detail = why});
+    txn.PutRequest(RequestRecord{out.request_id, r.car_id, r.path, RequestState::kWaiting,
+                                 std::nullopt, requested});
+  } else {
+    out.kind = ReserveOutcome::Kind::kDenied;
+    txn.Audit({.kind = "deny", .car_id = r.car_id, .vertex_id = r.path.back(),
+               .grant_id = std::nullopt, .request_id = out.request_id, .detail = why});
+  }
+  return out;
+}
+
+Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId request,
+                const std::string& reason, Granted& granted) {
+  const LedgerState& s = txn.state();
+  auto it = s.waiting.find(request);
+  if (it == s.waiting.end()) {
+    return Status::NotFound("no waiting request " + std::to_string(request) +
+                            " (already granted, withdrawn or never made)");
+  }
+  if (it->second.car_id != car_id) {
+    return Status::PermissionDenied("request " + std::to_string(request) + " belongs to " +
+                                    it->second.car_id + ", not " + car_id);
+  }
+  const CarRecord* car = s.FindCar(car_id);
+  if (car->epoch != epoch) {
+    return Status::Aborted("stale epoch " + std::to_string(epoch) + " for " + car_id);
+  }
+  RequestRecord w = it->second;
+  txn.Audit({.kind = "withdraw", .car_id = car_id, .vertex_id = std::nullopt,
+             .grant_id = std::nullopt, .request_id = request, .detail = "reason=" + reason});
+  w.state = RequestState::kWithdrawn;
+  txn.PutRequest(std::move(w));
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, car_id, epoch);
+  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  auto hold = OwnHold(s, car_id, vertex);
+  if (!hold.ok()) {
+    if (hold.status().code() == Code::kFailedPrecondition) {
+      return Status::FailedPrecondition(car_id + " has no reservation for vertex " + V(vertex) +
+                                        "; it must not drive onto it");
+    }
+    return hold.status();
+  }
+  if ((*hold)->kind == HoldKind::kOccupied) return Status::Ok();  // repeated report
+  HoldRecord h = **hold;
+  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  const bool done = grant != nullptr && grant->path.back() == vertex;
+  const AuditSeq seq = txn.Audit({.kind = "arrive", .car_id = car_id, .vertex_id = vertex,
+                                  .grant_id = h.grant_id, .request_id = std::nullopt,
+                                  .detail = done ? "grant_done=1" : ""});
+  h.kind = HoldKind::kOccupied;
+  h.since_seq = seq;
+  txn.UpdateHold(std::move(h));
+  if (done) EndGrant(txn, *grant, GrantState::kDone);
+  return Status::Ok();
+}
+
+Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+               Granted& granted) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, car_id, epoch);
+  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  auto hold = OwnHold(s, car_id, vertex);
+  if (!hold.ok()) return hold.status();
+  if (s.HoldsOf(car_id).size() == 1) {
+    return Status::FailedPrecondition(
+        "vertex " + V(vertex) + " is the only vertex " + car_id +
+        " holds; a car in the lot always stands somewhere (it leaves the lot at pick-up)");
+  }
+  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  const bool gives_up_target = grant != nullptr && grant->path.back() == vertex;
+  const std::optional<GrantRecord> ended =
+      gives_up_target ? std::optional<GrantRecord>(*grant) : std::nullopt;
+  ReleaseHold(txn, vertex, gives_up_target ? "grant_revoked=1" : "");
+  if (ended) EndGrant(txn, *ended, GrantState::kRevoked);
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+              const std::string& reason, Granted& granted) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, car_id, epoch);
+  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  if (grant == nullptr) return Status::FailedPrecondition(car_id + " has no grant in progress");
+  auto at = std::find(grant->path.begin(), grant->path.end(), vertex);
+  const HoldRecord* h = s.FindHold(vertex);
+  if (at == grant->path.end() || h == nullptr || h->holder != car_id) {
+    return Status::FailedPrecondition("vertex " + V(vertex) + " is not on the part of grant " +
+                                      std::to_string(grant->grant_id) + " that " + car_id +
+                                      " still holds");
+  }
+  GrantRecord cut = *grant;
+  cut.path.erase(at + 1, cut.path.end());
+  const bool arrived = h->kind == HoldKind::kOccupied;
+  txn.Audit({.kind = "stop", .car_id = car_id, .vertex_id = vertex, .grant_id = grant->grant_id,
+             .request_id = std::nullopt, .detail = "path=" + FormatPath(cut.path) + " reason=" + reason});
+  for (auto it = at + 1; it != grant->path.end(); ++it) {
+    const HoldRecord* ahead = s.FindHold(*it);
+    if (ahead != nullptr && ahead->holder == car_id && ahead->kind == HoldKind::kReserved) {
+      ReleaseHold(txn, *it, "reason=stop");
+    }
+  }
+  cut.state = arrived || cut.path.size() < 2 ? GrantState::kDone : GrantState::kActive;
+  txn.PutGrant(std::move(cut));
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason,
+                  Granted& granted) {
+  const LedgerState& s = txn.state();
+  const CarRecord* car = s.FindCar(car_id);
+  if (car == nullptr) return Status::NotFound("unknown car '" + car_id + "'");
+  if (!car->active) return Status::FailedPrecondition(car_id + " has left the lot");
+  if (car->lost) return Status::Ok();  // already quarantined
+  CarRecord lost = *car;
+  WithdrawAll(txn, car_id, "reason=lost");
+  const AuditSeq seq = txn.Audit({.kind = "quarantine", .car_id = car_id, .vertex_id = std::nullopt,
+                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+                                  .detail = "reason=" + reason});
+  const std::set<VertexId> held = s.HoldsOf(car_id);
+  for (VertexId v : held) {
+    HoldRecord h = *s.FindHold(v);
+    h.kind = HoldKind::kQuarantined;
+    h.since_seq = seq;
+    txn.UpdateHold(std::move(h));
+  }
+  lost.lost = true;
+  txn.PutCar(std::move(lost));
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
+             Granted& granted) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, car_id, epoch);
+  if (!car.ok()) return car.status();
+  CarRecord gone = **car;
+  WithdrawAll(txn, car_id, "reason=leave");
+  txn.Audit({.kind = "leave", .car_id = car_id, .vertex_id = std::nullopt,
+             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  const std::set<VertexId> held = s.HoldsOf(car_id);
+  for (VertexId v : held) ReleaseHold(txn, v, "reason=leave");
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id)) EndGrant(txn, *g, GrantState::kRevoked);
+  gone.active = false;
+  txn.PutCar(std::move(gone));
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status Block(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason) {
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  if (reason.empty()) return Status::InvalidArgument("blocking a vertex needs a reason");
+  if (const HoldRecord* h = txn.state().FindHold(vertex)) {
+    if (h->kind == HoldKind::kBlocked) {
+      return Status::FailedPrecondition("vertex " + V(vertex) + " is already blocked");
+    }
+    return Status::FailedPrecondition("vertex " + V(vertex) + " is " +
+                                      std::string(HoldKindName(h->kind)) + " by " + h->holder +
+                                      "; wait until it is free or force-release it first");
+  }
+  const AuditSeq seq = txn.Audit({.kind = "block", .car_id = std::nullopt, .vertex_id = vertex,
+                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+                                  .detail = "reason=" + reason});
+  txn.InsertHold(HoldRecord{vertex, std::string(kOperatorHolder), HoldKind::kBlocked,
+                            std::nullopt, seq});
+  return Status::Ok();
+}
+
+Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
+               Granted& granted) {
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  const HoldRecord* h = txn.state().FindHold(vertex);
+  if (h == nullptr || h->kind != HoldKind::kBlocked) {
+    return Status::FailedPrecondition("vertex " + V(vertex) + " is not blocked");
+  }
+  txn.Audit({.kind = "unblock", .car_id = std::nullopt, .vertex_id = vertex,
+             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  txn.EraseHold(vertex);
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
+                    Granted& granted) {
+  VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
+  if (reason.empty()) return Status::InvalidArgument("a force-release needs a reason");
+  const LedgerState& s = txn.state();
+  const HoldRecord* h = s.FindHold(vertex);
+  if (h == nullptr) return Status::FailedPrecondition("vertex " + V(vertex) + " is already free");
+  const HoldRecord hold = *h;
+  const GrantRecord* grant = s.ActiveGrantOf(hold.holder);
+  const std::optional<GrantRecord> ended =
+      grant != nullptr && grant->path.back() == vertex ? std::optional(*grant) : std::nullopt;
+  txn.Audit({.kind = "force_release",
+             .car_id = hold.holder == kOperatorHolder ? std::nullopt : std::optional(hold.holder),
+             .vertex_id = vertex, .grant_id = hold.grant_id, .request_id = std::nullopt,
+             .detail = "was=" + std::string(HoldKindName(hold.kind)) + " reason=" + reason});
+  txn.EraseHold(vertex);
+  if (ended) EndGrant(txn, *ended, GrantState::kRevoked);
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
+Status Record(Txn& txn, const std::string& kind, const std::optional<std::string>& car_id,
+              std::optional<VertexId> vertex, const std::string& detail) {
+  const bool word = !kind.empty() && kind.size() <= 32 &&
+                    std::all_of(kind.begin(), kind.end(),
+                                [](char c) { return (c >= 'a' && c <= 'z') || c == '_'; });
+  if (!word) {
+    return Status::InvalidArgument("event kind '" + kind + "' must be 1-32 of a-z and '_'");
+  }
+  if (IsHoldKind(kind)) {
+    return Status::InvalidArgument("event kind '" + kind +
+                                   "' is reserved for the ledger's own changes");
+  }
+  txn.Audit({.kind = kind, .car_id = car_id, .vertex_id = vertex, .grant_id = std::nullopt,
+             .request_id = std::nullopt, .detail = detail});
+  return Status::Ok();
+}
+
+void PromoteWaiting(Txn& txn, Granted& granted) {
+  const LedgerState& s = txn.state();
+  // Granting never frees anything, so one FIFO pass finds every grantable one.
+  std::vector<RequestId> order;
+  for (const auto& [id, w] : s.waiting) order.push_back(id);
+  for (RequestId id : order) {
+    auto it = s.waiting.find(id);
+    if (it == s.waiting.end()) continue;
+    const RequestRecord w = it->second;
+    const HoldRecord* start = s.FindHold(w.path.front());
+    if (start == nullptr || start->holder != w.car_id) continue;  // left its start: stays waiting
+    if (!ConflictsFor(s, w.car_id, w.path, id).empty()) continue;
+    const CarRecord* car = s.FindCar(w.car_id);
+    Grant g = GrantPath(txn, w.car_id, car->epoch, w.path, id);
+    RequestRecord done = w;
+    done.state = RequestState::kGranted;
+    done.grant_id = g.grant_id;
+    txn.PutRequest(std::move(done));
+    granted.emplace_back(id, std::move(g));
+  }
+}
+
+std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
+  std::map<std::string, std::set<std::string>> waits_for;
+  for (const auto& [id, w] : state.waiting) {
+    for (std::size_t i = 1; i < w.path.size(); ++i) {
+      const HoldRecord* h = state.FindHold(w.path[i]);
+      if (h != nullptr && h->holder != w.car_id && h->holder != kOperatorHolder) {
+        waits_for[w.car_id].insert(h->holder);
+      }
+    }
+  }
+  // Each car waits for at most one request, so cycles are found by a DFS
+  // with colours; the graph is tiny (cars, not vertices).
+  std::vector<std::vector<std::string>> cycles;
+  std::set<std::vector<std::string>> seen;
+  std::map<std::string, int> colour;  // 0 new, 1 on stack, 2 done
+  std::vector<std::string> stack;
+  std::function<void(const std::string&)> visit = [&](const std::string& car) {
+    colour[car] = 1;
+    stack.push_back(car);
+    auto edges = waits_for.find(car);
+    if (edges != waits_for.end()) {
+      for (const std::string& next : edges->second) {
+        if (colour[next] == 1) {
+          auto from = std::find(stack.begin(), stack.end(), next);
+          std::vector<std::string> cycle(from, stack.end());
+          std::rotate(cycle.begin(), std::min_element(cycle.begin(), cycle.end()), cycle.end());
+          if (seen.insert(cycle).second) cycles.push_back(std::move(cycle));
+        } else if (colour[next] == 0) {
+          visit(next);
+        }
+      }
+    }
+    stack.pop_back();
+    colour[car] = 2;
+  };
+  for (const auto& [car, edges] : waits_for) {
+    if (colour[car] == 0) visit(car);
+  }
+  return cycles;
+}
+
+}  // namespace valet::rules

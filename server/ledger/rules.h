@@ -1,0 +1,53 @@
+// The ledger's decisions, one function per operation. Each validates first
+// and changes nothing on error; once it starts mutating (through the Txn) it
+// finishes. Single-threaded: only the writer thread calls these.
+#ifndef VALET_SERVER_LEDGER_RULES_H_
+#define VALET_SERVER_LEDGER_RULES_H_
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "server/ledger/ledger.h"
+#include "server/ledger/txn.h"
+
+namespace valet::rules {
+
+// Waiting requests granted by an operation, to be announced after commit.
+using Granted = std::vector<std::pair<RequestId, Grant>>;
+
+Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
+                       Granted& granted);
+Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& request);
+Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId request,
+                const std::string& reason, Granted& granted);
+Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex);
+Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+               Granted& granted);
+Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+              const std::string& reason, Granted& granted);
+Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason,
+                  Granted& granted);
+Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
+             Granted& granted);
+Status Block(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason);
+Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
+               Granted& granted);
+Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
+                    Granted& granted);
+Status Record(Txn& txn, const std::string& kind, const std::optional<std::string>& car_id,
+              std::optional<VertexId> vertex, const std::string& detail);
+
+// Grants, in FIFO order, every waiting request that no longer conflicts.
+void PromoteWaiting(Txn& txn, Granted& granted);
+
+// Wait-for cycles among cars: a waiting car → the cars holding vertices of
+// its path. Each cycle is rotated to start at its smallest car id.
+std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state);
+
+// Audit kinds that change holds; Record() refuses them.
+bool IsHoldKind(std::string_view kind);
+
+}  // namespace valet::rules
+
+#endif  // VALET_SERVER_LEDGER_RULES_H_

@@ -1,0 +1,123 @@
+// The rows the ledger keeps, as plain values. The ledger decides; a Store
+// only persists these records, so a second backend (a PostgreSQL-compatible
+// distributed database is planned) implements Store without touching the
+// ledger's logic.
+#ifndef VALET_SERVER_STORE_RECORDS_H_
+#define VALET_SERVER_STORE_RECORDS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace valet {
+
+using VertexId = std::int32_t;  // the same alias as server/lot/lot.h
+using GrantId = std::int64_t;
+using RequestId = std::int64_t;
+using AuditSeq = std::int64_t;
+using Epoch = std::int64_t;
+
+// The holder of an operator block. '#' cannot start a car id.
+inline constexpr std::string_view kOperatorHolder = "#operator";
+
+enum class HoldKind { kReserved, kOccupied, kQuarantined, kBlocked };
+std::string_view HoldKindName(HoldKind kind);
+std::optional<HoldKind> ParseHoldKind(std::string_view name);
+
+enum class GrantState { kActive, kDone, kRevoked };
+std::string_view GrantStateName(GrantState state);
+std::optional<GrantState> ParseGrantState(std::string_view name);
+
+enum class RequestState { kWaiting, kGranted, kWithdrawn };
+std::string_view RequestStateName(RequestState state);
+std::optional<RequestState> ParseRequestState(std::string_view name);
+
+struct CarRecord {
+  std::string car_id;
+  Epoch epoch = 1;
+  bool lost = false;
+  bool active = true;
+  bool operator==(const CarRecord&) const = default;
+};
+
+struct GrantRecord {
+  GrantId grant_id = 0;
+  std::string car_id;
+  Epoch epoch = 0;
+  std::vector<VertexId> path;  // path[0] is where the car stood
+  GrantState state = GrantState::kActive;
+  AuditSeq granted_seq = 0;
+  bool operator==(const GrantRecord&) const = default;
+};
+
+struct HoldRecord {
+  VertexId vertex_id = 0;
+  std::string holder;
+  HoldKind kind = HoldKind::kReserved;
+  std::optional<GrantId> grant_id;
+  AuditSeq since_seq = 0;
+  bool operator==(const HoldRecord&) const = default;
+};
+
+struct RequestRecord {
+  RequestId request_id = 0;
+  std::string car_id;
+  std::vector<VertexId> path;
+  RequestState state = RequestState::kWaiting;
+  std::optional<GrantId> grant_id;
+  AuditSeq requested_seq = 0;
+  bool operator==(const RequestRecord&) const = default;
+};
+
+struct AuditRecord {
+  AuditSeq seq = 0;
+  std::int64_t at_ms = 0;
+  std::string kind;
+  std::optional<std::string> car_id;
+  std::optional<VertexId> vertex_id;
+  std::optional<GrantId> grant_id;
+  std::optional<RequestId> request_id;
+  std::string detail;
+  std::string prev_hash;
+  std::string hash;
+  bool operator==(const AuditRecord&) const = default;
+};
+
+// One atomic unit of change. A hold is inserted (never upserted) so the
+// store's primary key refuses a second holder; updates and erasures name the
+// expected holder and fail if it is not the one there.
+struct Change {
+  std::vector<CarRecord> put_cars;         // insert or replace
+  std::vector<GrantRecord> put_grants;     // insert or replace
+  std::vector<RequestRecord> put_requests; // insert or replace
+  std::vector<HoldRecord> insert_holds;    // must not exist yet
+  std::vector<HoldRecord> update_holds;    // same vertex and holder must exist
+  std::vector<HoldRecord> erase_holds;     // vertex and holder must match
+  std::vector<AuditRecord> audit;          // appended in order
+
+  bool empty() const {
+    return put_cars.empty() && put_grants.empty() && put_requests.empty() &&
+           insert_holds.empty() && update_holds.empty() && erase_holds.empty() && audit.empty();
+  }
+};
+
+// Everything the ledger needs to resume after a restart.
+struct LedgerImage {
+  std::vector<CarRecord> cars;
+  std::vector<GrantRecord> active_grants;
+  std::vector<HoldRecord> holds;
+  std::vector<RequestRecord> waiting_requests;  // FIFO order
+  std::optional<AuditRecord> last_audit;
+  GrantId max_grant_id = 0;
+  RequestId max_request_id = 0;
+};
+
+// "1,6,10" <-> {1, 6, 10}
+std::string FormatPath(const std::vector<VertexId>& path);
+std::optional<std::vector<VertexId>> ParsePath(std::string_view text);
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_STORE_RECORDS_H_

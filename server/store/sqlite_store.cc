@@ -1,0 +1,331 @@
+#include "server/store/sqlite_store.h"
+
+#include <utility>
+
+namespace valet {
+namespace {
+
+std::optional<std::int64_t> OptionalInt(const std::optional<std::int32_t>& v) {
+  if (!v) return std::nullopt;
+  return *v;
+}
+
+Status BadColumn(std::string_view table, std::string_view column, std::string_view value) {
+  return Status::DataLoss("table " + std::string(table) + " has an unreadable " +
+                          std::string(column) + " '" + std::string(value) + "'");
+}
+
+Result<HoldRecord> ReadHoldRow(const sqlite::Statement& s) {
+  HoldRecord h;
+  h.vertex_id = static_cast<VertexId>(s.ColumnInt(0));
+  h.holder = s.ColumnText(1);
+  const std::string kind = s.ColumnText(2);
+  auto parsed = ParseHoldKind(kind);
+  if (!parsed) return BadColumn("holds", "kind", kind);
+  h.kind = *parsed;
+  h.grant_id = s.ColumnOptionalInt(3);
+  h.since_seq = s.ColumnInt(4);
+  return h;
+}
+
+// Columns: seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash.
+AuditRecord ReadAuditRow(const sqlite::Statement& s) {
+  AuditRecord a;
+  a.seq = s.ColumnInt(0);
+  a.at_ms = s.ColumnInt(1);
+  a.kind = s.ColumnText(2);
+  if (!s.ColumnIsNull(3)) a.car_id = s.ColumnText(3);
+  if (auto v = s.ColumnOptionalInt(4)) a.vertex_id = static_cast<VertexId>(*v);
+  a.grant_id = s.ColumnOptionalInt(5);
+  a.request_id = s.ColumnOptionalInt(6);
+  a.detail = s.ColumnText(7);
+  a.prev_hash = s.ColumnText(8);
+  a.hash = s.ColumnText(9);
+  return a;
+}
+
+constexpr std::string_view kSelectHolds =
+    "SELECT vertex_id, holder, kind, grant_id, since_seq FROM holds ORDER BY vertex_id";
+
+}  // namespace
+
+struct SqliteStore::Statements {
+  sqlite::Statement begin, commit, rollback;
+  sqlite::Statement put_car, put_grant, put_request;
+  sqlite::Statement insert_hold, update_hold, erase_hold;
+  sqlite::Statement insert_audit;
+};
+
+Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
+                                                        const SqliteOptions& options,
+                                                        std::span<const Migration> migrations) {
+  auto db = sqlite::Db::Open(path, options.busy_timeout_ms);
+  if (!db.ok()) return db.status();
+  // journal_mode=WAL persists in the file; the others are per connection.
+  auto mode = db->Prepare("PRAGMA journal_mode=WAL");
+  if (!mode.ok()) return mode.status();
+  auto mode_row = mode->Step();
+  if (!mode_row.ok()) return mode_row.status().WithContext(path);
+  if (!*mode_row || mode->ColumnText(0) != "wal") {
+    return Status::Unavailable(path + ": cannot switch the database to WAL mode");
+  }
+  mode = sqlite::Statement();  // finalize before the migrations run
+  VALET_RETURN_IF_ERROR(db->Exec(options.synchronous == SqliteOptions::Sync::kFull
+                                     ? "PRAGMA synchronous=FULL"
+                                     : "PRAGMA synchronous=NORMAL"));
+  VALET_RETURN_IF_ERROR(db->Exec("PRAGMA foreign_keys=ON"));
+  VALET_RETURN_IF_ERROR(Migrate(*db, migrations));
+
+  auto stmts = std::make_unique<Statements>();
+  struct Spec {
+    sqlite::Statement* target;
+    std::string_view sql;
+  };
+  const Spec specs[] = {
+      {&stmts->begin, "BEGIN IMMEDIATE"},
+      {&stmts->commit, "COMMIT"},
+      {&stmts->rollback, "ROLLBACK"},
+      {&stmts->put_car,
+       "INSERT OR REPLACE INTO cars(car_id, epoch, lost, active) VALUES (?1, ?2, ?3, ?4)"},
+      {&stmts->put_grant,
+       "INSERT OR REPLACE INTO grants(grant_id, car_id, epoch, path, state, granted_seq) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+      {&stmts->put_request,
+       "INSERT OR REPLACE INTO requests(request_id, car_id, path, state, grant_id, requested_seq) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+      {&stmts->insert_hold,
+       "INSERT INTO holds(vertex_id, holder, kind, grant_id, since_seq) VALUES (?1, ?2, ?3, ?4, ?5)"},
+      {&stmts->update_hold,
+       "UPDATE holds SET kind = ?3, grant_id = ?4, since_seq = ?5 WHERE vertex_id = ?1 AND holder = ?2"},
+      {&stmts->erase_hold, "DELETE FROM holds WHERE vertex_id = ?1 AND holder = ?2"},
+      {&stmts->insert_audit,
+       "INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, "
+       "prev_hash, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"},
+  };
+  for (const Spec& spec : specs) {
+    auto stmt = db->Prepare(spec.sql);
+    if (!stmt.ok()) return stmt.status().WithContext(path);
+    *spec.target = std::move(stmt).value();
+  }
+  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(db).value(), std::move(stmts)));
+}
+
+SqliteStore::SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements)
+    : db_(std::move(db)), stmts_(std::move(statements)) {}
+
+// Statements must be finalized before the connection closes.
+SqliteStore::~SqliteStore() { stmts_.reset(); }
+
+Result<LedgerImage> SqliteStore::Load() {
+  LedgerImage image;
+  {
+    auto s = db_.Prepare("SELECT car_id, epoch, lost, active FROM cars ORDER BY car_id");
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      image.cars.push_back(CarRecord{.car_id = s->ColumnText(0), .epoch = s->ColumnInt(1),
+                                     .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0});
+    }
+  }
+  {
+    auto s = db_.Prepare(
+        "SELECT grant_id, car_id, epoch, path, state, granted_seq FROM grants "
+        "WHERE state = 'active' ORDER BY grant_id");
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      GrantRecord g{.grant_id = s->ColumnInt(0), .car_id = s->ColumnText(1),
+                    .epoch = s->ColumnInt(2), .path = {}, .state = GrantState::kActive,
+                    .granted_seq = s->ColumnInt(5)};
+      const std::string path = s->ColumnText(3);
+      auto parsed = ParsePath(path);
+      if (!parsed) return BadColumn("grants", "path", path);
+      g.path = std::move(*parsed);
+      image.active_grants.push_back(std::move(g));
+    }
+  }
+  {
+    auto s = db_.Prepare(kSelectHolds);
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      auto hold = ReadHoldRow(*s);
+      if (!hold.ok()) return hold.status();
+      image.holds.push_back(std::move(hold).value());
+    }
+  }
+  {
+    auto s = db_.Prepare(
+        "SELECT request_id, car_id, path, grant_id, requested_seq FROM requests "
+        "WHERE state = 'waiting' ORDER BY request_id");
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      RequestRecord r{.request_id = s->ColumnInt(0), .car_id = s->ColumnText(1), .path = {},
+                      .state = RequestState::kWaiting, .grant_id = s->ColumnOptionalInt(3),
+                      .requested_seq = s->ColumnInt(4)};
+      const std::string path = s->ColumnText(2);
+      auto parsed = ParsePath(path);
+      if (!parsed) return BadColumn("requests", "path", path);
+      r.path = std::move(*parsed);
+      image.waiting_requests.push_back(std::move(r));
+    }
+  }
+  {
+    auto s = db_.Prepare(
+        "SELECT (SELECT IFNULL(MAX(grant_id), 0) FROM grants), "
+        "(SELECT IFNULL(MAX(request_id), 0) FROM requests)");
+    if (!s.ok()) return s.status();
+    auto row = s->Step();
+    if (!row.ok()) return row.status();
+    image.max_grant_id = s->ColumnInt(0);
+    image.max_request_id = s->ColumnInt(1);
+  }
+  {
+    auto s = db_.Prepare(
+        "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
+        "FROM audit ORDER BY seq DESC LIMIT 1");
+    if (!s.ok()) return s.status();
+    auto row = s->Step();
+    if (!row.ok()) return row.status();
+    if (*row) image.last_audit = ReadAuditRow(*s);
+  }
+  return image;
+}
+
+Status SqliteStore::ApplyOne(const Change& change) {
+  Statements& s = *stmts_;
+  for (const CarRecord& c : change.put_cars) {
+    VALET_RETURN_IF_ERROR(s.put_car.Bind(1, c.car_id).Bind(2, c.epoch)
+                              .Bind(3, std::int64_t{c.lost}).Bind(4, std::int64_t{c.active}).Run());
+  }
+  for (const GrantRecord& g : change.put_grants) {
+    VALET_RETURN_IF_ERROR(s.put_grant.Bind(1, g.grant_id).Bind(2, g.car_id).Bind(3, g.epoch)
+                              .Bind(4, FormatPath(g.path)).Bind(5, GrantStateName(g.state))
+                              .Bind(6, g.granted_seq).Run());
+  }
+  for (const RequestRecord& r : change.put_requests) {
+    VALET_RETURN_IF_ERROR(s.put_request.Bind(1, r.request_id).Bind(2, r.car_id)
+                              .Bind(3, FormatPath(r.path)).Bind(4, RequestStateName(r.state))
+                              .Bind(5, r.grant_id).Bind(6, r.requested_seq).Run());
+  }
+  // Erase before insert: a hold handed from one car to another in the same
+  // change (force-release then grant) must not collide with itself.
+  for (const HoldRecord& h : change.erase_holds) {
+    VALET_RETURN_IF_ERROR(s.erase_hold.Bind(1, std::int64_t{h.vertex_id}).Bind(2, h.holder).Run());
+    if (s.erase_hold.Changes() != 1) {
+      return Status::Internal("release of vertex " + std::to_string(h.vertex_id) +
+                              " expected it held by " + h.holder + ", and it was not");
+    }
+  }
+  for (const HoldRecord& h : change.update_holds) {
+    VALET_RETURN_IF_ERROR(s.update_hold.Bind(1, std::int64_t{h.vertex_id}).Bind(2, h.holder)
+                              .Bind(3, HoldKindName(h.kind)).Bind(4, h.grant_id)
+                              .Bind(5, h.since_seq).Run());
+    if (s.update_hold.Changes() != 1) {
+      return Status::Internal("update of vertex " + std::to_string(h.vertex_id) +
+                              " expected it held by " + h.holder + ", and it was not");
+    }
+  }
+  for (const HoldRecord& h : change.insert_holds) {
+    Status inserted = s.insert_hold.Bind(1, std::int64_t{h.vertex_id}).Bind(2, h.holder)
+                          .Bind(3, HoldKindName(h.kind)).Bind(4, h.grant_id)
+                          .Bind(5, h.since_seq).Run();
+    if (!inserted.ok()) {
+      return inserted.WithContext("hold of vertex " + std::to_string(h.vertex_id) + " for " +
+                                  h.holder);
+    }
+  }
+  for (const AuditRecord& a : change.audit) {
+    s.insert_audit.Bind(1, a.seq).Bind(2, a.at_ms).Bind(3, a.kind)
+        .Bind(5, OptionalInt(a.vertex_id)).Bind(6, a.grant_id).Bind(7, a.request_id)
+        .Bind(8, a.detail).Bind(9, a.prev_hash).Bind(10, a.hash);
+    if (a.car_id) s.insert_audit.Bind(4, std::string_view(*a.car_id)); else s.insert_audit.BindNull(4);
+    VALET_RETURN_IF_ERROR(s.insert_audit.Run());
+  }
+  return Status::Ok();
+}
+
+Status SqliteStore::Commit(std::span<const Change> changes) {
+  VALET_RETURN_IF_ERROR(stmts_->begin.Run());
+  Status applied = Status::Ok();
+  for (const Change& change : changes) {
+    applied = ApplyOne(change);
+    if (!applied.ok()) break;
+  }
+  if (applied.ok()) applied = stmts_->commit.Run();
+  if (!applied.ok()) {
+    (void)stmts_->rollback.Run();
+    return applied;
+  }
+  return Status::Ok();
+}
+
+Result<std::string> SqliteStore::IntegrityCheck() {
+  auto s = db_.Prepare("PRAGMA integrity_check");
+  if (!s.ok()) return s.status();
+  auto row = s->Step();
+  if (!row.ok()) return row.status();
+  return *row ? s->ColumnText(0) : std::string("no answer");
+}
+
+Result<std::unique_ptr<SqliteAuditSource>> SqliteAuditSource::Open(const std::string& path,
+                                                                    int busy_timeout_ms) {
+  auto db = sqlite::Db::Open(path, busy_timeout_ms, /*read_only=*/true);
+  if (!db.ok()) return db.status();
+  auto version = db->PragmaInt("user_version");
+  if (!version.ok()) return version.status().WithContext(path);
+  if (*version < 1) {
+    return Status::FailedPrecondition(path + " is not a Valet database (schema version 0)");
+  }
+  return std::unique_ptr<SqliteAuditSource>(new SqliteAuditSource(std::move(db).value()));
+}
+
+Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
+                                    const std::function<bool(const AuditRecord&)>& sink) {
+  // Optional filters are written as "?N IS NULL OR column = ?N" so one
+  // prepared statement serves every combination.
+  auto s = db_.Prepare(
+      "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
+      "FROM audit WHERE seq > ?1 "
+      "AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
+      "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
+      "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq LIMIT ?7");
+  if (!s.ok()) return s.status();
+  s->Bind(1, q.after_seq);
+  if (q.car_id) s->Bind(2, std::string_view(*q.car_id)); else s->BindNull(2);
+  if (q.vertex_id) s->Bind(3, std::int64_t{*q.vertex_id}); else s->BindNull(3);
+  if (q.kind) s->Bind(4, std::string_view(*q.kind)); else s->BindNull(4);
+  s->Bind(5, q.since_ms).Bind(6, q.until_ms);
+  s->Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
+  while (true) {
+    auto row = s->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return Status::Ok();
+    if (!sink(ReadAuditRow(*s))) return Status::Ok();
+  }
+}
+
+Result<std::vector<HoldRecord>> SqliteAuditSource::ReadHolds() {
+  auto s = db_.Prepare(kSelectHolds);
+  if (!s.ok()) return s.status();
+  std::vector<HoldRecord> holds;
+  while (true) {
+    auto row = s->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return holds;
+    auto hold = ReadHoldRow(*s);
+    if (!hold.ok()) return hold.status();
+    holds.push_back(std::move(hold).value());
+  }
+}
+
+}  // namespace valet

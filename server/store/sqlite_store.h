@@ -1,0 +1,64 @@
+// The SQLite backend of Store: WAL journal, synchronous=FULL unless told
+// otherwise, foreign keys on, prepared statements only, BEGIN IMMEDIATE for
+// every write. Not thread-safe: one thread (the ledger's writer) owns it.
+#ifndef VALET_SERVER_STORE_SQLITE_STORE_H_
+#define VALET_SERVER_STORE_SQLITE_STORE_H_
+
+#include <memory>
+#include <span>
+#include <string>
+
+#include "server/store/migrations.h"
+#include "server/store/sqlite_db.h"
+#include "server/store/store.h"
+
+namespace valet {
+
+struct SqliteOptions {
+  // FULL: a commit survives power loss. NORMAL: survives a process crash
+  // (kill -9) but may lose the last commits on power loss.
+  enum class Sync { kFull, kNormal } synchronous = Sync::kFull;
+  int busy_timeout_ms = 2000;
+};
+
+class SqliteStore final : public Store {
+ public:
+  // Opens or creates `path` and migrates it with `migrations`
+  // (default: everything in migrations/).
+  static Result<std::unique_ptr<SqliteStore>> Open(
+      const std::string& path, const SqliteOptions& options = {},
+      std::span<const Migration> migrations = BundledMigrations());
+  ~SqliteStore() override;
+
+  Result<LedgerImage> Load() override;
+  Status Commit(std::span<const Change> changes) override;
+
+  // "ok", or SQLite's first complaint.
+  Result<std::string> IntegrityCheck();
+
+ private:
+  struct Statements;
+  SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements);
+  Status ApplyOne(const Change& change);
+
+  sqlite::Db db_;
+  std::unique_ptr<Statements> stmts_;
+};
+
+class SqliteAuditSource final : public AuditSource {
+ public:
+  // A read-only connection; the database must exist and be migrated.
+  static Result<std::unique_ptr<SqliteAuditSource>> Open(const std::string& path,
+                                                          int busy_timeout_ms = 2000);
+  Status ReadAudit(const AuditQuery& query,
+                   const std::function<bool(const AuditRecord&)>& sink) override;
+  Result<std::vector<HoldRecord>> ReadHolds() override;
+
+ private:
+  explicit SqliteAuditSource(sqlite::Db db) : db_(std::move(db)) {}
+  sqlite::Db db_;
+};
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_STORE_SQLITE_STORE_H_
