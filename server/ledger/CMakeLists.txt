@@ -1,5 +1,6 @@
 add_library(valet_ledger STATIC
   audit_chain.cc
+  audit_replay.cc
   ledger.cc
   ledger_state.cc
   rules.cc

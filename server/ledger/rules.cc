@@ -63,6 +63,15 @@ bool Overlaps(const std::vector<VertexId>& a, const std::vector<VertexId>& b,
   return false;
 }
 
+// True when `w` needs a vertex that `car` holds.
+bool WaitsFor(const LedgerState& state, const RequestRecord& w, const std::string& car) {
+  for (std::size_t i = 1; i < w.path.size(); ++i) {
+    const HoldRecord* h = state.FindHold(w.path[i]);
+    if (h != nullptr && h->holder == car) return true;
+  }
+  return false;
+}
+
 // What stands between `car` and `path`: vertices held by others, and earlier
 // waiting requests of other cars that need a vertex of it (fairness).
 std::vector<Conflict> ConflictsFor(const LedgerState& state, const std::string& car,
@@ -77,6 +86,10 @@ std::vector<Conflict> ConflictsFor(const LedgerState& state, const std::string& 
   for (const auto& [id, w] : state.waiting) {
     if (id >= before) break;
     if (w.car_id == car) continue;
+    // An earlier request that waits for this very car to move away does not
+    // hold it back: queueing it would leave neither able to go (the paper's
+    // figure 9). Granting this one is what lets the earlier one through.
+    if (WaitsFor(state, w, car)) continue;
     VertexId shared = 0;
     if (Overlaps(w.path, path, &shared)) {
       out.push_back(Conflict{shared, w.car_id, std::nullopt, id});
@@ -393,15 +406,17 @@ Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
                                       std::to_string(grant->grant_id) + " that " + car_id +
                                       " still holds");
   }
+  const auto keep = static_cast<std::size_t>(at - grant->path.begin()) + 1;
   GrantRecord cut = *grant;
-  cut.path.erase(at + 1, cut.path.end());
+  cut.path.resize(keep);
   const bool arrived = h->kind == HoldKind::kOccupied;
   txn.Audit({.kind = "stop", .car_id = car_id, .vertex_id = vertex, .grant_id = grant->grant_id,
              .request_id = std::nullopt, .detail = "path=" + FormatPath(cut.path) + " reason=" + reason});
-  for (auto it = at + 1; it != grant->path.end(); ++it) {
-    const HoldRecord* ahead = s.FindHold(*it);
+  const GrantRecord whole = *grant;
+  for (std::size_t i = keep; i < whole.path.size(); ++i) {
+    const HoldRecord* ahead = s.FindHold(whole.path[i]);
     if (ahead != nullptr && ahead->holder == car_id && ahead->kind == HoldKind::kReserved) {
-      ReleaseHold(txn, *it, "reason=stop");
+      ReleaseHold(txn, whole.path[i], "reason=stop");
     }
   }
   cut.state = arrived || cut.path.size() < 2 ? GrantState::kDone : GrantState::kActive;

@@ -1,0 +1,221 @@
+#include "server/ledger/audit_replay.h"
+
+#include "server/ledger/audit_chain.h"
+
+namespace valet {
+namespace {
+
+std::optional<std::vector<VertexId>> PathIn(const std::string& detail) {
+  const std::size_t at = detail.find("path=");
+  if (at == std::string::npos) return std::nullopt;
+  const std::size_t end = detail.find(' ', at);
+  return ParsePath(std::string_view(detail).substr(
+      at + 5, end == std::string::npos ? std::string::npos : end - at - 5));
+}
+
+bool Share(const std::vector<VertexId>& a, const std::vector<VertexId>& b) {
+  for (std::size_t i = 1; i < a.size(); ++i) {
+    for (std::size_t j = 1; j < b.size(); ++j) {
+      if (a[i] == b[j]) return true;
+    }
+  }
+  return false;
+}
+
+std::string Describe(const HoldRecord& h) {
+  return std::string(HoldKindName(h.kind)) + " by " + h.holder;
+}
+
+}  // namespace
+
+void AuditReplay::Violation(const AuditRecord& row, std::string what) {
+  violations_.push_back({row.seq, "audit row " + std::to_string(row.seq) + " (" + row.kind +
+                                      "): " + std::move(what)});
+}
+
+void AuditReplay::Take(const AuditRecord& row, VertexId v, const std::string& holder,
+                       HoldKind kind, std::optional<GrantId> grant) {
+  auto it = holds_.find(v);
+  if (it != holds_.end()) {
+    Violation(row, "vertex " + std::to_string(v) + " given to " + holder + " while " +
+                       Describe(it->second));
+    return;
+  }
+  holds_[v] = HoldRecord{v, holder, kind, grant, row.seq};
+}
+
+void AuditReplay::Drop(const AuditRecord& row, VertexId v,
+                       const std::optional<std::string>& holder) {
+  auto it = holds_.find(v);
+  if (it == holds_.end()) {
+    Violation(row, "vertex " + std::to_string(v) + " released but nobody held it");
+    return;
+  }
+  if (holder && it->second.holder != *holder) {
+    Violation(row, "vertex " + std::to_string(v) + " released by " + *holder + " but " +
+                       Describe(it->second));
+    return;
+  }
+  holds_.erase(it);
+}
+
+bool AuditReplay::NeedsHoldOf(const std::vector<VertexId>& path, const std::string& car) const {
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    auto it = holds_.find(path[i]);
+    if (it != holds_.end() && it->second.holder == car) return true;
+  }
+  return false;
+}
+
+void AuditReplay::Feed(const AuditRecord& row) {
+  ++rows_;
+  const std::string car = row.car_id.value_or("");
+  const auto vertex = row.vertex_id;
+  auto need_vertex = [&]() {
+    if (!vertex) Violation(row, "row names no vertex");
+    return vertex.has_value();
+  };
+  if (row.kind == "enter") {
+    if (need_vertex()) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+  } else if (row.kind == "request") {
+    auto path = PathIn(row.detail);
+    if (!path || !row.request_id) {
+      Violation(row, "request without path or request id");
+      return;
+    }
+    requested_[*row.request_id] = *path;
+  } else if (row.kind == "wait") {
+    if (!row.request_id || requested_.count(*row.request_id) == 0) {
+      Violation(row, "wait for an unknown request");
+      return;
+    }
+    // Invariant 3: a waiting car holds nothing it is not standing on.
+    for (const auto& [v, h] : holds_) {
+      if (h.holder == car && h.kind == HoldKind::kReserved) {
+        Violation(row, car + " waits while holding reserved vertex " + std::to_string(v));
+      }
+    }
+    waiting_[*row.request_id] = Waiting{car, requested_[*row.request_id]};
+  } else if (row.kind == "deny" || row.kind == "withdraw") {
+    if (row.request_id) {
+      requested_.erase(*row.request_id);
+      waiting_.erase(*row.request_id);
+    }
+  } else if (row.kind == "grant") {
+    auto path = PathIn(row.detail);
+    if (!path || path->size() < 2 || !row.grant_id) {
+      Violation(row, "grant without a path of 2 or more vertices, or without grant id");
+      return;
+    }
+    if (row.request_id) {
+      // Invariant 4: no earlier waiting request that shares a vertex is overtaken.
+      for (const auto& [id, w] : waiting_) {
+        if (id >= *row.request_id) break;
+        if (w.car != car && Share(w.path, *path) && !NeedsHoldOf(w.path, car)) {
+          Violation(row, "request " + std::to_string(*row.request_id) + " of " + car +
+                             " granted before earlier conflicting request " + std::to_string(id) +
+                             " of " + w.car);
+        }
+      }
+      requested_.erase(*row.request_id);
+      waiting_.erase(*row.request_id);
+    }
+    auto start = holds_.find(path->front());
+    if (start == holds_.end() || start->second.holder != car) {
+      Violation(row, "granted path starts at " + std::to_string(path->front()) +
+                         " where " + car + " does not stand");
+    }
+    for (std::size_t i = 1; i < path->size(); ++i) {
+      auto it = holds_.find((*path)[i]);
+      if (it != holds_.end() && it->second.holder == car) continue;  // still there
+      Take(row, (*path)[i], car, HoldKind::kReserved, row.grant_id);
+    }
+  } else if (row.kind == "arrive") {
+    if (!need_vertex()) return;
+    auto it = holds_.find(*vertex);
+    if (it == holds_.end() || it->second.holder != car || it->second.kind != HoldKind::kReserved) {
+      Violation(row, car + " arrived at " + std::to_string(*vertex) + " without a reservation");
+      return;
+    }
+    it->second.kind = HoldKind::kOccupied;
+    it->second.since_seq = row.seq;
+  } else if (row.kind == "release") {
+    if (need_vertex()) Drop(row, *vertex, car);
+  } else if (row.kind == "force_release") {
+    if (need_vertex()) Drop(row, *vertex, std::nullopt);
+  } else if (row.kind == "block") {
+    if (need_vertex()) {
+      Take(row, *vertex, std::string(kOperatorHolder), HoldKind::kBlocked, std::nullopt);
+    }
+  } else if (row.kind == "unblock") {
+    if (need_vertex()) Drop(row, *vertex, std::string(kOperatorHolder));
+  } else if (row.kind == "quarantine") {
+    for (auto& [v, h] : holds_) {
+      if (h.holder == car) {
+        h.kind = HoldKind::kQuarantined;
+        h.since_seq = row.seq;
+      }
+    }
+  } else if (row.kind == "resync") {
+    if (!need_vertex()) return;
+    for (auto& [v, h] : holds_) {
+      if (h.holder == car) {
+        h.kind = v == *vertex ? HoldKind::kOccupied : HoldKind::kReserved;
+        h.since_seq = row.seq;
+      }
+    }
+    if (holds_.count(*vertex) == 0) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+  }
+  // Every other kind (stop, leave, deadlock, server events) changes no hold;
+  // the releases they cause have rows of their own.
+}
+
+std::vector<std::string> AuditReplay::CompareWith(const std::vector<HoldRecord>& table) const {
+  std::vector<std::string> diffs;
+  std::map<VertexId, HoldRecord> actual;
+  for (const HoldRecord& h : table) actual[h.vertex_id] = h;
+  auto show = [](const HoldRecord& h) {
+    return std::string(HoldKindName(h.kind)) + " by " + h.holder + " grant " +
+           (h.grant_id ? std::to_string(*h.grant_id) : "-") + " since " +
+           std::to_string(h.since_seq);
+  };
+  for (const auto& [v, h] : holds_) {
+    auto it = actual.find(v);
+    if (it == actual.end()) {
+      diffs.push_back("vertex " + std::to_string(v) + ": log says " + show(h) +
+                      ", holds table says free");
+    } else if (!(it->second == h)) {
+      diffs.push_back("vertex " + std::to_string(v) + ": log says " + show(h) +
+                      ", holds table says " + show(it->second));
+    }
+  }
+  for (const auto& [v, h] : actual) {
+    if (holds_.count(v) == 0) {
+      diffs.push_back("vertex " + std::to_string(v) + ": log says free, holds table says " +
+                      show(h));
+    }
+  }
+  return diffs;
+}
+
+Result<AuditVerdict> VerifyAudit(AuditSource& source) {
+  AuditVerdict verdict;
+  ChainVerifier chain;
+  AuditReplay replay;
+  Status read = source.ReadAudit(AuditQuery{}, [&](const AuditRecord& row) {
+    if (!verdict.chain_break) {
+      if (auto broken = chain.Feed(row)) verdict.chain_break = broken->reason;
+    }
+    replay.Feed(row);
+    return true;
+  });
+  if (!read.ok()) return read;
+  auto table = source.ReadHolds();
+  if (!table.ok()) return table.status();
+  verdict.rows = replay.rows();
+  verdict.violations = replay.violations();
+  verdict.holds_mismatch = replay.CompareWith(*table);
+  return verdict;
+}
+
+}  // namespace valet

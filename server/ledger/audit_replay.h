@@ -1,0 +1,70 @@
+// Rebuilds the holds table from the audit log alone, from empty, and checks
+// the invariants along the way. It shares no code with the ledger's rules:
+// it is the independent witness that the log tells the whole story
+// (invariants 1, 3, 4, 6), used by `valetctl audit verify` and the tests.
+#ifndef VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
+#define VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "server/store/records.h"
+#include "server/store/store.h"
+
+namespace valet {
+
+struct ReplayViolation {
+  AuditSeq seq = 0;
+  std::string what;  // "vertex 7 granted to car-1 while occupied by car-2"
+};
+
+class AuditReplay {
+ public:
+  // Applies one row (rows must come in seq order).
+  void Feed(const AuditRecord& row);
+
+  const std::map<VertexId, HoldRecord>& holds() const { return holds_; }
+  const std::vector<ReplayViolation>& violations() const { return violations_; }
+  AuditSeq rows() const { return rows_; }
+
+  // Differences between the replayed holds and `table`; empty when equal.
+  std::vector<std::string> CompareWith(const std::vector<HoldRecord>& table) const;
+
+ private:
+  void Violation(const AuditRecord& row, std::string what);
+  // An earlier waiter that needs a vertex `car` holds may be overtaken by
+  // `car` (DESIGN.md invariant 4, figure-9 exception in the ledger's rules).
+  bool NeedsHoldOf(const std::vector<VertexId>& path, const std::string& car) const;
+  void Take(const AuditRecord& row, VertexId v, const std::string& holder, HoldKind kind,
+            std::optional<GrantId> grant);
+  void Drop(const AuditRecord& row, VertexId v, const std::optional<std::string>& holder);
+
+  struct Waiting {
+    std::string car;
+    std::vector<VertexId> path;
+  };
+  std::map<VertexId, HoldRecord> holds_;
+  std::map<RequestId, std::vector<VertexId>> requested_;  // paths of requests not yet resolved
+  std::map<RequestId, Waiting> waiting_;
+  std::vector<ReplayViolation> violations_;
+  AuditSeq rows_ = 0;
+};
+
+struct AuditVerdict {
+  AuditSeq rows = 0;
+  std::optional<std::string> chain_break;   // first row whose hash does not verify
+  std::vector<ReplayViolation> violations;  // invariant breaches found by replay
+  std::vector<std::string> holds_mismatch;  // replay vs holds table
+  bool ok() const { return !chain_break && violations.empty() && holds_mismatch.empty(); }
+};
+
+// Verifies the hash chain, replays the log and compares with the holds table.
+Result<AuditVerdict> VerifyAudit(AuditSource& source);
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_LEDGER_AUDIT_REPLAY_H_

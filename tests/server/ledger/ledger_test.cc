@@ -1,0 +1,366 @@
+// The ledger's behaviour on the paper's lot, one rule per test.
+// seed-16 edges: 1-6 2-6 5-6 6-7 6-10 3-7 4-7 7-8 7-10 9-10 10-11 10-13
+// 10-14 11-12 11-15 11-16. Intersections 6 7 10 11; the rest have roles.
+#include "server/ledger/ledger.h"
+
+#include <gtest/gtest.h>
+
+#include "server/store/sqlite_db.h"
+#include "tests/server/ledger/ledger_fixture.h"
+
+namespace valet {
+namespace {
+
+using std::chrono::milliseconds;
+using Kind = ReserveOutcome::Kind;
+
+class LedgerTest : public ::testing::Test, protected testing::LedgerFixture {
+ protected:
+  Epoch Enter(const std::string& car, VertexId v) {
+    auto s = ledger().Attach(car, v);
+    EXPECT_TRUE(s.ok()) << s.status().ToString();
+    return s.ok() ? s->epoch : 0;
+  }
+  ReserveOutcome Reserve(const std::string& car, Epoch epoch, std::vector<VertexId> path,
+                         bool wait = false) {
+    auto r = ledger().Reserve({car, epoch, std::move(path), wait});
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    return r.ok() ? *r : ReserveOutcome{};
+  }
+  std::map<VertexId, std::string> Holders() {
+    std::map<VertexId, std::string> out;
+    for (const auto& h : ledger().Snapshot().holds) out[h.vertex_id] = h.holder;
+    return out;
+  }
+  std::map<VertexId, HoldKind> KindsOf(const std::string& car) {
+    std::map<VertexId, HoldKind> out;
+    for (const auto& h : ledger().Snapshot().holds) {
+      if (h.holder == car) out[h.vertex_id] = h.kind;
+    }
+    return out;
+  }
+  void TearDown() override {
+    Close();
+    ExpectAuditConsistent();
+  }
+};
+
+TEST_F(LedgerTest, Attach_NewCarOccupiesItsVertex) {
+  const Epoch e = Enter("car-a", 1);
+  EXPECT_EQ(e, 1);
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kOccupied}}));
+}
+
+TEST_F(LedgerTest, Attach_RefusesAVertexAnotherCarStandsOn) {
+  Enter("car-a", 1);
+  auto s = ledger().Attach("car-b", 1);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), Code::kFailedPrecondition);
+  EXPECT_EQ(s.status().message(), "vertex 1 is occupied by car-a; car-b cannot stand there");
+}
+
+TEST_F(LedgerTest, Attach_RefusesBadCarIdsAndUnknownVertices) {
+  EXPECT_EQ(ledger().Attach("", 1).status().code(), Code::kInvalidArgument);
+  EXPECT_EQ(ledger().Attach("#operator", 1).status().code(), Code::kInvalidArgument);
+  auto unknown = ledger().Attach("car-a", 99);
+  EXPECT_EQ(unknown.status().code(), Code::kInvalidArgument);
+  EXPECT_EQ(unknown.status().message(), "unknown vertex 99 in lot 'seed-16'");
+  EXPECT_TRUE(ledger().Snapshot().holds.empty());
+}
+
+TEST_F(LedgerTest, Reserve_GrantsTheWholePathAtOnce) {
+  const Epoch e = Enter("car-a", 1);
+  auto out = Reserve("car-a", e, {1, 6, 10, 14});
+  ASSERT_EQ(out.kind, Kind::kGranted);
+  EXPECT_EQ(out.grant.path, (std::vector<VertexId>{1, 6, 10, 14}));
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kOccupied},
+                                                             {6, HoldKind::kReserved},
+                                                             {10, HoldKind::kReserved},
+                                                             {14, HoldKind::kReserved}}));
+}
+
+TEST_F(LedgerTest, Reserve_FailFastDeniesNamesTheHolderAndTakesNothing) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  Reserve("car-a", a, {1, 6, 10, 14});
+  auto out = Reserve("car-b", b, {2, 6, 5});
+  ASSERT_EQ(out.kind, Kind::kDenied);
+  ASSERT_EQ(out.conflicts.size(), 1u);
+  EXPECT_EQ(out.conflicts[0].Describe(), "vertex 6 reserved by car-a");
+  EXPECT_EQ(KindsOf("car-b"), (std::map<VertexId, HoldKind>{{2, HoldKind::kOccupied}}));
+  EXPECT_EQ(Holders().count(5), 0u);  // no partial grant of the free vertex
+}
+
+TEST_F(LedgerTest, Reserve_TargetOccupiedByAnotherCarIsNotGrantedUntilItLeaves) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 5);
+  auto waiting = Reserve("car-a", a, {1, 6, 5}, /*wait=*/true);
+  ASSERT_EQ(waiting.kind, Kind::kWaiting);
+  EXPECT_EQ(waiting.conflicts[0].Describe(), "vertex 5 occupied by car-b");
+  EXPECT_EQ(KindsOf("car-a").size(), 1u);  // invariant 3: holds only where it stands
+  // car-b must be able to leave through 6 although car-a asked for 6 first:
+  // car-a waits for car-b itself (figure 9).
+  auto leaving = Reserve("car-b", b, {5, 6, 2});
+  ASSERT_EQ(leaving.kind, Kind::kGranted);
+  ASSERT_TRUE(ledger().Arrive("car-b", b, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-b", b, 5).ok());
+  EXPECT_FALSE(board().WaitFor(waiting.request_id, milliseconds(50)));  // 6 still car-b's
+  ASSERT_TRUE(ledger().Arrive("car-b", b, 2).ok());
+  ASSERT_TRUE(ledger().Release("car-b", b, 6).ok());
+  auto granted = board().WaitFor(waiting.request_id, milliseconds(5000));
+  ASSERT_TRUE(granted);
+  EXPECT_EQ(granted->path, (std::vector<VertexId>{1, 6, 5}));
+}
+
+TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
+  const Epoch a = Enter("car-a", 6);
+  const Epoch b = Enter("car-b", 2);
+  const Epoch c = Enter("car-c", 9);
+  const Epoch d = Enter("car-d", 12);
+  auto first = Reserve("car-b", b, {2, 6, 10, 14}, true);
+  ASSERT_EQ(first.kind, Kind::kWaiting);
+  // car-c's path is free but shares 10 with car-b's earlier request.
+  auto denied = Reserve("car-c", c, {9, 10, 13});
+  ASSERT_EQ(denied.kind, Kind::kDenied);
+  ASSERT_EQ(denied.conflicts.size(), 1u);
+  EXPECT_EQ(denied.conflicts[0].Describe(), "vertex 10 wanted by earlier request " +
+                                               std::to_string(first.request_id) + " of car-b");
+  auto second = Reserve("car-c", c, {9, 10, 13}, true);
+  ASSERT_EQ(second.kind, Kind::kWaiting);
+  // A request sharing nothing with the waiters goes straight through.
+  EXPECT_EQ(Reserve("car-d", d, {12, 11, 16}).kind, Kind::kGranted);
+  EXPECT_EQ(Reserve("car-a", a, {6, 7, 8}).kind, Kind::kGranted);
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 7).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));
+  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+  for (VertexId v : {6, 10}) ASSERT_TRUE(ledger().Arrive("car-b", b, v).ok());
+  ASSERT_TRUE(ledger().Release("car-b", b, 2).ok());
+  ASSERT_TRUE(ledger().Release("car-b", b, 6).ok());
+  ASSERT_TRUE(ledger().Arrive("car-b", b, 14).ok());
+  ASSERT_TRUE(ledger().Release("car-b", b, 10).ok());
+  ASSERT_TRUE(board().WaitFor(second.request_id, milliseconds(5000)));
+}
+
+TEST_F(LedgerTest, Reserve_RejectsMalformedPathsAndChangesNothing) {
+  const Epoch a = Enter("car-a", 1);
+  const AuditSeq before = ledger().Snapshot().last_seq;
+  struct Case {
+    std::vector<VertexId> path;
+    Code code;
+    std::string message;
+  } cases[] = {
+      {{1}, Code::kInvalidArgument,
+       "a path needs at least 2 vertices (where the car stands, then the target); got 1"},
+      {{1, 6, 42}, Code::kInvalidArgument, "unknown vertex 42 in lot 'seed-16'"},
+      {{1, 10, 14}, Code::kInvalidArgument, "path is not connected: no edge from 1 to 10"},
+      {{1, 6, 1, 6, 5}, Code::kInvalidArgument, "path visits vertex 1 twice"},
+      {{1, 6, 10}, Code::kInvalidArgument,
+       "target 10 has no role (lane or intersection); targets must be dropoff, pickup, "
+       "charging or parking vertices"},
+      {{2, 6, 5}, Code::kFailedPrecondition,
+       "the path starts at 2 but car-a stands on 1; a path must start where the car stands"},
+  };
+  for (const Case& c : cases) {
+    auto r = ledger().Reserve({"car-a", a, c.path, false});
+    ASSERT_FALSE(r.ok()) << FormatPath(c.path);
+    EXPECT_EQ(r.status().code(), c.code) << FormatPath(c.path);
+    EXPECT_EQ(r.status().message(), c.message);
+  }
+  EXPECT_EQ(ledger().Snapshot().last_seq, before);
+  EXPECT_EQ(Holders().size(), 1u);
+}
+
+TEST_F(LedgerTest, Reserve_OneGrantAtATimePerCar) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 5});
+  auto again = ledger().Reserve({"car-a", a, {1, 6, 2}, false});
+  EXPECT_EQ(again.status().code(), Code::kFailedPrecondition);
+  EXPECT_NE(again.status().message().find("already has grant"), std::string::npos);
+}
+
+TEST_F(LedgerTest, Release_OnlyTheCarsOwnHolds) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  Reserve("car-a", a, {1, 6, 5});
+  Status other = ledger().Release("car-b", b, 6);
+  EXPECT_EQ(other.code(), Code::kPermissionDenied);
+  EXPECT_EQ(other.message(),
+            "vertex 6 is held by car-a, not car-b; a car can only touch its own holds");
+  EXPECT_EQ(ledger().Release("car-b", b, 9).code(), Code::kFailedPrecondition);
+  Status last = ledger().Release("car-b", b, 2);
+  EXPECT_EQ(last.code(), Code::kFailedPrecondition);
+  EXPECT_EQ(Holders()[6], "car-a");
+  EXPECT_EQ(Holders()[2], "car-b");
+}
+
+TEST_F(LedgerTest, Arrive_RefusesAVertexNotReserved) {
+  const Epoch a = Enter("car-a", 1);
+  Status s = ledger().Arrive("car-a", a, 6);
+  EXPECT_EQ(s.code(), Code::kFailedPrecondition);
+  EXPECT_EQ(s.message(), "car-a has no reservation for vertex 6; it must not drive onto it");
+}
+
+TEST_F(LedgerTest, ArrivingAtTheTargetCompletesTheGrant) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 5});
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 1).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 5).ok());
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{5, HoldKind::kOccupied}}));
+  EXPECT_EQ(Reserve("car-a", a, {5, 6, 2}).kind, Kind::kGranted);  // next mission
+}
+
+TEST_F(LedgerTest, StaleEpochIsAbortedAfterResync) {
+  const Epoch old_epoch = Enter("car-a", 1);
+  auto again = ledger().Attach("car-a", 1);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->resumed);
+  EXPECT_EQ(again->epoch, old_epoch + 1);
+  auto stale = ledger().Reserve({"car-a", old_epoch, {1, 6, 5}, false});
+  EXPECT_EQ(stale.status().code(), Code::kAborted);
+  EXPECT_EQ(ledger().Release("car-a", old_epoch, 1).code(), Code::kAborted);
+}
+
+TEST_F(LedgerTest, UnknownCarIsNotFound) {
+  auto r = ledger().Reserve({"ghost", 1, {1, 6, 5}, false});
+  EXPECT_EQ(r.status().code(), Code::kNotFound);
+}
+
+TEST_F(LedgerTest, QuarantineKeepsEverythingBlockedUntilResync) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  Reserve("car-a", a, {1, 6, 10, 14});
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  for (const auto& [v, kind] : KindsOf("car-a")) EXPECT_EQ(kind, HoldKind::kQuarantined) << v;
+  EXPECT_EQ(KindsOf("car-a").size(), 4u);
+  EXPECT_EQ(Reserve("car-b", b, {2, 6, 5}).kind, Kind::kDenied);
+  EXPECT_EQ(ledger().Arrive("car-a", a, 10).code(), Code::kFailedPrecondition);  // lost
+  // It reports again from 6: 1 behind it is released, 10 and 14 ahead kept.
+  auto back = ledger().Attach("car-a", 6);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{6, HoldKind::kOccupied},
+                                                             {10, HoldKind::kReserved},
+                                                             {14, HoldKind::kReserved}}));
+  EXPECT_TRUE(ledger().Arrive("car-a", back->epoch, 10).ok());
+}
+
+TEST_F(LedgerTest, StopAtEndsTheGrantAtTheNextVertex) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 10, 14});
+  ASSERT_TRUE(ledger().StopAt("car-a", a, 6, "shutdown").ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kOccupied},
+                                                             {6, HoldKind::kReserved}}));
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+}
+
+TEST_F(LedgerTest, OperatorBlockUnblockAndForceRelease) {
+  const Epoch a = Enter("car-a", 1);
+  ASSERT_TRUE(ledger().Block(6, "oil spill").ok());
+  EXPECT_EQ(Reserve("car-a", a, {1, 6, 5}).conflicts[0].Describe(),
+            "vertex 6 blocked by an operator block");
+  EXPECT_EQ(ledger().Block(6, "again").code(), Code::kFailedPrecondition);
+  EXPECT_EQ(ledger().Block(1, "x").code(), Code::kFailedPrecondition);  // car-a stands there
+  EXPECT_EQ(ledger().Block(7, "").code(), Code::kInvalidArgument);
+  ASSERT_TRUE(ledger().Unblock(6, "cleaned").ok());
+  EXPECT_EQ(ledger().Unblock(6, "twice").code(), Code::kFailedPrecondition);
+  Reserve("car-a", a, {1, 6, 5});
+  ASSERT_TRUE(ledger().ForceRelease(5, "car broke down before 5").ok());
+  EXPECT_EQ(Holders().count(5), 0u);
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());  // its target is gone
+  EXPECT_EQ(ledger().ForceRelease(5, "again").code(), Code::kFailedPrecondition);
+}
+
+TEST_F(LedgerTest, WithdrawnRequestStopsHoldingOthersBack) {
+  Enter("car-a", 6);
+  const Epoch b = Enter("car-b", 2);
+  const Epoch c = Enter("car-c", 9);
+  auto first = Reserve("car-b", b, {2, 6, 10, 14}, true);
+  EXPECT_EQ(Reserve("car-c", c, {9, 10, 13}).kind, Kind::kDenied);
+  EXPECT_EQ(ledger().Withdraw("car-c", c, first.request_id, "not mine").code(),
+            Code::kPermissionDenied);
+  ASSERT_TRUE(ledger().Withdraw("car-b", b, first.request_id, "deadline").ok());
+  EXPECT_EQ(Reserve("car-c", c, {9, 10, 13}).kind, Kind::kGranted);
+  EXPECT_EQ(ledger().Withdraw("car-b", b, first.request_id, "again").code(), Code::kNotFound);
+}
+
+TEST_F(LedgerTest, DeadlockIsReportedOnceAndAudited) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 2}, true).kind, Kind::kWaiting);
+  ASSERT_EQ(Reserve("car-b", b, {2, 6, 1}, true).kind, Kind::kWaiting);
+  const auto snapshot = ledger().Snapshot();
+  ASSERT_EQ(snapshot.deadlocks.size(), 1u);
+  EXPECT_EQ(snapshot.deadlocks[0], (std::vector<std::string>{"car-a", "car-b"}));
+  ASSERT_EQ(board().deadlocks().size(), 1u);
+  ASSERT_TRUE(ledger().Record("obstruction", "car-a", 1, "level=warning").ok());
+  EXPECT_EQ(board().deadlocks().size(), 1u);  // not reported again while it lasts
+  Close();
+  auto source = SqliteAuditSource::Open(db_path());
+  int rows = 0;
+  ASSERT_TRUE((*source)->ReadAudit({.car_id = std::nullopt, .vertex_id = std::nullopt,
+                                    .kind = "deadlock", .since_ms = std::nullopt,
+                                    .until_ms = std::nullopt, .after_seq = 0, .limit = 0},
+                                   [&](const AuditRecord& r) {
+                                     EXPECT_EQ(r.detail, "cycle=car-a -> car-b -> car-a");
+                                     ++rows;
+                                     return true;
+                                   }).ok());
+  EXPECT_EQ(rows, 1);
+}
+
+TEST_F(LedgerTest, Record_RefusesKindsThatBelongToTheLedger) {
+  EXPECT_EQ(ledger().Record("grant", std::nullopt, std::nullopt, "").code(),
+            Code::kInvalidArgument);
+  EXPECT_EQ(ledger().Record("Bad Kind", std::nullopt, std::nullopt, "").code(),
+            Code::kInvalidArgument);
+  EXPECT_TRUE(ledger().Record("shutdown", std::nullopt, std::nullopt, "reason=operator").ok());
+}
+
+TEST_F(LedgerTest, StateSurvivesARestart) {
+  const Epoch a = Enter("car-a", 1);
+  Enter("car-b", 2);
+  Reserve("car-a", a, {1, 6, 10, 14});
+  auto waiting = Reserve("car-b", 1, {2, 6, 5}, true);
+  const auto before = ledger().Snapshot();
+  Reopen();
+  const auto after = ledger().Snapshot();
+  EXPECT_EQ(after.holds, before.holds);
+  EXPECT_EQ(after.cars, before.cars);
+  EXPECT_EQ(after.active_grants, before.active_grants);
+  EXPECT_EQ(after.waiting, before.waiting);
+  EXPECT_EQ(after.last_seq, before.last_seq);
+  // The chain continues across the restart.
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 10).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  EXPECT_TRUE(board().WaitFor(waiting.request_id, milliseconds(5000)));
+}
+
+TEST_F(LedgerTest, TamperedAuditRowIsNamedByVerification) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 5});
+  Close();
+  {
+    auto db = sqlite::Db::Open(db_path(), 1000);
+    ASSERT_TRUE(db->Exec("DROP TRIGGER audit_is_append_only_update").ok());
+    ASSERT_TRUE(db->Exec("UPDATE audit SET detail = 'path=1,6,2' WHERE seq = 3").ok());
+  }
+  auto source = SqliteAuditSource::Open(db_path());
+  auto verdict = VerifyAudit(**source);
+  ASSERT_TRUE(verdict.ok());
+  ASSERT_TRUE(verdict->chain_break);
+  EXPECT_EQ(*verdict->chain_break,
+            "audit row 3: content does not match its hash (row was altered)");
+  EXPECT_FALSE(verdict->holds_mismatch.empty());  // replay now disagrees with the table
+  // Restore so TearDown's consistency check applies to an honest log.
+  auto db = sqlite::Db::Open(db_path(), 1000);
+  ASSERT_TRUE(db->Exec("UPDATE audit SET detail = 'path=1,6,5' WHERE seq = 3").ok());
+}
+
+}  // namespace
+}  // namespace valet

@@ -1,0 +1,96 @@
+#include "server/store/migrations.h"
+
+#include <gtest/gtest.h>
+
+#include "server/store/sqlite_store.h"
+#include "tests/support/temp_dir.h"
+
+namespace valet {
+namespace {
+
+int64_t UserVersion(const std::string& path) {
+  auto db = sqlite::Db::Open(path, 1000);
+  EXPECT_TRUE(db.ok());
+  return *db->PragmaInt("user_version");
+}
+
+bool HasIndex(const std::string& path, const std::string& name) {
+  auto db = sqlite::Db::Open(path, 1000);
+  auto s = db->Prepare("SELECT 1 FROM sqlite_master WHERE type = 'index' AND name = ?1");
+  s->Bind(1, std::string_view(name));
+  return *s->Step();
+}
+
+TEST(Migrations, BundledAreNumberedFromOne) {
+  auto all = BundledMigrations();
+  ASSERT_GE(all.size(), 2u);
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i].version, static_cast<int>(i) + 1);
+  EXPECT_EQ(all[0].name, "0001_init");
+}
+
+TEST(Migrations, FreshDatabaseGetsEveryMigration) {
+  testing::TempDir dir;
+  const std::string path = dir.File("fresh.db");
+  ASSERT_TRUE(SqliteStore::Open(path).ok());
+  EXPECT_EQ(UserVersion(path), static_cast<int64_t>(BundledMigrations().size()));
+  EXPECT_TRUE(HasIndex(path, "audit_by_car"));
+}
+
+TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
+  testing::TempDir dir;
+  const std::string path = dir.File("old.db");
+  {
+    auto v1 = SqliteStore::Open(path, {}, BundledMigrations().subspan(0, 1));
+    ASSERT_TRUE(v1.ok()) << v1.status().ToString();
+    Change c;
+    c.put_cars.push_back(CarRecord{"car-7", 3, false, true});
+    ASSERT_TRUE((*v1)->Commit({&c, 1}).ok());
+  }
+  ASSERT_EQ(UserVersion(path), 1);
+  EXPECT_FALSE(HasIndex(path, "audit_by_car"));
+  auto upgraded = SqliteStore::Open(path);
+  ASSERT_TRUE(upgraded.ok()) << upgraded.status().ToString();
+  EXPECT_EQ(UserVersion(path), 2);
+  EXPECT_TRUE(HasIndex(path, "audit_by_car"));
+  auto image = (*upgraded)->Load();
+  ASSERT_TRUE(image.ok());
+  ASSERT_EQ(image->cars.size(), 1u);
+  EXPECT_EQ(image->cars[0].car_id, "car-7");
+  EXPECT_EQ(image->cars[0].epoch, 3);
+}
+
+TEST(Migrations, RefusesADatabaseNewerThanTheCode) {
+  testing::TempDir dir;
+  const std::string path = dir.File("future.db");
+  ASSERT_TRUE(SqliteStore::Open(path).ok());
+  {
+    auto db = sqlite::Db::Open(path, 1000);
+    ASSERT_TRUE(db->Exec("PRAGMA user_version = 99").ok());
+  }
+  auto refused = SqliteStore::Open(path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), Code::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("schema is version 99"), std::string::npos)
+      << refused.status().message();
+  EXPECT_NE(refused.status().message().find("knows versions up to 2"), std::string::npos);
+  EXPECT_EQ(UserVersion(path), 99);  // untouched
+}
+
+TEST(Migrations, AFailingMigrationLeavesThePreviousVersion) {
+  testing::TempDir dir;
+  const std::string path = dir.File("broken.db");
+  const Migration broken[] = {BundledMigrations()[0],
+                              {2, "0002_broken", "CREATE TABLE extra(x); SELECT * FROM nowhere;"}};
+  auto opened = SqliteStore::Open(path, {}, broken);
+  ASSERT_FALSE(opened.ok());
+  EXPECT_NE(opened.status().message().find("0002_broken"), std::string::npos)
+      << opened.status().message();
+  EXPECT_EQ(UserVersion(path), 1);
+  auto db = sqlite::Db::Open(path, 1000);
+  auto s = db->Prepare("SELECT count(*) FROM sqlite_master WHERE name = 'extra'");
+  ASSERT_TRUE(*s->Step());
+  EXPECT_EQ(s->ColumnInt(0), 0);  // the half-applied migration was rolled back
+}
+
+}  // namespace
+}  // namespace valet

@@ -1,0 +1,122 @@
+#include "server/store/sqlite_store.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/temp_dir.h"
+
+namespace valet {
+namespace {
+
+AuditRecord Row(AuditSeq seq, std::string kind) {
+  AuditRecord a;
+  a.seq = seq;
+  a.at_ms = 1000 + seq;
+  a.kind = std::move(kind);
+  a.prev_hash = "p";
+  a.hash = "h";
+  return a;
+}
+
+class SqliteStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto opened = SqliteStore::Open(dir_.File("ledger.db"));
+    ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+    store_ = std::move(opened).value();
+    Change c;
+    c.put_cars.push_back(CarRecord{"car-1", 1, false, true});
+    c.put_cars.push_back(CarRecord{"car-2", 1, false, true});
+    c.insert_holds.push_back(HoldRecord{5, "car-1", HoldKind::kOccupied, std::nullopt, 1});
+    c.audit.push_back(Row(1, "enter"));
+    ASSERT_TRUE(store_->Commit({&c, 1}).ok());
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<SqliteStore> store_;
+};
+
+TEST_F(SqliteStoreTest, SchemaRefusesASecondHolderOfAVertex) {
+  Change c;
+  c.insert_holds.push_back(HoldRecord{5, "car-2", HoldKind::kReserved, std::nullopt, 2});
+  c.audit.push_back(Row(2, "grant"));
+  Status s = store_->Commit({&c, 1});
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("hold of vertex 5 for car-2"), std::string::npos) << s.message();
+  auto image = store_->Load();
+  ASSERT_EQ(image->holds.size(), 1u);
+  EXPECT_EQ(image->holds[0].holder, "car-1");
+  EXPECT_EQ(image->last_audit->seq, 1);  // the audit row went with it: all or nothing
+}
+
+TEST_F(SqliteStoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
+  Change good;
+  good.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});
+  good.audit.push_back(Row(2, "enter"));
+  Change bad;
+  bad.erase_holds.push_back(HoldRecord{5, "car-2", HoldKind::kOccupied, std::nullopt, 0});
+  bad.audit.push_back(Row(3, "release"));
+  const Change group[] = {good, bad};
+  Status s = store_->Commit(group);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("expected it held by car-2"), std::string::npos) << s.message();
+  auto image = store_->Load();
+  EXPECT_EQ(image->holds.size(), 1u);
+  EXPECT_EQ(image->last_audit->seq, 1);
+}
+
+TEST_F(SqliteStoreTest, AuditRowsCannotBeUpdatedOrDeleted) {
+  auto db = sqlite::Db::Open(dir_.File("ledger.db"), 1000);
+  Status update = db->Exec("UPDATE audit SET kind = 'forged' WHERE seq = 1");
+  ASSERT_FALSE(update.ok());
+  EXPECT_NE(update.message().find("append-only"), std::string::npos) << update.message();
+  EXPECT_FALSE(db->Exec("DELETE FROM audit").ok());
+}
+
+TEST_F(SqliteStoreTest, AnotherProcessHoldingTheWriteLockGivesUnavailable) {
+  store_.reset();
+  SqliteOptions quick;
+  quick.busy_timeout_ms = 50;
+  auto opened = SqliteStore::Open(dir_.File("ledger.db"), quick);
+  ASSERT_TRUE(opened.ok());
+  auto other = sqlite::Db::Open(dir_.File("ledger.db"), 1000);
+  ASSERT_TRUE(other->Exec("BEGIN IMMEDIATE").ok());
+  Change c;
+  c.audit.push_back(Row(2, "shutdown"));
+  Status s = (*opened)->Commit({&c, 1});
+  EXPECT_EQ(s.code(), Code::kUnavailable) << s.ToString();
+  ASSERT_TRUE(other->Exec("ROLLBACK").ok());
+  EXPECT_TRUE((*opened)->Commit({&c, 1}).ok());
+}
+
+TEST_F(SqliteStoreTest, AuditSourceFiltersByCarKindAndSeq) {
+  Change c;
+  for (AuditSeq seq = 2; seq <= 6; ++seq) {
+    AuditRecord r = Row(seq, seq % 2 == 0 ? "grant" : "release");
+    r.car_id = seq <= 4 ? "car-1" : "car-2";
+    c.audit.push_back(r);
+  }
+  ASSERT_TRUE(store_->Commit({&c, 1}).ok());
+  auto source = SqliteAuditSource::Open(dir_.File("ledger.db"));
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  std::vector<AuditSeq> seen;
+  AuditQuery q;
+  q.car_id = "car-1";
+  q.kind = "grant";
+  ASSERT_TRUE((*source)->ReadAudit(q, [&](const AuditRecord& r) {
+    seen.push_back(r.seq);
+    return true;
+  }).ok());
+  EXPECT_EQ(seen, (std::vector<AuditSeq>{2, 4}));
+  seen.clear();
+  AuditQuery after;
+  after.after_seq = 4;
+  after.limit = 1;
+  ASSERT_TRUE((*source)->ReadAudit(after, [&](const AuditRecord& r) {
+    seen.push_back(r.seq);
+    return true;
+  }).ok());
+  EXPECT_EQ(seen, (std::vector<AuditSeq>{5}));
+}
+
+}  // namespace
+}  // namespace valet
