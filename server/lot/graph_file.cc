@@ -169,6 +169,7 @@ class GraphParser {
     if (present == 0) {
       return Error(end_of_file_line_, Str(count_) + " adjacency lines after the coordinates", "end of file");
     }
+    VALET_RETURN_IF_ERROR(CheckBlockBoundary(first, present));
     if (present > static_cast<std::size_t>(count_)) {
       const Line& extra = lines_[first + static_cast<std::size_t>(count_)];
       return Error(extra.number,
@@ -229,6 +230,38 @@ class GraphParser {
       if (adjacency_[static_cast<std::size_t>(i)].line == 0) {
         return Error(end_of_file_line_, "an adjacency line for vertex " + Str(base_ + i),
                      "end of file after " + Str(static_cast<std::int64_t>(present)) + " adjacency lines");
+      }
+    }
+    return Status::Ok();
+  }
+
+  // With the wrong number of lines, the count decides where the coordinate
+  // block ends, and a line of the other block lands on the wrong side. When
+  // the line at the boundary plainly belongs to the other block, blame it.
+  Status CheckBlockBoundary(std::size_t first, std::size_t present) const {
+    const std::size_t expected = static_cast<std::size_t>(count_);
+    const auto id_at = [&](std::size_t k) { return ParseInt(Fields(lines_[k].text)[0]); };
+    if (present < expected) {
+      // The last "coordinate" line is really the adjacency line just before
+      // the first adjacency line: a coordinate line is missing.
+      const Line& last = lines_[first - 1];
+      const auto swallowed = id_at(first - 1);
+      const auto next = id_at(first);
+      if (swallowed && next && std::int64_t{*swallowed} + 1 == *next) {
+        return Error(last.number, "coordinate line " + Str(count_) + " of " + Str(count_),
+                     "what looks like the adjacency line of vertex " + Str(*swallowed) + ": " + Quote(last.text) +
+                         " (a coordinate line is missing, or the count on line " + Str(lines_[0].number) +
+                         " is too big)");
+      }
+    }
+    if (present > expected) {
+      // The first "adjacency" line is an X;Y and the real adjacency block
+      // starts after it, at id 0 or 1: a coordinate line too many.
+      const Line& extra = lines_[first];
+      const auto next = id_at(first + 1);
+      if (Fields(extra.text).size() == 2 && next && (*next == 0 || *next == 1) && id_at(first) != next) {
+        return Error(extra.number, Str(count_) + " coordinate lines (the count on line " + Str(lines_[0].number) + ")",
+                     "one more: " + Quote(extra.text));
       }
     }
     return Status::Ok();

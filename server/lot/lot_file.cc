@@ -1,11 +1,13 @@
 #include "server/lot/lot_file.h"
 
+#include <algorithm>
 #include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include <toml++/toml.h>
 
@@ -32,6 +34,19 @@ std::string_view TypeName(const toml::node& node) {
     case toml::node_type::date_time: return "a date-time";
   }
   return "an unknown value";
+}
+
+// toml++ iterates tables in key order; errors and "given two roles" should
+// follow the order the author wrote.
+std::vector<std::pair<const toml::key*, const toml::node*>> InFileOrder(const toml::table& table) {
+  std::vector<std::pair<const toml::key*, const toml::node*>> entries;
+  for (auto&& [key, node] : table) entries.emplace_back(&key, &node);
+  std::stable_sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+    const auto& pa = a.first->source().begin;
+    const auto& pb = b.first->source().begin;
+    return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
+  });
+  return entries;
 }
 
 class LotFileReader {
@@ -63,7 +78,8 @@ class LotFileReader {
   }
 
   Status CheckTopLevelKeys() const {
-    for (auto&& [key, node] : root_) {
+    for (auto [key_ptr, node] : InFileOrder(root_)) {
+      const toml::key& key = *key_ptr;
       bool known = false;
       for (std::string_view k : kTopLevelKeys) known = known || key.str() == k;
       if (!known) {
@@ -86,7 +102,7 @@ class LotFileReader {
   Result<std::vector<Vertex>> ReadGraph(bool allow_one_way) const {
     const toml::node* node = root_.get("graph");
     if (node == nullptr) {
-      return Error(root_.source(), "missing key 'graph' (the graph file, relative to this file)");
+      return Error(toml::source_region{}, "missing key 'graph' (the graph file, relative to this file)");
     }
     if (!node->is_string()) {
       return Error(node->source(), "key 'graph': expected a string, found " + std::string(TypeName(*node)));
@@ -114,7 +130,9 @@ class LotFileReader {
       return Error(node->source(), "key 'policy': expected a table, found " + std::string(TypeName(*node)));
     }
     toml::source_region battery_low_at = table->source();
-    for (auto&& [key, value] : *table) {
+    for (auto [key_ptr, value_ptr] : InFileOrder(*table)) {
+      const toml::key& key = *key_ptr;
+      const toml::node& value = *value_ptr;
       const std::string k(key.str());
       if (k == "one_way_lanes") {
         if (!value.is_boolean()) {
@@ -152,7 +170,9 @@ class LotFileReader {
     std::unordered_map<VertexId, Vertex*> by_id;
     for (Vertex& v : vertices) by_id.emplace(v.id, &v);
 
-    for (auto&& [key, value] : *table) {
+    for (auto [key_ptr, value_ptr] : InFileOrder(*table)) {
+      const toml::key& key = *key_ptr;
+      const toml::node& value = *value_ptr;
       const std::string k(key.str());
       const std::optional<Role> role = ParseRole(k);
       if (!role || *role == Role::kNone) {

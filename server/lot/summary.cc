@@ -8,7 +8,7 @@ namespace {
 
 constexpr std::size_t kMaxListedRuns = 12;
 
-// "1-3 7 9-12 … (+40 more)": runs of consecutive ids, cut after kMaxListedRuns.
+// "1-3 7 8 10-12 … (+40 more)": runs of consecutive ids, cut after kMaxListedRuns.
 std::string IdList(const std::vector<VertexId>& ids) {
   if (ids.empty()) return "-";
   std::ostringstream out;
@@ -17,6 +17,7 @@ std::string IdList(const std::vector<VertexId>& ids) {
   while (i < ids.size() && runs < kMaxListedRuns) {
     std::size_t j = i;
     while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
+    if (j < i + 2) j = i;  // "2 3" reads better than "2-3"
     if (runs > 0) out << ' ';
     out << ids[i];
     if (j > i) out << '-' << ids[j];

@@ -1,0 +1,3 @@
+valet_add_test(NAME planner_test LABEL unit
+  SOURCES planner_test.cc
+  LIBS valet_planner GTest::gmock)

@@ -1,0 +1,6 @@
+# Developer and operator tools, each in its own folder.
+foreach(dir lotgen)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
