@@ -17,3 +17,7 @@ add_dependencies(valet_sim_test_support valet-sim)
 valet_add_test(NAME sim_conformance_test LABEL integration
   SOURCES sim_conformance_test.cc
   LIBS valet_sim_test_support)
+
+valet_add_test(NAME dss_link_test LABEL integration
+  SOURCES dss_link_test.cc
+  LIBS valet_dss_link valet_sim_test_support)
