@@ -1,0 +1,169 @@
+// A model car that drives the ledger at random the way a well-behaved car
+// client would (reserve, arrive, release behind, occasionally lose its
+// stream and resync, stop early), and checks every answer against what its
+// model says the ledger must answer. Used by the stress and crash tests.
+#ifndef VALET_TESTS_SERVER_LEDGER_CAR_DRIVER_H_
+#define VALET_TESTS_SERVER_LEDGER_CAR_DRIVER_H_
+
+#include <functional>
+#include <optional>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "server/ledger/ledger.h"
+#include "server/planner/planner.h"
+#include "tests/server/ledger/ledger_fixture.h"
+
+namespace valet::testing {
+
+class CarDriver {
+ public:
+  CarDriver(Ledger& ledger, GrantBoard& board, std::string car, std::uint32_t seed)
+      : ledger_(ledger), board_(board), car_(std::move(car)), rng_(seed) {
+    for (const Vertex& v : ledger.lot().vertices()) {
+      if (v.role != Role::kNone) targets_.push_back(v.id);
+    }
+  }
+
+  // Enters at `vertex`, or resyncs where the ledger says the car stands.
+  // Returns an error description, or nullopt.
+  std::optional<std::string> Start(VertexId vertex) {
+    const LedgerSnapshot snap = ledger_.Snapshot();
+    for (const HoldRecord& h : snap.holds) {
+      if (h.holder == car_ && (h.kind == HoldKind::kOccupied || h.kind == HoldKind::kQuarantined)) {
+        vertex = h.vertex_id;  // a known car: pick up where it stands
+      }
+    }
+    return Resync(vertex);
+  }
+
+  // One random action. `on_grant` sees every grant the car was given.
+  std::optional<std::string> Step(const std::function<void(const Grant&)>& on_grant) {
+    if (!path_.empty()) return Drive();
+    if (!behind_.empty()) return ReleaseBehind();
+    const VertexId target = targets_[Pick(targets_.size())];
+    if (target == vertex_) return std::nullopt;
+    auto path = PlanPath(ledger_.lot(), vertex_, target);
+    if (!path.ok()) return "plan " + std::to_string(vertex_) + "->" + std::to_string(target) +
+                          ": " + path.status().ToString();
+    const bool wait = Chance(0.5);
+    auto out = ledger_.Reserve({car_, epoch_, *path, wait});
+    if (!out.ok()) return Fail("reserve", out.status());
+    switch (out->kind) {
+      case ReserveOutcome::Kind::kGranted:
+        Take(out->grant, on_grant);
+        return std::nullopt;
+      case ReserveOutcome::Kind::kDenied:
+        if (out->conflicts.empty()) return car_ + ": denied without a conflict";
+        return std::nullopt;
+      case ReserveOutcome::Kind::kWaiting:
+        break;
+    }
+    if (auto g = board_.WaitFor(out->request_id, std::chrono::milliseconds(Pick(30)))) {
+      Take(*g, on_grant);
+      return std::nullopt;
+    }
+    Status withdrawn = ledger_.Withdraw(car_, epoch_, out->request_id, "test timeout");
+    if (withdrawn.code() == Code::kNotFound) {
+      // Granted between the wait and the withdrawal; announced before this answer.
+      auto g = board_.WaitFor(out->request_id, std::chrono::seconds(30));
+      if (!g) return car_ + ": request neither waiting nor granted";
+      Take(*g, on_grant);
+      return std::nullopt;
+    }
+    if (!withdrawn.ok()) return Fail("withdraw", withdrawn);
+    return std::nullopt;
+  }
+
+  const std::string& car() const { return car_; }
+  // The vertices the model believes the car holds.
+  std::set<VertexId> ExpectedHolds() const {
+    std::set<VertexId> out = behind_;
+    out.insert(vertex_);
+    for (std::size_t i = index_ + 1; i < path_.size(); ++i) out.insert(path_[i]);
+    return out;
+  }
+
+ private:
+  std::optional<std::string> Drive() {
+    if (Chance(0.03)) {  // the stream drops, then the car reports again
+      Status lost = ledger_.Quarantine(car_, "test: stream dropped");
+      if (!lost.ok()) return Fail("quarantine", lost);
+      return Resync(vertex_);
+    }
+    if (!behind_.empty() && Chance(0.5)) return ReleaseBehind();
+    if (index_ + 1 >= path_.size()) {
+      path_.clear();  // the grant is done
+      return std::nullopt;
+    }
+    if (Chance(0.03)) {  // stop at the next vertex
+      Status stopped = ledger_.StopAt(car_, epoch_, path_[index_ + 1], "test");
+      if (!stopped.ok()) return Fail("stop", stopped);
+      path_.resize(index_ + 2);
+    }
+    const VertexId next = path_[index_ + 1];
+    Status arrived = ledger_.Arrive(car_, epoch_, next);
+    if (!arrived.ok()) return Fail("arrive at " + std::to_string(next), arrived);
+    behind_.insert(vertex_);
+    behind_.erase(next);
+    vertex_ = next;
+    ++index_;
+    return std::nullopt;
+  }
+
+  std::optional<std::string> ReleaseBehind() {
+    auto it = behind_.begin();
+    std::advance(it, static_cast<long>(Pick(behind_.size())));
+    const VertexId v = *it;
+    Status released = ledger_.Release(car_, epoch_, v);
+    if (!released.ok()) return Fail("release " + std::to_string(v), released);
+    behind_.erase(it);
+    return std::nullopt;
+  }
+
+  std::optional<std::string> Resync(VertexId vertex) {
+    auto session = ledger_.Attach(car_, vertex);
+    if (!session.ok()) return Fail("attach at " + std::to_string(vertex), session.status());
+    epoch_ = session->epoch;
+    vertex_ = vertex;
+    behind_.clear();
+    path_.clear();
+    index_ = 0;
+    for (const GrantRecord& g : ledger_.Snapshot().active_grants) {
+      if (g.car_id != car_) continue;
+      path_ = g.path;
+      index_ = static_cast<std::size_t>(
+          std::find(path_.begin(), path_.end(), vertex) - path_.begin());
+    }
+    return std::nullopt;
+  }
+
+  void Take(const Grant& g, const std::function<void(const Grant&)>& on_grant) {
+    path_ = g.path;
+    index_ = 0;
+    if (on_grant) on_grant(g);
+  }
+
+  std::string Fail(const std::string& what, const Status& s) const {
+    return car_ + " " + what + ": " + s.ToString();
+  }
+  std::size_t Pick(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
+  bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
+
+  Ledger& ledger_;
+  GrantBoard& board_;
+  std::string car_;
+  std::mt19937 rng_;
+  std::vector<VertexId> targets_;
+  Epoch epoch_ = 0;
+  VertexId vertex_ = 0;            // where it stands (occupied)
+  std::set<VertexId> behind_;      // occupied, not yet left
+  std::vector<VertexId> path_;     // the grant being driven, empty when idle
+  std::size_t index_ = 0;          // path_[index_] == vertex_
+};
+
+}  // namespace valet::testing
+
+#endif  // VALET_TESTS_SERVER_LEDGER_CAR_DRIVER_H_

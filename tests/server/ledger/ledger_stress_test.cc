@@ -1,0 +1,107 @@
+// Randomized concurrent stress: 8 threads driving 8 or 16 model cars through the
+// ledger while an operator blocks and unblocks vertices. Afterwards the audit
+// log, replayed from empty by an independent checker, must reproduce the
+// holds table exactly, with no vertex ever given to two holders, no waiter
+// holding anything, no waiter overtaken, and every car holding what its
+// model says.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "tests/server/ledger/car_driver.h"
+
+namespace valet {
+namespace {
+
+struct StressCase {
+  std::string lot;
+  int cars_per_thread;  // seed-16 has 12 role vertices: 8 cars crowd it
+  int steps_per_car;
+};
+
+void PrintTo(const StressCase& c, std::ostream* os) { *os << c.lot; }
+
+class LedgerStressTest : public ::testing::TestWithParam<StressCase> {};
+
+TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
+  testing::LedgerFixture fx(GetParam().lot);
+  constexpr int kThreads = 8;
+  const int kCarsPerThread = GetParam().cars_per_thread;
+  std::vector<VertexId> starts;
+  for (const Vertex& v : fx.lot().vertices()) {
+    if (v.role != Role::kNone) starts.push_back(v.id);
+  }
+  ASSERT_GE(starts.size(), static_cast<std::size_t>(kThreads * kCarsPerThread));
+
+  std::vector<std::unique_ptr<testing::CarDriver>> cars;
+  for (int i = 0; i < kThreads * kCarsPerThread; ++i) {
+    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.board(),
+                                                        "car-" + std::to_string(i), 1000 + i));
+    ASSERT_EQ(cars.back()->Start(starts[static_cast<std::size_t>(i)]), std::nullopt);
+  }
+
+  std::atomic<int> operations{0};
+  std::atomic<bool> stop_operator{false};
+  std::vector<std::string> failures[kThreads];
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int step = 0; step < GetParam().steps_per_car; ++step) {
+        for (int c = 0; c < kCarsPerThread; ++c) {
+          auto& car = *cars[static_cast<std::size_t>(t * kCarsPerThread + c)];
+          if (auto failure = car.Step(nullptr)) failures[t].push_back(*failure);
+          ++operations;
+        }
+      }
+    });
+  }
+  std::thread operator_thread([&] {
+    std::mt19937 rng(7);
+    std::vector<VertexId> blocked;
+    while (!stop_operator) {
+      const auto& vs = fx.lot().vertices();
+      const VertexId v = vs[std::uniform_int_distribution<std::size_t>(0, vs.size() - 1)(rng)].id;
+      Status s = fx.ledger().Block(v, "stress");
+      if (s.ok()) blocked.push_back(v);
+      if (blocked.size() > 2) {
+        ASSERT_TRUE(fx.ledger().Unblock(blocked.front(), "stress").ok());
+        blocked.erase(blocked.begin());
+      }
+      std::this_thread::yield();
+    }
+    for (VertexId v : blocked) ASSERT_TRUE(fx.ledger().Unblock(v, "stress").ok());
+  });
+  for (auto& th : threads) th.join();
+  stop_operator = true;
+  operator_thread.join();
+  for (const auto& list : failures) {
+    for (const auto& f : list) ADD_FAILURE() << f;
+  }
+  EXPECT_GE(operations.load(), 2000);
+
+  const LedgerSnapshot snap = fx.ledger().Snapshot();
+  std::map<std::string, std::set<VertexId>> actual;
+  for (const HoldRecord& h : snap.holds) actual[h.holder].insert(h.vertex_id);
+  for (const auto& car : cars) {
+    EXPECT_EQ(actual[car->car()], car->ExpectedHolds()) << car->car();
+  }
+  const LedgerStats stats = fx.ledger().Stats();
+  std::cout << "[ stress ] " << GetParam().lot << ": " << operations.load() << " car steps, "
+            << stats.tasks << " ledger tasks in " << stats.commits << " commits, "
+            << snap.last_seq << " audit rows\n";
+  fx.Close();
+  fx.ExpectAuditConsistent();
+}
+
+INSTANTIATE_TEST_SUITE_P(Lots, LedgerStressTest,
+                         ::testing::Values(StressCase{"seed-16", 1, 300},
+                                           StressCase{"gen-1000", 2, 150}),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param.lot;
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace valet
