@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <utility>
 
 #include "server/lot/text_file.h"
@@ -150,11 +149,11 @@ class GraphParser {
       Point p;
       for (int axis = 0; axis < 2; ++axis) {
         const char* name = axis == 0 ? "X" : "Y";
-        const auto value = ParseDouble(fields[static_cast<std::size_t>(axis)]);
-        if (!value) return Error(line.number, std::string("a number for ") + name, Quote(fields[static_cast<std::size_t>(axis)]));
+        const std::string_view field = fields[static_cast<std::size_t>(axis)];
+        const auto value = ParseDouble(field);
+        if (!value) return Error(line.number, std::string("a number for ") + name, Quote(field));
         if (*value < kArenaMin || *value > kArenaMax) {
-          return Error(line.number, std::string(name) + " in 0..100 (the arena)",
-                       std::string(fields[static_cast<std::size_t>(axis)]));
+          return Error(line.number, std::string(name) + " in 0..100 (the arena)", std::string(field));
         }
         (axis == 0 ? p.x : p.y) = *value;
       }
