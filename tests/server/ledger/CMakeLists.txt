@@ -7,3 +7,16 @@ valet_add_test(NAME ledger_stress_test LABEL unit TIMEOUT 600
   SOURCES ledger_stress_test.cc
   LIBS valet_ledger valet_planner)
 target_include_directories(ledger_stress_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(ledger_crash_child ledger_crash_child.cc)
+valet_target_defaults(ledger_crash_child)
+target_include_directories(ledger_crash_child PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(ledger_crash_child PRIVATE valet_ledger valet_planner GTest::gtest)
+
+valet_add_test(NAME ledger_crash_test LABEL unit TIMEOUT 600
+  SOURCES ledger_crash_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_crash_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(ledger_crash_test PRIVATE
+  LEDGER_CRASH_CHILD="$<TARGET_FILE:ledger_crash_child>")
+add_dependencies(ledger_crash_test ledger_crash_child)
