@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "tests/server/lot/seed_lot.h"
-#include "tests/server/lot/temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace valet {
 namespace {
@@ -203,7 +203,7 @@ TEST(ParseGraph, RejectsOneSidedAdjacencyUnlessOneWayLanes) {
 }
 
 TEST(LoadGraphFile, NamesTheFileInErrors) {
-  lot_testing::TempDir dir;
+  testing::TempDir dir;
   const auto path = dir.Write("broken.graph", "2\n1;1\n");
   Result<GraphFile> graph = LoadGraphFile(path, false);
   ASSERT_FALSE(graph.ok());
@@ -212,7 +212,7 @@ TEST(LoadGraphFile, NamesTheFileInErrors) {
 }
 
 TEST(LoadGraphFile, MissingFileIsNotFound) {
-  lot_testing::TempDir dir;
+  testing::TempDir dir;
   Result<GraphFile> graph = LoadGraphFile(dir.path() / "absent.graph", false);
   ASSERT_FALSE(graph.ok());
   EXPECT_EQ(graph.status().code(), Code::kNotFound);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "tests/server/lot/seed_lot.h"
-#include "tests/server/lot/temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace valet {
 namespace {
@@ -36,7 +36,7 @@ class LotFileTest : public ::testing::Test {
 
   std::string File() const { return (dir_.path() / "t.toml").string(); }
 
-  lot_testing::TempDir dir_;
+  testing::TempDir dir_;
 };
 
 TEST(LoadLotFile, BundledSeed16HasTheChosenRoles) {
@@ -164,7 +164,7 @@ TEST_F(LotFileTest, TomlSyntaxErrorKeepsLineAndColumn) {
 }
 
 TEST(LoadLotFile, MissingLotFileIsNotFound) {
-  lot_testing::TempDir dir;
+  testing::TempDir dir;
   Result<Lot> lot = LoadLotFile(dir.path() / "absent.toml");
   ASSERT_FALSE(lot.ok());
   EXPECT_EQ(lot.status().code(), Code::kNotFound);

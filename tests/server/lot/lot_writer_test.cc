@@ -7,7 +7,7 @@
 #include "server/lot/lot_file.h"
 #include "server/lot/policy_rules.h"
 #include "tests/server/lot/seed_lot.h"
-#include "tests/server/lot/temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace valet {
 namespace {
@@ -44,7 +44,7 @@ TEST(FormatGraph, ReproducesSeed16ModuloTrailingSemicolons) {
 
 TEST(FormatLotToml, GeneratedLotRoundTripsThroughTheLoaders) {
   const Lot lot = GenerateLot({500, 9});
-  lot_testing::TempDir dir;
+  testing::TempDir dir;
   dir.Write("g.graph", FormatGraph(lot));
   Result<Lot> loaded = LoadLotFile(dir.Write("g.toml", FormatLotToml(lot, "g.graph")));
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
@@ -59,7 +59,7 @@ TEST(FormatLotToml, KeepsEveryPolicyFieldAndEscapesTheName) {
   Result<Lot> lot = Lot::Build("a \"quoted\" \\ lot", {Vertex{1, {1, 1}, Role::kParking, {2}}, Vertex{2, {2, 2}, Role::kNone, {}}},
                                policy);
   ASSERT_TRUE(lot.ok()) << lot.status().ToString();
-  lot_testing::TempDir dir;
+  testing::TempDir dir;
   dir.Write("one.graph", FormatGraph(*lot));
   Result<Lot> loaded = LoadLotFile(dir.Write("one.toml", FormatLotToml(*lot, "one.graph")));
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
