@@ -3,7 +3,9 @@
 function(valet_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-    -Wnull-dereference -Wimplicit-fallthrough)
+    -Wimplicit-fallthrough)
+  # Not -Wnull-dereference: at -O2 GCC 12 reports it inside library headers
+  # (CLI11, libstdc++) where no null can occur, which -Werror turns into noise.
   if(VALET_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
