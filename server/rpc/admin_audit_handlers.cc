@@ -1,0 +1,78 @@
+// Admin.QueryAudit (the log, from its own read connection, never the writer)
+// and Admin.WatchEvents (live fan-out from the ledger's listener).
+#include "server/rpc/admin_handlers.h"
+#include "server/rpc/convert.h"
+
+namespace valet::rpc {
+
+grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
+                              const v1::QueryAuditRequest& request,
+                              grpc::ServerWriter<v1::AuditEvent>* writer) {
+  const RpcLimits& limits = core.limits();
+  if (request.limit() < 0 || request.limit() > limits.max_audit_rows) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "limit must be 0 (default " + std::to_string(limits.default_audit_rows) + ") to " +
+                std::to_string(limits.max_audit_rows) + ", got " + std::to_string(request.limit())};
+  }
+  if (request.after_seq() < 0) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "after_seq must be >= 0"};
+  }
+  if (request.has_since_ms() && request.has_until_ms() && request.since_ms() >= request.until_ms()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "since_ms must be before until_ms (the range is [since_ms, until_ms))"};
+  }
+  if (request.has_kind() && request.kind().empty()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "kind is empty; leave it unset for every kind"};
+  }
+  AuditQuery query;
+  if (request.has_car_id()) query.car_id = request.car_id();
+  if (request.has_vertex_id()) query.vertex_id = request.vertex_id();
+  if (request.has_kind()) query.kind = request.kind();
+  if (request.has_since_ms()) query.since_ms = request.since_ms();
+  if (request.has_until_ms()) query.until_ms = request.until_ms();
+  query.after_seq = request.after_seq();
+  query.limit = static_cast<std::size_t>(request.limit() == 0 ? limits.default_audit_rows
+                                                              : request.limit());
+  auto source = core.OpenAudit();
+  if (!source.ok()) return ToGrpc(source.status());
+  bool broken = false;
+  Status read = (*source)->ReadAudit(query, [&](const AuditRecord& row) {
+    if (context->IsCancelled()) return false;
+    v1::AuditEvent e;
+    ToProto(row, &e);
+    broken = !writer->Write(e);
+    return !broken;
+  });
+  if (context->IsCancelled() || broken) {
+    return {grpc::StatusCode::CANCELLED, "the caller went away"};
+  }
+  return ToGrpc(read);
+}
+
+grpc::Status HandleWatchEvents(RpcCore& core, grpc::ServerContext* context,
+                               const v1::WatchEventsRequest& request,
+                               grpc::ServerWriter<v1::Event>* writer) {
+  std::optional<std::string> car;
+  if (request.has_car_id()) car = request.car_id();
+  auto sub = core.events().Subscribe(car);
+  if (!sub.ok()) return ToGrpc(sub.status());
+  // Tell the watcher it is subscribed: events from now on will reach it, so a
+  // client can wait for this before acting (no race with its first event).
+  writer->SendInitialMetadata();
+  grpc::Status out = grpc::Status::OK;
+  while (!context->IsCancelled()) {
+    auto event = (*sub)->Next(std::chrono::milliseconds(100));
+    if (event) {
+      if (!writer->Write(*event)) break;
+      continue;
+    }
+    if (Status ended = (*sub)->status(); !ended.ok()) {
+      out = ToGrpc(ended);
+      break;
+    }
+  }
+  core.events().Unsubscribe(*sub);
+  return out;
+}
+
+}  // namespace valet::rpc

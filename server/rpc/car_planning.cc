@@ -1,0 +1,45 @@
+#include "server/rpc/car_planning.h"
+
+#include "server/planner/planner.h"
+
+namespace valet::rpc {
+
+Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
+                                VertexId hint) {
+  std::optional<VertexId> found;
+  for (const HoldRecord& h : snapshot.holds) {
+    if (h.holder != car || h.kind != HoldKind::kOccupied) continue;
+    if (h.vertex_id == hint) return hint;
+    if (!found) found = h.vertex_id;
+  }
+  if (!found) {
+    return Status::FailedPrecondition(car + " occupies no vertex; it must reopen Fleet.Drive "
+                                            "from the vertex it stands on");
+  }
+  return *found;
+}
+
+Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& snapshot,
+                                         const std::string& car, VertexId from, VertexId target) {
+  if (!lot.Contains(target)) {
+    return Status::InvalidArgument("unknown target vertex " + std::to_string(target) +
+                                   " in lot '" + lot.name() + "'");
+  }
+  PlanOptions options;
+  for (const HoldRecord& h : snapshot.holds) {
+    if (h.holder == car || h.vertex_id == target || h.kind == HoldKind::kReserved) continue;
+    options.avoid.insert(h.vertex_id);
+  }
+  auto path = PlanPath(lot, from, target, options);
+  if (!path.ok() && path.status().code() == Code::kFailedPrecondition && !options.avoid.empty()) {
+    path = PlanPath(lot, from, target);
+  }
+  if (!path.ok()) return path.status();
+  if (path->size() < 2) {
+    return Status::InvalidArgument(car + " already stands on target " + std::to_string(target) +
+                                   "; choose another target");
+  }
+  return path;
+}
+
+}  // namespace valet::rpc

@@ -1,0 +1,31 @@
+// Where a car stands and how it gets to a target, from a ledger snapshot.
+// Shared by Fleet.ReservePath (target form) and Admin.SendCar.
+#ifndef VALET_SERVER_RPC_CAR_PLANNING_H_
+#define VALET_SERVER_RPC_CAR_PLANNING_H_
+
+#include <vector>
+
+#include "common/status.h"
+#include "server/ledger/ledger.h"
+#include "server/lot/lot.h"
+
+namespace valet::rpc {
+
+// The vertex `car` occupies. A car between two vertices occupies both until
+// it reports leaving the first; `hint` (its last arrival) then decides.
+// FAILED_PRECONDITION when it occupies none.
+Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
+                                VertexId hint);
+
+// Shortest path from where `car` stands to `target`, around vertices that
+// other cars stand on (occupied or quarantined) or that are blocked — they
+// will not move soon. The target itself is never avoided: an occupied target
+// is requested anyway, and waits (figure-9 precedence). When avoiding leaves
+// no way, the plain shortest path is used, so a waiting request can still
+// queue for it.
+Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& snapshot,
+                                         const std::string& car, VertexId from, VertexId target);
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_CAR_PLANNING_H_

@@ -1,0 +1,108 @@
+#include "server/rpc/convert.h"
+
+#include <algorithm>
+
+namespace valet::rpc {
+
+grpc::Status ToGrpc(const Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return {static_cast<grpc::StatusCode>(static_cast<int>(status.code())), status.message()};
+}
+
+v1::Role ToProto(Role role) {
+  switch (role) {
+    case Role::kNone: return v1::ROLE_NONE;
+    case Role::kDropoff: return v1::ROLE_DROPOFF;
+    case Role::kPickup: return v1::ROLE_PICKUP;
+    case Role::kCharging: return v1::ROLE_CHARGING;
+    case Role::kParking: return v1::ROLE_PARKING;
+  }
+  return v1::ROLE_UNSPECIFIED;
+}
+
+std::optional<Role> FromProto(v1::Role role) {
+  switch (role) {
+    case v1::ROLE_NONE: return Role::kNone;
+    case v1::ROLE_DROPOFF: return Role::kDropoff;
+    case v1::ROLE_PICKUP: return Role::kPickup;
+    case v1::ROLE_CHARGING: return Role::kCharging;
+    case v1::ROLE_PARKING: return Role::kParking;
+    default: return std::nullopt;
+  }
+}
+
+v1::VertexState ToProto(HoldKind kind) {
+  switch (kind) {
+    case HoldKind::kReserved: return v1::VERTEX_RESERVED;
+    case HoldKind::kOccupied: return v1::VERTEX_OCCUPIED;
+    case HoldKind::kQuarantined: return v1::VERTEX_QUARANTINED;
+    case HoldKind::kBlocked: return v1::VERTEX_BLOCKED;
+  }
+  return v1::VERTEX_STATE_UNSPECIFIED;
+}
+
+void ToProto(const Policy& p, v1::Policy* out) {
+  out->set_battery_low(p.battery_low);
+  out->set_battery_charged(p.battery_charged);
+  out->set_obstruction_timeout_s(p.obstruction_timeout_s);
+  out->set_heartbeat_timeout_s(p.heartbeat_timeout_s);
+  out->set_vertex_radius(p.vertex_radius);
+  out->set_ir_obstruction_threshold(p.ir_obstruction_threshold);
+  out->set_max_wheel_speed(p.max_wheel_speed);
+  out->set_one_way_lanes(p.one_way_lanes);
+}
+
+void ToProto(const GrantRecord& grant, const std::vector<HoldRecord>& holds, v1::Grant* out) {
+  out->set_grant_id(grant.grant_id);
+  out->set_car_id(grant.car_id);
+  out->set_epoch(grant.epoch);
+  for (VertexId v : grant.path) out->add_path(v);
+  for (std::size_t i = 1; i < grant.path.size(); ++i) {
+    auto h = std::find_if(holds.begin(), holds.end(),
+                          [&](const HoldRecord& r) { return r.vertex_id == grant.path[i]; });
+    // Ahead = still reserved for this car; a vertex it occupies is reached.
+    if (h != holds.end() && h->holder == grant.car_id && h->kind == HoldKind::kReserved) {
+      out->add_ahead(grant.path[i]);
+    }
+  }
+}
+
+void ToProto(const Grant& grant, v1::Grant* out) {
+  out->set_grant_id(grant.grant_id);
+  out->set_car_id(grant.car_id);
+  out->set_epoch(grant.epoch);
+  for (VertexId v : grant.path) out->add_path(v);
+  for (std::size_t i = 1; i < grant.path.size(); ++i) out->add_ahead(grant.path[i]);
+}
+
+void ToProto(const Conflict& c, v1::Conflict* out) {
+  out->set_vertex_id(c.vertex);
+  out->set_holder(c.holder);
+  if (c.kind) out->set_hold_kind(std::string(HoldKindName(*c.kind)));
+  if (c.queued_behind) out->set_queued_behind_request_id(*c.queued_behind);
+  out->set_description(c.Describe());
+}
+
+void ToProto(const AuditRecord& row, v1::AuditEvent* out) {
+  out->set_seq(row.seq);
+  out->set_at_ms(row.at_ms);
+  out->set_kind(row.kind);
+  if (row.car_id) out->set_car_id(*row.car_id);
+  if (row.vertex_id) out->set_vertex_id(*row.vertex_id);
+  if (row.grant_id) out->set_grant_id(*row.grant_id);
+  if (row.request_id) out->set_request_id(*row.request_id);
+  out->set_detail(row.detail);
+  out->set_prev_hash(row.prev_hash);
+  out->set_hash(row.hash);
+}
+
+std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
+  std::string out;
+  for (const Conflict& c : conflicts) {
+    if (!out.empty()) out += "; ";
+    out += c.Describe();
+  }
+  return out;
+}
+
+}  // namespace valet::rpc

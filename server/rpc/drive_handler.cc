@@ -1,0 +1,202 @@
+// Fleet.Drive: the car's session stream. Attach on hello, apply each report
+// through the ledger, quarantine the car when the stream ends unexpectedly.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+
+#include "server/rpc/convert.h"
+#include "server/rpc/fleet_handlers.h"
+
+namespace valet::rpc {
+namespace {
+
+std::string_view ReportName(v1::CarReport::ReportCase c) {
+  switch (c) {
+    case v1::CarReport::kHello: return "hello";
+    case v1::CarReport::kPose: return "pose";
+    case v1::CarReport::kArrived: return "arrived";
+    case v1::CarReport::kDeparted: return "departed";
+    case v1::CarReport::kException: return "exception";
+    case v1::CarReport::kBattery: return "battery";
+    case v1::CarReport::kHeartbeat: return "heartbeat";
+    case v1::CarReport::kStoppingAt: return "stopping_at";
+    case v1::CarReport::REPORT_NOT_SET: break;
+  }
+  return "empty";
+}
+
+Status CheckBattery(double battery) {
+  if (!std::isfinite(battery) || battery < 0 || battery > 1) {
+    return Status::InvalidArgument("battery must be a fraction in 0..1, got " +
+                                   std::to_string(battery));
+  }
+  return Status::Ok();
+}
+
+Status CheckHello(const v1::Hello& hello) {
+  if (hello.car_id().empty()) return Status::InvalidArgument("hello.car_id is empty");
+  if (hello.robot_id() < 0) {
+    return Status::InvalidArgument("hello.robot_id must be >= 0 (dss ids start at 0), got " +
+                                   std::to_string(hello.robot_id()));
+  }
+  return CheckBattery(hello.battery());
+}
+
+Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e) {
+  if (e.level() == v1::EXCEPTION_LEVEL_UNSPECIFIED || !v1::ExceptionLevel_IsValid(e.level())) {
+    return Status::InvalidArgument("exception.level must be WARNING, URGENT, CRITICAL or FATAL");
+  }
+  if (e.kind() == v1::EXCEPTION_KIND_UNSPECIFIED || !v1::ExceptionKind_IsValid(e.kind())) {
+    return Status::InvalidArgument("exception.kind must be set (OBSTRUCTION, LOCALISATION_LOST, ...)");
+  }
+  VALET_RETURN_IF_ERROR(core.CheckText("exception.detail", e.detail(), false));
+  std::optional<VertexId> vertex;
+  if (e.vertex_id() != 0) {
+    if (!core.lot().Contains(e.vertex_id())) {
+      return Status::InvalidArgument("exception.vertex_id " + std::to_string(e.vertex_id()) +
+                                     " is not in the lot");
+    }
+    vertex = e.vertex_id();
+  }
+  const std::string detail = std::string("state=") + (e.cleared() ? "cleared" : "start") +
+                             " level=" + v1::ExceptionLevel_Name(e.level()) +
+                             " kind=" + v1::ExceptionKind_Name(e.kind()) +
+                             (e.detail().empty() ? "" : " detail=" + e.detail());
+  VALET_RETURN_IF_ERROR(core.ledger().Record("exception", s.car_id, vertex, detail));
+  const bool serious = e.level() == v1::CRITICAL || e.level() == v1::FATAL;
+  core.sessions().Touch(s.session_id, [&](CarSession& cs) {
+    if (e.kind() == v1::OBSTRUCTION) cs.obstructed = !e.cleared();
+    if (serious) cs.faulted = !e.cleared();
+  });
+  core.PublishCarEvent(s.car_id, "exception", detail);
+  return Status::Ok();
+}
+
+Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
+  Ledger& ledger = core.ledger();
+  switch (r.report_case()) {
+    case v1::CarReport::kHello:
+      return Status::InvalidArgument("hello is only the first message of a stream; open a new "
+                                     "Drive to resync");
+    case v1::CarReport::kPose:
+    case v1::CarReport::kHeartbeat:
+      return Status::Ok();  // being alive is the news
+    case v1::CarReport::kArrived: {
+      const VertexId v = r.arrived().vertex_id();
+      VALET_RETURN_IF_ERROR(ledger.Arrive(s.car_id, s.epoch, v));
+      core.sessions().Touch(s.session_id, [&](CarSession& cs) { cs.vertex = v; });
+      return Status::Ok();
+    }
+    case v1::CarReport::kDeparted:
+      return ledger.Release(s.car_id, s.epoch, r.departed().vertex_id());
+    case v1::CarReport::kStoppingAt:
+      return ledger.StopAt(s.car_id, s.epoch, r.stopping_at().vertex_id(),
+                           "car stops at its next vertex as told");
+    case v1::CarReport::kException:
+      return ApplyException(core, s, r.exception());
+    case v1::CarReport::kBattery: {
+      VALET_RETURN_IF_ERROR(CheckBattery(r.battery().battery()));
+      core.sessions().Touch(s.session_id,
+                            [&](CarSession& cs) { cs.battery = r.battery().battery(); });
+      return Status::Ok();
+    }
+    case v1::CarReport::REPORT_NOT_SET:
+      break;
+  }
+  return Status::InvalidArgument("empty report: set one of pose, arrived, departed, exception, "
+                                 "battery, heartbeat, stopping_at");
+}
+
+void Welcome(RpcCore& core, const Session& session, DriveOutbox& out,
+             const std::string& session_id) {
+  v1::ServerCommand cmd;
+  v1::Welcome* w = cmd.mutable_welcome();
+  w->set_session_id(session_id);
+  w->set_epoch(session.epoch);
+  w->set_resumed(session.resumed);
+  w->set_vertex_id(session.vertex);
+  ToProto(core.lot().policy(), w->mutable_policy());
+  w->set_heartbeat_interval_ms(
+      static_cast<std::int64_t>(core.lot().policy().heartbeat_timeout_s * 1000 / 3));
+  if (session.resumed) {
+    const LedgerSnapshot snap = core.ledger().Snapshot();
+    for (const GrantRecord& g : snap.active_grants) {
+      if (g.car_id == session.car_id) ToProto(g, snap.holds, w->mutable_grant());
+    }
+  }
+  out.Push(std::move(cmd));
+}
+
+}  // namespace
+
+grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream) {
+  if (core.draining()) return ToGrpc(core.AcceptingWork());
+  v1::CarReport first;
+  if (!stream->Read(&first)) {
+    return {grpc::StatusCode::CANCELLED, "the stream closed before its hello"};
+  }
+  if (!first.has_hello()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "the first Drive message must be hello (car id, robot id, battery, vertex); got " +
+                std::string(ReportName(first.report_case()))};
+  }
+  const v1::Hello& hello = first.hello();
+  if (Status bad = CheckHello(hello); !bad.ok()) return ToGrpc(bad);
+  auto attached = core.ledger().Attach(hello.car_id(), hello.vertex_id());
+  if (!attached.ok()) {
+    spdlog::warn("event=drive_refused car={} vertex={} why=\"{}\"", hello.car_id(),
+                 hello.vertex_id(), attached.status().message());
+    return ToGrpc(attached.status());
+  }
+  auto outbox = std::make_shared<DriveOutbox>(context, stream);
+  CarSession session;
+  session.car_id = hello.car_id();
+  session.session_id = SessionRegistry::NewSessionId();
+  session.epoch = attached->epoch;
+  session.robot_id = hello.robot_id();
+  session.battery = hello.battery();
+  session.vertex = attached->vertex;
+  session.sink = outbox;
+  auto replaced = core.sessions().Open(session);
+  if (!replaced.ok()) {
+    outbox->Close();
+    return ToGrpc(replaced.status());
+  }
+  // The older stream of this car is fenced: its epoch is stale now.
+  if (*replaced) (*replaced)->Cancel();
+  Welcome(core, *attached, *outbox, session.session_id);
+  core.PublishCarEvent(session.car_id, "connected",
+                       "session=" + session.session_id + " epoch=" +
+                           std::to_string(session.epoch) + " vertex=" +
+                           std::to_string(session.vertex) +
+                           " resumed=" + (attached->resumed ? "1" : "0"));
+
+  v1::CarReport report;
+  while (stream->Read(&report)) {
+    if (!core.sessions().Touch(session.session_id)) break;  // fenced or lost meanwhile
+    Status applied = ApplyReport(core, session, report);
+    if (!applied.ok()) {
+      const std::string_view name = ReportName(report.report_case());
+      spdlog::warn("event=report_rejected car={} report={} why=\"{}\"", session.car_id, name,
+                   applied.message());
+      v1::ServerCommand cmd;
+      cmd.mutable_rejected()->set_code(static_cast<int>(applied.code()));
+      cmd.mutable_rejected()->set_message(applied.message());
+      cmd.mutable_rejected()->set_report(std::string(name));
+      outbox->Push(std::move(cmd));
+    }
+  }
+  outbox->Close();
+  // Still the car's session and nobody declared it lost: the stream dropped
+  // under a car that may be driving. Its holds stay blocked (quarantine).
+  // While draining, the server itself ends streams; the restarted server
+  // gives every car a heartbeat timeout to come back.
+  if (core.sessions().Close(session.session_id) && !core.draining()) {
+    Status q = core.ledger().Quarantine(session.car_id, "stream closed");
+    if (!q.ok()) spdlog::error("event=quarantine_failed car={} why=\"{}\"", session.car_id, q.message());
+    core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace valet::rpc

@@ -1,0 +1,49 @@
+#include "server/rpc/drive_outbox.h"
+
+namespace valet::rpc {
+
+DriveOutbox::DriveOutbox(grpc::ServerContext* context, DriveStream* stream)
+    : context_(context), stream_(stream), writer_([this] { Loop(); }) {}
+
+DriveOutbox::~DriveOutbox() { Close(); }
+
+bool DriveOutbox::Push(v1::ServerCommand command) {
+  {
+    std::lock_guard lock(mu_);
+    if (closing_ || broken_) return false;
+    queue_.push_back(std::move(command));
+  }
+  cv_.notify_one();
+  return true;
+}
+
+void DriveOutbox::Cancel() { context_->TryCancel(); }
+
+void DriveOutbox::Close() {
+  {
+    std::lock_guard lock(mu_);
+    closing_ = true;
+  }
+  cv_.notify_one();
+  if (writer_.joinable()) writer_.join();
+}
+
+void DriveOutbox::Loop() {
+  while (true) {
+    v1::ServerCommand next;
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+      if (queue_.empty() || broken_) return;
+      next = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    if (!stream_->Write(next)) {
+      std::lock_guard lock(mu_);
+      broken_ = true;
+      queue_.clear();
+    }
+  }
+}
+
+}  // namespace valet::rpc

@@ -1,0 +1,49 @@
+// The server → car half of one Drive stream. Commands are queued by any
+// thread (handlers, the ledger's grant callback) and written in order by the
+// outbox's own thread, so no pusher ever waits on a slow car's flow control.
+#ifndef VALET_SERVER_RPC_DRIVE_OUTBOX_H_
+#define VALET_SERVER_RPC_DRIVE_OUTBOX_H_
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/support/sync_stream.h>
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "server/rpc/command_sink.h"
+#include "valet/v1/fleet.grpc.pb.h"
+
+namespace valet::rpc {
+
+using DriveStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>;
+
+class DriveOutbox final : public CommandSink {
+ public:
+  // REQUIRES: `context` and `stream` outlive Close().
+  DriveOutbox(grpc::ServerContext* context, DriveStream* stream);
+  ~DriveOutbox() override;
+
+  bool Push(v1::ServerCommand command) override;
+  void Cancel() override;
+  // Writes what is queued (unless the stream broke), then stops the writer.
+  // After Close, Push returns false. Idempotent.
+  void Close();
+
+ private:
+  void Loop();
+
+  grpc::ServerContext* const context_;
+  DriveStream* const stream_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<v1::ServerCommand> queue_;  // guarded by mu_
+  bool closing_ = false;                 // guarded by mu_
+  bool broken_ = false;                  // guarded by mu_
+  std::thread writer_;
+};
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_DRIVE_OUTBOX_H_

@@ -1,0 +1,28 @@
+// The handlers of valet.v1.Fleet, one function per RPC, shared state in
+// RpcCore. FleetService (fleet_service.h) only forwards to these.
+#ifndef VALET_SERVER_RPC_FLEET_HANDLERS_H_
+#define VALET_SERVER_RPC_FLEET_HANDLERS_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include "server/rpc/drive_outbox.h"
+#include "server/rpc/rpc_core.h"
+#include "valet/v1/fleet.grpc.pb.h"
+
+namespace valet::rpc {
+
+// drive_handler.cc
+grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream);
+// reserve_handler.cc
+grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
+                               const v1::ReservePathRequest& request,
+                               v1::ReservePathReply* reply);
+// vertex_report_handlers.cc
+grpc::Status HandleReleaseVertex(RpcCore& core, const v1::ReleaseVertexRequest& request,
+                                 v1::ReleaseVertexReply* reply);
+grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& request,
+                                 v1::ReportArrivalReply* reply);
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_FLEET_HANDLERS_H_

@@ -1,0 +1,90 @@
+#include "server/rpc/rpc_core.h"
+
+#include <spdlog/spdlog.h>
+
+#include "server/rpc/convert.h"
+
+namespace valet::rpc {
+
+RpcCore::RpcCore(const Lot& lot, AuditSourceFactory open_audit, RpcLimits limits)
+    : lot_(lot), open_audit_(std::move(open_audit)), limits_(limits),
+      events_(limits.max_watchers, limits.watcher_queue) {}
+
+LedgerListener RpcCore::Listener() {
+  LedgerListener l;
+  l.on_audit = [this](const AuditRecord& row) {
+    // One structured line per committed change: the operator's tail -f.
+    spdlog::info("event={} seq={} car={} vertex={} grant={} request={} {}", row.kind, row.seq,
+                 row.car_id.value_or("-"),
+                 row.vertex_id ? std::to_string(*row.vertex_id) : std::string("-"),
+                 row.grant_id ? std::to_string(*row.grant_id) : std::string("-"),
+                 row.request_id ? std::to_string(*row.request_id) : std::string("-"), row.detail);
+    v1::Event e;
+    ToProto(row, e.mutable_audit());
+    events_.Publish(e);
+  };
+  l.on_granted = [this](RequestId request, const Grant& grant) { board_.Post(request, grant); };
+  l.on_deadlock = [this](const std::vector<std::string>& cycle) {
+    std::string text;
+    for (const std::string& car : cycle) text += car + " ";
+    spdlog::warn("event=deadlock cars=[{}]", text);
+    v1::Event e;
+    for (const std::string& car : cycle) e.mutable_deadlock()->add_cars(car);
+    events_.Publish(e);
+  };
+  return l;
+}
+
+Status RpcCore::AcceptingWork() const {
+  if (draining_) {
+    return Status::Unavailable("valet-server is shutting down; retry against the restarted server");
+  }
+  if (lot_shut_down_) {
+    std::lock_guard lock(mu_);
+    return Status::FailedPrecondition("the lot is shut down (" + shutdown_reason_ +
+                                      "); no new reservations are accepted until the server "
+                                      "restarts");
+  }
+  return Status::Ok();
+}
+
+void RpcCore::BeginDrain() {
+  draining_ = true;
+  board_.Wake();
+  events_.Close("valet-server is shutting down; watch again once it is back");
+}
+
+bool RpcCore::ShutDownLot(const std::string& reason) {
+  {
+    std::lock_guard lock(mu_);
+    if (lot_shut_down_) return false;
+    shutdown_reason_ = reason;
+    lot_shut_down_ = true;
+  }
+  board_.Wake();
+  return true;
+}
+
+void RpcCore::PublishCarEvent(const std::string& car_id, const std::string& what,
+                              const std::string& detail) {
+  spdlog::info("event=car_{} car={} {}", what, car_id, detail);
+  v1::Event e;
+  e.mutable_car()->set_car_id(car_id);
+  e.mutable_car()->set_what(what);
+  e.mutable_car()->set_detail(detail);
+  events_.Publish(e);
+}
+
+Status RpcCore::CheckText(const std::string& field, const std::string& text,
+                          bool required) const {
+  if (required && text.empty()) {
+    return Status::InvalidArgument(field + " is required: say why, for the audit log");
+  }
+  if (text.size() > limits_.max_text) {
+    return Status::InvalidArgument(field + " has " + std::to_string(text.size()) +
+                                   " characters; at most " + std::to_string(limits_.max_text));
+  }
+  return Status::Ok();
+}
+
+}  // namespace valet::rpc

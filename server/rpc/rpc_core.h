@@ -1,0 +1,86 @@
+// What every RPC handler shares: the lot, the ledger, the sessions, the
+// grant board, the event hub, and the server's own state (draining, lot
+// shut down). Handlers only ever change reservations through the Ledger;
+// audit queries go through an AuditSource on its own read connection.
+#ifndef VALET_SERVER_RPC_RPC_CORE_H_
+#define VALET_SERVER_RPC_RPC_CORE_H_
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "common/status.h"
+#include "server/ledger/ledger.h"
+#include "server/lot/lot.h"
+#include "server/rpc/event_hub.h"
+#include "server/rpc/grant_board.h"
+#include "server/rpc/session_registry.h"
+#include "server/store/store.h"
+
+namespace valet::rpc {
+
+struct RpcLimits {
+  std::size_t max_watchers = 64;         // WatchEvents streams at once
+  std::size_t watcher_queue = 10000;     // events a watcher may lag behind
+  std::size_t max_text = 500;            // characters of a reason or detail
+  std::int32_t default_audit_rows = 1000;
+  std::int32_t max_audit_rows = 100000;
+};
+
+using AuditSourceFactory = std::function<Result<std::unique_ptr<AuditSource>>()>;
+
+class RpcCore {
+ public:
+  RpcCore(const Lot& lot, AuditSourceFactory open_audit, RpcLimits limits = {});
+
+  // The ledger's listener, wired to the grant board, the event hub and the
+  // log. Give it to Ledger::Open, then SetLedger.
+  LedgerListener Listener();
+  void SetLedger(Ledger* ledger) { ledger_ = ledger; }
+
+  const Lot& lot() const { return lot_; }
+  Ledger& ledger() { return *ledger_; }
+  SessionRegistry& sessions() { return sessions_; }
+  GrantBoard& board() { return board_; }
+  EventHub& events() { return events_; }
+  const RpcLimits& limits() const { return limits_; }
+  Result<std::unique_ptr<AuditSource>> OpenAudit() { return open_audit_(); }
+  std::chrono::steady_clock::time_point started() const { return started_; }
+
+  // OK when new work (reservations, dispatches) is accepted; UNAVAILABLE
+  // while the server drains; FAILED_PRECONDITION after Admin.Shutdown.
+  Status AcceptingWork() const;
+  bool draining() const { return draining_.load(); }
+  void BeginDrain();
+  // Admin.Shutdown: no new grants from now on. False if it already was.
+  bool ShutDownLot(const std::string& reason);
+  bool lot_shut_down() const { return lot_shut_down_.load(); }
+
+  void PublishCarEvent(const std::string& car_id, const std::string& what,
+                       const std::string& detail);
+
+  // INVALID_ARGUMENT when `text` (named `field`) is too long, or empty and `required`.
+  Status CheckText(const std::string& field, const std::string& text, bool required) const;
+
+ private:
+  const Lot& lot_;
+  AuditSourceFactory open_audit_;
+  RpcLimits limits_;
+  Ledger* ledger_ = nullptr;
+  SessionRegistry sessions_;
+  GrantBoard board_;
+  EventHub events_;
+  std::atomic<bool> draining_{false};
+  std::atomic<bool> lot_shut_down_{false};
+  mutable std::mutex mu_;
+  std::string shutdown_reason_;  // guarded by mu_
+  const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_RPC_CORE_H_

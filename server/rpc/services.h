@@ -1,0 +1,65 @@
+// The generated service bases, each method forwarding to its handler. No
+// logic lives here: see fleet_handlers.h and admin_handlers.h.
+#ifndef VALET_SERVER_RPC_SERVICES_H_
+#define VALET_SERVER_RPC_SERVICES_H_
+
+#include "server/rpc/rpc_core.h"
+#include "valet/v1/admin.grpc.pb.h"
+#include "valet/v1/fleet.grpc.pb.h"
+
+namespace valet::rpc {
+
+class FleetService final : public v1::Fleet::Service {
+ public:
+  explicit FleetService(RpcCore& core) : core_(core) {}
+  grpc::Status Drive(grpc::ServerContext* context,
+                     grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>* stream) override;
+  grpc::Status ReservePath(grpc::ServerContext* context, const v1::ReservePathRequest* request,
+                           v1::ReservePathReply* reply) override;
+  grpc::Status ReleaseVertex(grpc::ServerContext* context, const v1::ReleaseVertexRequest* request,
+                             v1::ReleaseVertexReply* reply) override;
+  grpc::Status ReportArrival(grpc::ServerContext* context, const v1::ReportArrivalRequest* request,
+                             v1::ReportArrivalReply* reply) override;
+
+ private:
+  RpcCore& core_;
+};
+
+class AdminService final : public v1::Admin::Service {
+ public:
+  explicit AdminService(RpcCore& core) : core_(core) {}
+  grpc::Status GetLot(grpc::ServerContext*, const v1::GetLotRequest*, v1::GetLotReply*) override;
+  grpc::Status ListVertices(grpc::ServerContext*, const v1::ListVerticesRequest*,
+                            v1::ListVerticesReply*) override;
+  grpc::Status ListCars(grpc::ServerContext*, const v1::ListCarsRequest*,
+                        v1::ListCarsReply*) override;
+  grpc::Status ListGrants(grpc::ServerContext*, const v1::ListGrantsRequest*,
+                          v1::ListGrantsReply*) override;
+  grpc::Status SendCar(grpc::ServerContext*, const v1::SendCarRequest*, v1::SendCarReply*) override;
+  grpc::Status DropOff(grpc::ServerContext*, const v1::DropOffRequest*, v1::DropOffReply*) override;
+  grpc::Status RequestPickup(grpc::ServerContext*, const v1::RequestPickupRequest*,
+                             v1::RequestPickupReply*) override;
+  grpc::Status Shutdown(grpc::ServerContext*, const v1::ShutdownRequest*,
+                        v1::ShutdownReply*) override;
+  grpc::Status Pause(grpc::ServerContext*, const v1::PauseRequest*, v1::PauseReply*) override;
+  grpc::Status Resume(grpc::ServerContext*, const v1::ResumeRequest*, v1::ResumeReply*) override;
+  grpc::Status BlockVertex(grpc::ServerContext*, const v1::BlockVertexRequest*,
+                           v1::BlockVertexReply*) override;
+  grpc::Status UnblockVertex(grpc::ServerContext*, const v1::UnblockVertexRequest*,
+                             v1::UnblockVertexReply*) override;
+  grpc::Status ForceRelease(grpc::ServerContext*, const v1::ForceReleaseRequest*,
+                            v1::ForceReleaseReply*) override;
+  grpc::Status QueryAudit(grpc::ServerContext*, const v1::QueryAuditRequest*,
+                          grpc::ServerWriter<v1::AuditEvent>*) override;
+  grpc::Status WatchEvents(grpc::ServerContext*, const v1::WatchEventsRequest*,
+                           grpc::ServerWriter<v1::Event>*) override;
+  grpc::Status GetStats(grpc::ServerContext*, const v1::GetStatsRequest*,
+                        v1::GetStatsReply*) override;
+
+ private:
+  RpcCore& core_;
+};
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_SERVICES_H_

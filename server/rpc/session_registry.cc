@@ -1,0 +1,158 @@
+#include "server/rpc/session_registry.h"
+
+#include <random>
+
+namespace valet::rpc {
+
+namespace {
+std::int64_t WallMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+std::string SessionRegistry::NewSessionId() {
+  static std::mutex mu;
+  static std::mt19937_64 rng{std::random_device{}()};
+  std::lock_guard lock(mu);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string id;
+  for (int word = 0; word < 2; ++word) {
+    std::uint64_t bits = rng();
+    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 0xf];
+  }
+  return id;
+}
+
+void SessionRegistry::Stamp(CarSession& s) {
+  s.last_report = SteadyClock::now();
+  s.last_report_ms = WallMs();
+}
+
+Result<std::shared_ptr<CommandSink>> SessionRegistry::Open(CarSession session) {
+  std::lock_guard lock(mu_);
+  std::shared_ptr<CommandSink> replaced;
+  auto it = cars_.find(session.car_id);
+  if (it != cars_.end()) {
+    if (it->second.epoch > session.epoch) {
+      return Status::Aborted("a newer session (epoch " + std::to_string(it->second.epoch) +
+                             ") of " + session.car_id + " opened meanwhile; this one is fenced");
+    }
+    replaced = std::move(it->second.sink);
+    by_session_.erase(it->second.session_id);
+  }
+  Stamp(session);
+  by_session_[session.session_id] = session.car_id;
+  const std::string car = session.car_id;
+  cars_[car] = std::move(session);
+  return replaced;
+}
+
+void SessionRegistry::ExpectReconnect(const std::string& car_id, Epoch epoch) {
+  std::lock_guard lock(mu_);
+  if (cars_.count(car_id) != 0) return;
+  CarSession s;
+  s.car_id = car_id;
+  s.epoch = epoch;
+  Stamp(s);
+  cars_[car_id] = std::move(s);
+}
+
+Result<CarSession> SessionRegistry::Resolve(const std::string& session_id, Epoch epoch) const {
+  if (session_id.empty()) {
+    return Status::InvalidArgument("session_id is empty; open Fleet.Drive and use the "
+                                   "session id of its welcome");
+  }
+  std::lock_guard lock(mu_);
+  auto at = by_session_.find(session_id);
+  if (at == by_session_.end()) {
+    return Status::Aborted("unknown session '" + session_id +
+                           "': it was replaced by a newer one or the server restarted; "
+                           "reopen Fleet.Drive");
+  }
+  const CarSession& s = cars_.at(at->second);
+  if (s.lost) {
+    return Status::Aborted("session '" + session_id + "' of " + s.car_id +
+                           " was lost (stream dropped or heartbeat missed); reopen Fleet.Drive");
+  }
+  if (s.epoch != epoch) {
+    return Status::Aborted("stale epoch " + std::to_string(epoch) + " for " + s.car_id +
+                           " (current " + std::to_string(s.epoch) +
+                           "); use the epoch of the latest welcome");
+  }
+  return s;
+}
+
+std::optional<CarSession> SessionRegistry::FindCar(const std::string& car_id) const {
+  std::lock_guard lock(mu_);
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<CarSession> SessionRegistry::All() const {
+  std::lock_guard lock(mu_);
+  std::vector<CarSession> out;
+  for (const auto& [id, s] : cars_) out.push_back(s);
+  return out;
+}
+
+std::size_t SessionRegistry::connected() const {
+  std::lock_guard lock(mu_);
+  std::size_t n = 0;
+  for (const auto& [id, s] : cars_) n += (s.sink && !s.lost) ? 1 : 0;
+  return n;
+}
+
+CarSession* SessionRegistry::CurrentLocked(const std::string& session_id) {
+  auto at = by_session_.find(session_id);
+  if (at == by_session_.end()) return nullptr;
+  CarSession& s = cars_.at(at->second);
+  return s.lost ? nullptr : &s;
+}
+
+bool SessionRegistry::Close(const std::string& session_id) {
+  std::lock_guard lock(mu_);
+  auto at = by_session_.find(session_id);
+  if (at == by_session_.end()) return false;
+  CarSession& s = cars_.at(at->second);
+  s.sink.reset();
+  if (s.lost) return false;
+  s.lost = true;
+  return true;
+}
+
+std::vector<CarSession> SessionRegistry::TakeSilent(SteadyClock::duration timeout) {
+  const auto now = SteadyClock::now();
+  std::lock_guard lock(mu_);
+  std::vector<CarSession> out;
+  for (auto& [id, s] : cars_) {
+    if (s.lost || now - s.last_report <= timeout) continue;
+    s.lost = true;
+    out.push_back(s);
+  }
+  return out;
+}
+
+bool SessionRegistry::Push(const std::string& car_id, const v1::ServerCommand& command) {
+  std::shared_ptr<CommandSink> sink;
+  {
+    std::lock_guard lock(mu_);
+    auto it = cars_.find(car_id);
+    if (it == cars_.end() || it->second.lost) return false;
+    sink = it->second.sink;
+  }
+  return sink && sink->Push(command);
+}
+
+std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> SessionRegistry::Sinks() const {
+  std::lock_guard lock(mu_);
+  std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> out;
+  for (const auto& [id, s] : cars_) {
+    if (s.sink && !s.lost) out.emplace_back(id, s.sink);
+  }
+  return out;
+}
+
+}  // namespace valet::rpc

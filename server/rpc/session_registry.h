@@ -1,0 +1,113 @@
+// Who is connected: car id → its Drive session (session id, epoch, stream,
+// last report). In memory only: the ledger keeps the durable part (epochs,
+// holds); after a restart every car must open Drive again.
+//
+// Thread-safe; every field is guarded by the one mutex.
+#ifndef VALET_SERVER_RPC_SESSION_REGISTRY_H_
+#define VALET_SERVER_RPC_SESSION_REGISTRY_H_
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "server/rpc/command_sink.h"
+#include "server/store/records.h"
+
+namespace valet::rpc {
+
+using SteadyClock = std::chrono::steady_clock;
+
+struct CarSession {
+  std::string car_id;
+  std::string session_id;  // empty: a car the ledger knows that has not reconnected yet
+  Epoch epoch = 0;
+  std::int32_t robot_id = -1;
+  double battery = -1;     // fraction 0..1; -1 never reported
+  VertexId vertex = 0;     // where it stands or last arrived
+  SteadyClock::time_point last_report;
+  std::int64_t last_report_ms = 0;  // wall clock, for operators
+  bool lost = false;
+  bool paused = false;
+  bool obstructed = false;
+  bool faulted = false;
+  std::shared_ptr<CommandSink> sink;  // null when not connected
+};
+
+class SessionRegistry {
+ public:
+  // A fresh random session id (128 bits, hex).
+  static std::string NewSessionId();
+
+  // Registers the car's new session. The older session of the same car, if
+  // any, is replaced and its sink returned so the caller can end that stream.
+  // ABORTED when a session with a newer epoch is already registered (two
+  // reconnects raced; the later Attach won).
+  Result<std::shared_ptr<CommandSink>> Open(CarSession session);
+
+  // A car known to the ledger but not connected (server restart): it gets
+  // one heartbeat timeout to reconnect before it is marked lost.
+  void ExpectReconnect(const std::string& car_id, Epoch epoch);
+
+  // The session a Fleet call names, if it is the car's current one.
+  // INVALID_ARGUMENT: empty id. ABORTED: unknown/replaced/lost session or
+  // wrong epoch (fencing).
+  Result<CarSession> Resolve(const std::string& session_id, Epoch epoch) const;
+
+  std::optional<CarSession> FindCar(const std::string& car_id) const;
+  std::vector<CarSession> All() const;  // by car id
+  std::size_t connected() const;
+
+  // Records a report on `session_id` (now = last report) and applies
+  // `update` to it. False when the session is no longer current.
+  template <typename F>
+  bool Touch(const std::string& session_id, F&& update) {
+    std::lock_guard lock(mu_);
+    CarSession* s = CurrentLocked(session_id);
+    if (s == nullptr) return false;
+    Stamp(*s);
+    update(*s);
+    return true;
+  }
+  bool Touch(const std::string& session_id) {
+    return Touch(session_id, [](CarSession&) {});
+  }
+
+  // The stream of `session_id` ended. True when it was the car's current,
+  // not-yet-lost session: the caller quarantines the car.
+  bool Close(const std::string& session_id);
+
+  // Sessions (and cars awaiting reconnection) silent for longer than
+  // `timeout`: marked lost and returned, once each.
+  std::vector<CarSession> TakeSilent(SteadyClock::duration timeout);
+
+  // Queues a command to one car. False when it has no open stream.
+  bool Push(const std::string& car_id, const v1::ServerCommand& command);
+  // Sets a flag on a connected car; false when it has no open stream.
+  template <typename F>
+  bool Update(const std::string& car_id, F&& update) {
+    std::lock_guard lock(mu_);
+    auto it = cars_.find(car_id);
+    if (it == cars_.end() || !it->second.sink || it->second.lost) return false;
+    update(it->second);
+    return true;
+  }
+  // Every open stream's sink, by car id.
+  std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> Sinks() const;
+
+ private:
+  CarSession* CurrentLocked(const std::string& session_id);
+  static void Stamp(CarSession& s);
+
+  mutable std::mutex mu_;
+  std::map<std::string, CarSession> cars_;           // guarded by mu_; by car id
+  std::map<std::string, std::string> by_session_;    // guarded by mu_; session id → car id
+};
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_SESSION_REGISTRY_H_

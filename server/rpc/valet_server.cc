@@ -1,0 +1,101 @@
+#include "server/rpc/valet_server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
+
+#include "server/store/sqlite_store.h"
+
+namespace valet::rpc {
+
+Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerConfig config) {
+  std::unique_ptr<ValetServer> s(new ValetServer());
+  s->config_ = std::move(config);
+  auto store = SqliteStore::Open(s->config_.db_path);
+  if (!store.ok()) return store.status().WithContext(s->config_.db_path);
+  const std::string db = s->config_.db_path;
+  s->core_ = std::make_unique<RpcCore>(
+      lot,
+      [db]() -> Result<std::unique_ptr<AuditSource>> {
+        auto source = SqliteAuditSource::Open(db);
+        if (!source.ok()) return source.status();
+        return std::unique_ptr<AuditSource>(std::move(source).value());
+      },
+      s->config_.limits);
+  LedgerOptions options;
+  options.listener = s->core_->Listener();
+  auto ledger = Ledger::Open(lot, std::move(store).value(), std::move(options));
+  if (!ledger.ok()) return ledger.status().WithContext(db);
+  s->ledger_ = std::move(ledger).value();
+  s->core_->SetLedger(s->ledger_.get());
+  VALET_RETURN_IF_ERROR(s->Resume());
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  s->fleet_ = std::make_unique<FleetService>(*s->core_);
+  s->admin_ = std::make_unique<AdminService>(*s->core_);
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(s->config_.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.RegisterService(s->fleet_.get());
+  builder.RegisterService(s->admin_.get());
+  builder.SetMaxReceiveMessageSize(s->config_.max_message_bytes);
+  s->server_ = builder.BuildAndStart();
+  if (!s->server_ || s->port_ == 0) {
+    return Status::Unavailable("cannot listen on " + s->config_.listen +
+                               " (in use, or not an address:port); pick another with --listen");
+  }
+  grpc::HealthCheckServiceInterface* health = s->server_->GetHealthCheckService();
+  health->SetServingStatus(true);
+  health->SetServingStatus("valet.v1.Fleet", true);
+  health->SetServingStatus("valet.v1.Admin", true);
+
+  const auto timeout = std::chrono::milliseconds(
+      static_cast<std::int64_t>(lot.policy().heartbeat_timeout_s * 1000));
+  s->watchdog_ = std::make_unique<HeartbeatWatchdog>(*s->core_, timeout);
+  spdlog::info("event=serving listen={} port={} lot={} db={}", s->config_.listen, s->port_,
+               lot.name(), db);
+  return s;
+}
+
+Status ValetServer::Resume() {
+  const LedgerSnapshot snap = ledger_->Snapshot();
+  for (const RequestRecord& r : snap.waiting) {
+    for (const CarRecord& c : snap.cars) {
+      if (c.car_id != r.car_id) continue;
+      VALET_RETURN_IF_ERROR(ledger_->Withdraw(c.car_id, c.epoch, r.request_id,
+                                              "server restarted; the waiting call is gone"));
+    }
+  }
+  int expected = 0;
+  for (const CarRecord& c : snap.cars) {
+    if (!c.active || c.lost) continue;
+    core_->sessions().ExpectReconnect(c.car_id, c.epoch);
+    ++expected;
+  }
+  spdlog::info("event=resumed cars_expected={} waiting_withdrawn={} holds={} grants={} last_seq={}",
+               expected, snap.waiting.size(), snap.holds.size(), snap.active_grants.size(),
+               snap.last_seq);
+  return Status::Ok();
+}
+
+void ValetServer::Drain() {
+  if (drained_) return;
+  drained_ = true;
+  spdlog::info("event=draining timeout_ms={}", config_.drain_timeout.count());
+  server_->GetHealthCheckService()->SetServingStatus(false);
+  core_->BeginDrain();
+  v1::ServerCommand off;
+  off.mutable_shutdown()->set_reason("valet-server is shutting down; reconnect when it is back");
+  for (const auto& [car, sink] : core_->sessions().Sinks()) sink->Push(off);
+  server_->Shutdown(std::chrono::system_clock::now() + config_.drain_timeout);
+  server_->Wait();
+  watchdog_.reset();
+  ledger_.reset();  // finishes queued tasks; closes the database
+  spdlog::info("event=stopped");
+}
+
+ValetServer::~ValetServer() {
+  if (server_) Drain();
+}
+
+}  // namespace valet::rpc

@@ -1,0 +1,64 @@
+// valet-server's serving part: the ledger over its SQLite database, the
+// Fleet and Admin services, server reflection and the standard health
+// service, on one listening address. main() only parses flags, starts this,
+// waits for a signal and drains it.
+#ifndef VALET_SERVER_RPC_VALET_SERVER_H_
+#define VALET_SERVER_RPC_VALET_SERVER_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "common/status.h"
+#include "server/ledger/ledger.h"
+#include "server/lot/lot.h"
+#include "server/rpc/heartbeat_watchdog.h"
+#include "server/rpc/rpc_core.h"
+#include "server/rpc/services.h"
+
+namespace valet::rpc {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";  // port 0 picks a free one
+  std::string db_path = "valet.db";
+  std::chrono::milliseconds drain_timeout{5000};  // calls still running after it are cancelled
+  int max_message_bytes = 1 << 20;  // larger requests fail with RESOURCE_EXHAUSTED
+  RpcLimits limits;
+};
+
+class ValetServer {
+ public:
+  // Opens (creating or migrating) the database, loads the ledger, forgets
+  // waiting requests whose calls died with the previous process, gives every
+  // known car one heartbeat timeout to reconnect, and starts serving.
+  // UNAVAILABLE when the address cannot be bound. `lot` must outlive it.
+  static Result<std::unique_ptr<ValetServer>> Start(const Lot& lot, ServerConfig config);
+  ~ValetServer();  // drains if Drain() was not called
+
+  int port() const { return port_; }
+
+  // Health goes NOT_SERVING, waiting calls and watchers are told the server
+  // is going, cars are sent `shutdown`, and in-flight calls get until the
+  // drain timeout before they are cancelled. Then the database is closed.
+  void Drain();
+
+ private:
+  ValetServer() = default;
+  Status Resume();
+
+  ServerConfig config_;
+  std::unique_ptr<RpcCore> core_;
+  std::unique_ptr<Ledger> ledger_;
+  std::unique_ptr<FleetService> fleet_;
+  std::unique_ptr<AdminService> admin_;
+  std::unique_ptr<HeartbeatWatchdog> watchdog_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  bool drained_ = false;
+};
+
+}  // namespace valet::rpc
+
+#endif  // VALET_SERVER_RPC_VALET_SERVER_H_
