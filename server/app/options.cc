@@ -1,5 +1,6 @@
 #include "server/app/options.h"
 
+#include <cstdint>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -12,6 +13,19 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   CLI::App app{"valet-server: the Valet parking-lot reservation server"};
   app.add_option("--lot", lot, "lot file (TOML) naming the graph, roles and policy")->capture_default_str();
   app.add_flag("--check-lot", parsed.options.check_lot, "load and validate the lot, print its summary, exit");
+  ServerOptions& o = parsed.options;
+  app.add_option("--listen", o.listen, "address to serve on; port 0 picks a free one and prints it")
+      ->capture_default_str();
+  std::string db = o.db.string();
+  app.add_option("--db", db, "the ledger's SQLite database (created if missing)")->capture_default_str();
+  app.add_option("--log-level", o.log_level, "log verbosity")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+  std::int64_t drain_ms = o.drain_timeout.count();
+  app.add_option("--drain-timeout-ms", drain_ms,
+                 "on SIGINT/SIGTERM, how long running calls get before they are cancelled")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{600000}))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -20,6 +34,8 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
     parsed.exit_code = app.exit(e) == 0 ? 0 : 2;
   }
   parsed.options.lot = lot;
+  parsed.options.db = db;
+  parsed.options.drain_timeout = std::chrono::milliseconds(drain_ms);
   return parsed;
 }
 

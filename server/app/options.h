@@ -3,14 +3,20 @@
 #ifndef VALET_SERVER_APP_OPTIONS_H_
 #define VALET_SERVER_APP_OPTIONS_H_
 
+#include <chrono>
 #include <filesystem>
 #include <optional>
+#include <string>
 
 namespace valet {
 
 struct ServerOptions {
   std::filesystem::path lot;  // defaults to the bundled seed-16 lot
   bool check_lot = false;     // validate the lot, print its summary, exit
+  std::string listen = "127.0.0.1:50051";  // ADDR:PORT; port 0 picks a free one
+  std::filesystem::path db = "valet.db";   // the ledger's SQLite database
+  std::string log_level = "info";          // trace, debug, info, warn, error, off
+  std::chrono::milliseconds drain_timeout{5000};  // SIGTERM: calls get this long to finish
 };
 
 struct ParsedCommandLine {

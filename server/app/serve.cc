@@ -1,0 +1,75 @@
+#include "server/app/serve.h"
+
+#include <signal.h>
+
+#include <iostream>
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "server/lot/lot_file.h"
+#include "server/rpc/valet_server.h"
+
+namespace valet {
+namespace {
+
+sigset_t StopSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+// Logs go to stderr, one line per event; stdout carries only the
+// "listening on" line that scripts and tests wait for.
+void SetUpLogging(const std::string& level) {
+  auto logger = spdlog::stderr_logger_mt("valet-server");
+  logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  logger->set_level(spdlog::level::from_str(level));
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+// "127.0.0.1:0" with the port the server bound → "127.0.0.1:41234".
+std::string BoundAddress(const std::string& listen, int port) {
+  const auto colon = listen.rfind(':');
+  const std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  return host + ":" + std::to_string(port);
+}
+
+}  // namespace
+
+void BlockStopSignals() {
+  const sigset_t set = StopSignals();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+int Serve(const ServerOptions& options) {
+  SetUpLogging(options.log_level);
+  auto lot = LoadLotFile(options.lot);
+  if (!lot.ok()) {
+    std::cerr << "valet-server: " << lot.status().ToString() << "\n";
+    return 1;
+  }
+  rpc::ServerConfig config;
+  config.listen = options.listen;
+  config.db_path = options.db.string();
+  config.drain_timeout = options.drain_timeout;
+  auto server = rpc::ValetServer::Start(*lot, config);
+  if (!server.ok()) {
+    std::cerr << "valet-server: " << server.status().ToString() << "\n";
+    return 1;
+  }
+  std::cout << "valet-server listening on " << BoundAddress(options.listen, (*server)->port())
+            << std::endl;  // flushed: a script may be waiting for this line
+
+  const sigset_t set = StopSignals();
+  int signal = 0;
+  sigwait(&set, &signal);
+  spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+  (*server)->Drain();
+  return 0;
+}
+
+}  // namespace valet
