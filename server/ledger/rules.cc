@@ -224,10 +224,14 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
   std::set<VertexId> keep = {vertex};
   const GrantRecord* grant = s.ActiveGrantOf(car_id);
   std::optional<GrantRecord> ended;
+  GrantState end_state = GrantState::kRevoked;
   if (grant != nullptr) {
     auto at = std::find(grant->path.begin(), grant->path.end(), vertex);
     if (at == grant->path.end()) {
       ended = *grant;
+    } else if (vertex == grant->path.back()) {
+      ended = *grant;  // it reports from its target: the mission is done
+      end_state = GrantState::kDone;
     } else {
       for (auto it = at; it != grant->path.end(); ++it) {
         const HoldRecord* h = s.FindHold(*it);
@@ -240,7 +244,7 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
   for (VertexId v : held) {
     if (keep.count(v) == 0) ReleaseHold(txn, v, "reason=resync");
   }
-  if (ended) EndGrant(txn, *ended, GrantState::kRevoked);
+  if (ended) EndGrant(txn, *ended, end_state);
   const AuditSeq seq = txn.Audit({.kind = "resync", .car_id = car_id, .vertex_id = vertex,
                                   .grant_id = ended ? std::nullopt
                                                     : (grant ? std::optional(grant->grant_id)

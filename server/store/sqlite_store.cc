@@ -182,7 +182,10 @@ Result<LedgerImage> SqliteStore::Load() {
   {
     auto s = db_.Prepare(
         "SELECT (SELECT IFNULL(MAX(grant_id), 0) FROM grants), "
-        "(SELECT IFNULL(MAX(request_id), 0) FROM requests)");
+        // Requests granted or denied at once live only in the audit log, so
+        // the next request id must come from there too, or ids would repeat.
+        "(SELECT MAX(IFNULL((SELECT MAX(request_id) FROM requests), 0), "
+        "            IFNULL((SELECT MAX(request_id) FROM audit), 0)))");
     if (!s.ok()) return s.status();
     auto row = s->Step();
     if (!row.ok()) return row.status();

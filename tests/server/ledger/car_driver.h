@@ -128,6 +128,7 @@ class CarDriver {
     if (!session.ok()) return Fail("attach at " + std::to_string(vertex), session.status());
     epoch_ = session->epoch;
     vertex_ = vertex;
+    history_ = "resynced at " + std::to_string(vertex);
     behind_.clear();
     path_.clear();
     index_ = 0;
@@ -141,13 +142,28 @@ class CarDriver {
   }
 
   void Take(const Grant& g, const std::function<void(const Grant&)>& on_grant) {
+    history_ = "took grant " + std::to_string(g.grant_id);
     path_ = g.path;
     index_ = 0;
     if (on_grant) on_grant(g);
   }
 
+  // Says what the model believed and what the ledger holds, so a failure
+  // can be understood from its message alone.
   std::string Fail(const std::string& what, const Status& s) const {
-    return car_ + " " + what + ": " + s.ToString();
+    std::string out = car_ + " " + what + ": " + s.ToString() + " | model: at " +
+                      std::to_string(vertex_) + " path " + FormatPath(path_) + " index " +
+                      std::to_string(index_) + " | ledger:";
+    const LedgerSnapshot snap = ledger_.Snapshot();
+    for (const HoldRecord& h : snap.holds) {
+      if (h.holder == car_) {
+        out += " " + std::to_string(h.vertex_id) + "=" + std::string(HoldKindName(h.kind));
+      }
+    }
+    for (const GrantRecord& g : snap.active_grants) {
+      if (g.car_id == car_) out += " grant " + std::to_string(g.grant_id) + " " + FormatPath(g.path);
+    }
+    return out + " | " + history_;
   }
   std::size_t Pick(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
   bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
@@ -162,6 +178,7 @@ class CarDriver {
   std::set<VertexId> behind_;      // occupied, not yet left
   std::vector<VertexId> path_;     // the grant being driven, empty when idle
   std::size_t index_ = 0;          // path_[index_] == vertex_
+  std::string history_;            // the last session or grant event, for failure messages
 };
 
 }  // namespace valet::testing

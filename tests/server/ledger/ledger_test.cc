@@ -248,6 +248,17 @@ TEST_F(LedgerTest, QuarantineKeepsEverythingBlockedUntilResync) {
   EXPECT_TRUE(ledger().Arrive("car-a", back->epoch, 10).ok());
 }
 
+TEST_F(LedgerTest, ResyncAtTheTargetCompletesTheGrant) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 5});
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  auto back = ledger().Attach("car-a", 5);  // it kept driving and reports from its target
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{5, HoldKind::kOccupied}}));
+  EXPECT_EQ(Reserve("car-a", back->epoch, {5, 6, 2}).kind, Kind::kGranted);
+}
+
 TEST_F(LedgerTest, StopAtEndsTheGrantAtTheNextVertex) {
   const Epoch a = Enter("car-a", 1);
   Reserve("car-a", a, {1, 6, 10, 14});
