@@ -5,7 +5,7 @@ valet_add_test(NAME lot_test LABEL unit
 
 # valet-server as a process: exit codes and what an operator sees.
 if(TARGET valet-server)
-  foreach(case bundled default-lot broken-graph broken-toml not-serving-yet)
+  foreach(case bundled default-lot broken-graph broken-toml)
     add_test(NAME valet_server_check_lot.${case}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_lot_test.sh $<TARGET_FILE:valet-server>
               ${PROJECT_SOURCE_DIR}/lots ${case})

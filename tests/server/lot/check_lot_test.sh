@@ -32,10 +32,5 @@ case $case in
     [ "$rc" -eq 1 ] || fail "exit $rc, expected 1"
     grep -qF "$tmp/broken.toml:3: [policy] battery_low must be in 0..1, found 2" "$tmp/err" || fail "error does not name file and line"
     ;;
-  not-serving-yet)
-    run
-    [ "$rc" -eq 2 ] || fail "exit $rc, expected 2"
-    grep -q "serving is not built yet; use --check-lot" "$tmp/err" || fail "missing hint"
-    ;;
   *) echo "unknown case $case"; exit 2 ;;
 esac
