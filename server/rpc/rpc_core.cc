@@ -65,6 +65,24 @@ bool RpcCore::ShutDownLot(const std::string& reason) {
   return true;
 }
 
+RpcCore::CallScope::CallScope(RpcCore& core) : core_(core) {
+  std::lock_guard lock(core_.mu_);
+  ++core_.calls_;
+}
+
+RpcCore::CallScope::~CallScope() {
+  {
+    std::lock_guard lock(core_.mu_);
+    --core_.calls_;
+  }
+  core_.idle_cv_.notify_all();
+}
+
+bool RpcCore::WaitIdle(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mu_);
+  return idle_cv_.wait_until(lock, deadline, [&] { return calls_ == 0; });
+}
+
 void RpcCore::PublishCarEvent(const std::string& car_id, const std::string& what,
                               const std::string& detail) {
   spdlog::info("event=car_{} car={} {}", what, car_id, detail);

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -60,6 +61,22 @@ class RpcCore {
   bool ShutDownLot(const std::string& reason);
   bool lot_shut_down() const { return lot_shut_down_.load(); }
 
+  // Counts a Fleet/Admin call while it runs, so a drain can tell when every
+  // call has finished (gRPC's own shutdown also waits for idle connections
+  // to close, which a client may never do).
+  class CallScope {
+   public:
+    explicit CallScope(RpcCore& core);
+    ~CallScope();
+    CallScope(const CallScope&) = delete;
+    CallScope& operator=(const CallScope&) = delete;
+
+   private:
+    RpcCore& core_;
+  };
+  // True when no call is running, or became so before `deadline`.
+  bool WaitIdle(std::chrono::steady_clock::time_point deadline);
+
   void PublishCarEvent(const std::string& car_id, const std::string& what,
                        const std::string& detail);
 
@@ -78,6 +95,8 @@ class RpcCore {
   std::atomic<bool> lot_shut_down_{false};
   mutable std::mutex mu_;
   std::string shutdown_reason_;  // guarded by mu_
+  std::condition_variable idle_cv_;
+  int calls_ = 0;                // guarded by mu_
   const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };
 

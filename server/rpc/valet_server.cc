@@ -45,6 +45,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
                                " (in use, or not an address:port); pick another with --listen");
   }
   grpc::HealthCheckServiceInterface* health = s->server_->GetHealthCheckService();
+
   health->SetServingStatus(true);
   health->SetServingStatus("valet.v1.Fleet", true);
   health->SetServingStatus("valet.v1.Admin", true);
@@ -87,7 +88,12 @@ void ValetServer::Drain() {
   v1::ServerCommand off;
   off.mutable_shutdown()->set_reason("valet-server is shutting down; reconnect when it is back");
   for (const auto& [car, sink] : core_->sessions().Sinks()) sink->Push(off);
-  server_->Shutdown(std::chrono::system_clock::now() + config_.drain_timeout);
+  // Calls finish on their own (cars close their streams when told); those
+  // still running at the deadline are cancelled by a Shutdown that is
+  // already due, which also closes idle client connections at once.
+  const bool idle = core_->WaitIdle(std::chrono::steady_clock::now() + config_.drain_timeout);
+  spdlog::info("event=drain_calls_done all_finished={}", idle ? 1 : 0);
+  server_->Shutdown(std::chrono::system_clock::now());
   server_->Wait();
   watchdog_.reset();
   ledger_.reset();  // finishes queued tasks; closes the database

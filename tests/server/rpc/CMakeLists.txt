@@ -1,0 +1,43 @@
+# Integration tests: a real valet-server process on an ephemeral port with a
+# temp database, driven by gRPC clients. The reflection and health clients
+# are generated from Debian's grpc-proto package (the same .proto files the
+# server's reflection and health services implement).
+if(NOT TARGET valet-server OR NOT TARGET valet_proto)
+  return()
+endif()
+
+set(grpc_proto_dir /usr/share/grpc-proto)
+set(std_protos grpc/reflection/v1alpha/reflection grpc/health/v1/health)
+set(std_generated)
+foreach(name ${std_protos})
+  set(base "${CMAKE_CURRENT_BINARY_DIR}/${name}")
+  list(APPEND std_generated "${base}.pb.cc" "${base}.grpc.pb.cc")
+  add_custom_command(
+    OUTPUT "${base}.pb.cc" "${base}.pb.h" "${base}.grpc.pb.cc" "${base}.grpc.pb.h"
+    COMMAND protobuf::protoc --proto_path=${grpc_proto_dir}
+            --cpp_out=${CMAKE_CURRENT_BINARY_DIR} --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
+            --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+            "${grpc_proto_dir}/${name}.proto"
+    DEPENDS "${grpc_proto_dir}/${name}.proto"
+    COMMENT "protoc ${name}.proto (client for the tests)")
+endforeach()
+
+add_library(valet_grpc_std_protos STATIC ${std_generated})
+target_include_directories(valet_grpc_std_protos PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(valet_grpc_std_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc)
+target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(valet_rpc_test_support PUBLIC
+  VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")
+target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger gRPC::grpc++
+  GTest::gtest)
+valet_target_defaults(valet_rpc_test_support)
+
+foreach(t fleet_test admin_test race_test lifecycle_test)
+  valet_add_test(NAME rpc_${t} LABEL integration TIMEOUT 300
+    SOURCES ${t}.cc
+    LIBS valet_rpc_test_support)
+  add_dependencies(rpc_${t} valet-server)
+endforeach()
+target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
