@@ -317,14 +317,21 @@ TEST_F(AdminTest, WatchEvents_StreamsLiveAuditRowsFilteredByCar) {
   watch->WaitForInitialMetadata();  // subscribed: nothing from now on is missed
   auto b = Car("car-b", 2);
   auto a = Car("car-a", 1);
+  // The audit row (from the ledger's writer) and the car event (from the
+  // Drive handler) come from different threads: their order is not fixed.
+  std::set<std::string> seen;
   v1::Event e;
-  ASSERT_TRUE(watch->Read(&e));
-  ASSERT_TRUE(e.has_audit()) << e.DebugString();
-  EXPECT_EQ(e.audit().kind(), "enter");
-  EXPECT_EQ(e.audit().car_id(), "car-a");  // car-b's enter was filtered out
-  ASSERT_TRUE(watch->Read(&e));
-  ASSERT_TRUE(e.has_car());
-  EXPECT_EQ(e.car().what(), "connected");
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(watch->Read(&e));
+    if (e.has_audit()) {
+      EXPECT_EQ(e.audit().car_id(), "car-a") << "car-b's rows must be filtered out";
+      seen.insert("audit:" + e.audit().kind());
+    } else if (e.has_car()) {
+      EXPECT_EQ(e.car().car_id(), "car-a");
+      seen.insert("car:" + e.car().what());
+    }
+  }
+  EXPECT_EQ(seen, (std::set<std::string>{"audit:enter", "car:connected"}));
   ctx.TryCancel();
   while (watch->Read(&e)) {
   }
