@@ -7,6 +7,12 @@ if(NOT TARGET valet-server OR NOT TARGET valet_proto)
 endif()
 
 set(grpc_proto_dir /usr/share/grpc-proto)
+set(rpc_tests fleet_test admin_test race_test lifecycle_test)
+if(NOT EXISTS "${grpc_proto_dir}/grpc/reflection/v1alpha/reflection.proto")
+  message(WARNING "Debian package grpc-proto is missing: rpc_lifecycle_test (reflection, "
+                  "health, restart, SIGTERM) is not built. apt-get install grpc-proto")
+  list(REMOVE_ITEM rpc_tests lifecycle_test)
+endif()
 set(std_protos grpc/reflection/v1alpha/reflection grpc/health/v1/health)
 set(std_generated)
 foreach(name ${std_protos})
@@ -22,9 +28,11 @@ foreach(name ${std_protos})
     COMMENT "protoc ${name}.proto (client for the tests)")
 endforeach()
 
-add_library(valet_grpc_std_protos STATIC ${std_generated})
-target_include_directories(valet_grpc_std_protos PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(valet_grpc_std_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+if("lifecycle_test" IN_LIST rpc_tests)
+  add_library(valet_grpc_std_protos STATIC ${std_generated})
+  target_include_directories(valet_grpc_std_protos PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(valet_grpc_std_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+endif()
 
 add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc)
 target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
@@ -34,10 +42,12 @@ target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger gRP
   GTest::gtest)
 valet_target_defaults(valet_rpc_test_support)
 
-foreach(t fleet_test admin_test race_test lifecycle_test)
+foreach(t ${rpc_tests})
   valet_add_test(NAME rpc_${t} LABEL integration TIMEOUT 300
     SOURCES ${t}.cc
     LIBS valet_rpc_test_support)
   add_dependencies(rpc_${t} valet-server)
 endforeach()
-target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
+if(TARGET rpc_lifecycle_test)
+  target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
+endif()
