@@ -59,10 +59,29 @@ void AuditReplay::Drop(const AuditRecord& row, VertexId v,
   holds_.erase(it);
 }
 
-bool AuditReplay::NeedsHoldOf(const std::vector<VertexId>& path, const std::string& car) const {
-  for (std::size_t i = 1; i < path.size(); ++i) {
-    auto it = holds_.find(path[i]);
-    if (it != holds_.end() && it->second.holder == car) return true;
+bool AuditReplay::WaitsFor(RequestId id, const std::string& car) const {
+  // Follows waiting cars to the cars they wait for: holders of their path,
+  // and cars with an earlier waiting request sharing a vertex.
+  std::set<std::string> seen;
+  std::vector<RequestId> frontier = {id};
+  while (!frontier.empty()) {
+    const RequestId at = frontier.back();
+    frontier.pop_back();
+    const Waiting& w = waiting_.at(at);
+    if (!seen.insert(w.car).second) continue;
+    std::set<std::string> blockers;
+    for (std::size_t i = 1; i < w.path.size(); ++i) {
+      auto h = holds_.find(w.path[i]);
+      if (h != holds_.end() && h->second.holder != w.car) blockers.insert(h->second.holder);
+    }
+    for (const auto& [other_id, other] : waiting_) {
+      if (other_id >= at) break;
+      if (other.car != w.car && Share(other.path, w.path)) blockers.insert(other.car);
+    }
+    if (blockers.count(car) > 0) return true;
+    for (const auto& [other_id, other] : waiting_) {
+      if (blockers.count(other.car) > 0) frontier.push_back(other_id);
+    }
   }
   return false;
 }
@@ -111,7 +130,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       // Invariant 4: no earlier waiting request that shares a vertex is overtaken.
       for (const auto& [id, w] : waiting_) {
         if (id >= *row.request_id) break;
-        if (w.car != car && Share(w.path, *path) && !NeedsHoldOf(w.path, car)) {
+        if (w.car != car && Share(w.path, *path) && !WaitsFor(id, car)) {
           Violation(row, "request " + std::to_string(*row.request_id) + " of " + car +
                              " granted before earlier conflicting request " + std::to_string(id) +
                              " of " + w.car);

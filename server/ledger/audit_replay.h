@@ -36,9 +36,9 @@ class AuditReplay {
 
  private:
   void Violation(const AuditRecord& row, std::string what);
-  // An earlier waiter that needs a vertex `car` holds may be overtaken by
-  // `car` (DESIGN.md invariant 4, figure-9 exception in the ledger's rules).
-  bool NeedsHoldOf(const std::vector<VertexId>& path, const std::string& car) const;
+  // An earlier waiter that waits, directly or through other waiters, for
+  // `car` may be overtaken by `car` (the figure-9 exemption in the rules).
+  bool WaitsFor(RequestId id, const std::string& car) const;
   void Take(const AuditRecord& row, VertexId v, const std::string& holder, HoldKind kind,
             std::optional<GrantId> grant);
   void Drop(const AuditRecord& row, VertexId v, const std::optional<std::string>& holder);

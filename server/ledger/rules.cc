@@ -63,11 +63,41 @@ bool Overlaps(const std::vector<VertexId>& a, const std::vector<VertexId>& b,
   return false;
 }
 
-// True when `w` needs a vertex that `car` holds.
-bool WaitsFor(const LedgerState& state, const RequestRecord& w, const std::string& car) {
+// The cars a waiting request `w` waits for, before exemptions: every car
+// holding a vertex of its path, and every car with an earlier waiting
+// request that shares a vertex with it.
+std::set<std::string> RawBlockers(const LedgerState& state, const RequestRecord& w) {
+  std::set<std::string> out;
   for (std::size_t i = 1; i < w.path.size(); ++i) {
     const HoldRecord* h = state.FindHold(w.path[i]);
-    if (h != nullptr && h->holder == car) return true;
+    if (h != nullptr && h->holder != w.car_id && h->holder != kOperatorHolder) {
+      out.insert(h->holder);
+    }
+  }
+  for (const auto& [id, earlier] : state.waiting) {
+    if (id >= w.request_id) break;
+    VertexId shared = 0;
+    if (earlier.car_id != w.car_id && Overlaps(earlier.path, w.path, &shared)) {
+      out.insert(earlier.car_id);
+    }
+  }
+  return out;
+}
+
+// True when `w` waits, directly or through other waiting cars, for `car`.
+// Such a request must not hold `car` back: `car` moving is what lets it go
+// (the paper's figure 9, and its longer chains through the queue).
+bool WaitsFor(const LedgerState& state, const RequestRecord& w, const std::string& car) {
+  std::set<std::string> seen = {w.car_id};
+  std::vector<const RequestRecord*> frontier = {&w};
+  while (!frontier.empty()) {
+    const RequestRecord* r = frontier.back();
+    frontier.pop_back();
+    for (const std::string& blocker : RawBlockers(state, *r)) {
+      if (blocker == car) return true;
+      if (!seen.insert(blocker).second) continue;
+      if (const RequestRecord* next = state.WaitingOf(blocker)) frontier.push_back(next);
+    }
   }
   return false;
 }
@@ -566,13 +596,12 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
 }
 
 std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
+  // Edges are what really blocks each waiter now: holders of its path and
+  // the earlier waiters it is queued behind (after the figure-9 exemption).
   std::map<std::string, std::set<std::string>> waits_for;
   for (const auto& [id, w] : state.waiting) {
-    for (std::size_t i = 1; i < w.path.size(); ++i) {
-      const HoldRecord* h = state.FindHold(w.path[i]);
-      if (h != nullptr && h->holder != w.car_id && h->holder != kOperatorHolder) {
-        waits_for[w.car_id].insert(h->holder);
-      }
+    for (const Conflict& c : ConflictsFor(state, w.car_id, w.path, id)) {
+      if (c.holder != kOperatorHolder) waits_for[w.car_id].insert(c.holder);
     }
   }
   // Each car waits for at most one request, so cycles are found by a DFS

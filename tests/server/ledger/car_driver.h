@@ -31,9 +31,21 @@ class CarDriver {
   // Returns an error description, or nullopt.
   std::optional<std::string> Start(VertexId vertex) {
     const LedgerSnapshot snap = ledger_.Snapshot();
+    std::set<VertexId> held;
     for (const HoldRecord& h : snap.holds) {
-      if (h.holder == car_ && (h.kind == HoldKind::kOccupied || h.kind == HoldKind::kQuarantined)) {
-        vertex = h.vertex_id;  // a known car: pick up where it stands
+      if (h.holder != car_) continue;
+      held.insert(h.vertex_id);
+      if (h.kind == HoldKind::kOccupied || h.kind == HoldKind::kQuarantined) {
+        vertex = h.vertex_id;  // a known car picks up where it stands
+      }
+    }
+    for (const GrantRecord& g : snap.active_grants) {
+      if (g.car_id != car_) continue;
+      // Mid-grant, the car stands at the start of the held run that reaches
+      // the target: vertices before a gap are ones it has not yet left.
+      // (A quarantined hold no longer says whether it was reached.)
+      for (std::size_t i = g.path.size(); i-- > 0 && held.count(g.path[i]) > 0;) {
+        vertex = g.path[i];
       }
     }
     return Resync(vertex);

@@ -96,7 +96,25 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
     const int grants = std::uniform_int_distribution<int>(1, 25)(rng);
     const int extra_us = std::uniform_int_distribution<int>(0, 5000)(rng);
     auto printed = RunAndKill(db, kill_no, grants, extra_us);
-    ASSERT_FALSE(::testing::Test::HasFailure()) << "after kill " << kill_no;
+    if (::testing::Test::HasFailure()) {
+      // Show the end of the log, so a model/ledger disagreement can be traced.
+      auto source = SqliteAuditSource::Open(db);
+      std::vector<AuditRecord> rows;
+      if (source.ok()) {
+        (void)(*source)->ReadAudit(AuditQuery{}, [&](const AuditRecord& r) {
+          rows.push_back(r);
+          return true;
+        });
+      }
+      const std::size_t from = rows.size() > 60 ? rows.size() - 60 : 0;
+      for (std::size_t i = from; i < rows.size(); ++i) {
+        const AuditRecord& r = rows[i];
+        std::cout << r.seq << " " << r.kind << " " << r.car_id.value_or("-") << " v="
+                  << (r.vertex_id ? std::to_string(*r.vertex_id) : "-") << " g="
+                  << (r.grant_id ? std::to_string(*r.grant_id) : "-") << " " << r.detail << "\n";
+      }
+      FAIL() << "after kill " << kill_no;
+    }
     acknowledged.insert(printed.begin(), printed.end());
 
     auto store = SqliteStore::Open(db);

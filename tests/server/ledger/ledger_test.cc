@@ -112,6 +112,25 @@ TEST_F(LedgerTest, Reserve_TargetOccupiedByAnotherCarIsNotGrantedUntilItLeaves) 
   EXPECT_EQ(granted->path, (std::vector<VertexId>{1, 6, 5}));
 }
 
+TEST_F(LedgerTest, Reserve_AQueueThatWaitsForACarDoesNotHoldThatCarBack) {
+  const Epoch x = Enter("car-x", 5);
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  auto first = Reserve("car-a", a, {1, 6, 5}, true);  // waits for car-x to leave 5
+  ASSERT_EQ(first.kind, Kind::kWaiting);
+  auto second = Reserve("car-b", b, {2, 6, 7, 8}, true);  // queued behind car-a on 6
+  ASSERT_EQ(second.kind, Kind::kWaiting);
+  // car-b waits for car-a, which waits for car-x: holding car-x behind car-b
+  // would freeze all three.
+  auto leaving = Reserve("car-x", x, {5, 6, 7, 3});
+  ASSERT_EQ(leaving.kind, Kind::kGranted);
+  EXPECT_TRUE(ledger().Snapshot().deadlocks.empty());
+  for (VertexId v : {6, 7}) ASSERT_TRUE(ledger().Arrive("car-x", x, v).ok());
+  for (VertexId v : {5, 6}) ASSERT_TRUE(ledger().Release("car-x", x, v).ok());
+  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));  // FIFO: car-a first
+  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+}
+
 TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
   const Epoch a = Enter("car-a", 6);
   const Epoch b = Enter("car-b", 2);
