@@ -223,7 +223,9 @@ class Ledger::Writer {
       unhealthy_ = Status::Unavailable("ledger store unavailable: " + image.status().message());
       return false;
     }
+    const auto closed = state_.grants_closed;  // not stored: see LedgerState
     state_ = LedgerState::FromImage(*image);
+    state_.grants_closed = closed;
     healthy_ = true;
     return true;
   }
@@ -370,6 +372,10 @@ Status Ledger::ForceRelease(VertexId vertex, std::string reason) {
   return CallStatus([&](Txn& txn, GrantedList& g) {
     return rules::ForceRelease(lot_, txn, vertex, reason, g);
   });
+}
+
+Status Ledger::CloseGrants(std::string reason) {
+  return CallStatus([&](Txn& txn, GrantedList&) { return rules::CloseGrants(txn, reason); });
 }
 
 Status Ledger::Record(std::string kind, std::optional<std::string> car_id,

@@ -136,6 +136,11 @@ class Ledger {
   Status Unblock(VertexId vertex, std::string reason);
   Status ForceRelease(VertexId vertex, std::string reason);
 
+  // Ordered shutdown, step one: no grant is made from now on — Reserve is
+  // refused (FAILED_PRECONDITION) and waiting requests stay waiting. Held
+  // vertices are untouched, so moving cars can still stop at their next vertex.
+  Status CloseGrants(std::string reason);
+
   // Audits a server event that changes no hold (obstruction, shutdown, …).
   Status Record(std::string kind, std::optional<std::string> car_id,
                 std::optional<VertexId> vertex, std::string detail);

@@ -5,6 +5,7 @@
 #define VALET_SERVER_LEDGER_LEDGER_STATE_H_
 
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -24,6 +25,9 @@ struct LedgerState {
   std::string last_hash;
   GrantId last_grant_id = 0;
   RequestId last_request_id = 0;
+  // Set by CloseGrants (an ordered shutdown). Memory only, on purpose: a
+  // restarted server is a new day of operation. Survives reloads.
+  std::optional<std::string> grants_closed;
 
   static LedgerState FromImage(const LedgerImage& image);
 

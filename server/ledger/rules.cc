@@ -219,7 +219,8 @@ Result<const HoldRecord*> OwnHold(const LedgerState& state, const std::string& c
 bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
-      "stop", "quarantine", "leave", "block", "unblock", "force_release", "deadlock"};
+      "stop", "quarantine", "leave", "block", "unblock", "force_release", "deadlock",
+      "close_grants"};
   return kKinds.count(kind) > 0;
 }
 
@@ -312,6 +313,9 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
                                       r.car_id + " stands on " +
                                       (stands.empty() ? std::string("no vertex") : stands) +
                                       "; a path must start where the car stands");
+  }
+  if (s.grants_closed) {
+    return Status::FailedPrecondition("the lot grants no new paths: " + *s.grants_closed);
   }
   if (const GrantRecord* g = s.ActiveGrantOf(r.car_id)) {
     return Status::FailedPrecondition(r.car_id + " already has grant " +
@@ -573,8 +577,18 @@ Status Record(Txn& txn, const std::string& kind, const std::optional<std::string
   return Status::Ok();
 }
 
+Status CloseGrants(Txn& txn, const std::string& reason) {
+  if (reason.empty()) return Status::InvalidArgument("closing the lot to new grants needs a reason");
+  if (txn.state().grants_closed) return Status::Ok();
+  txn.Audit({.kind = "close_grants", .car_id = std::nullopt, .vertex_id = std::nullopt,
+             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  txn.CloseGrants(reason);
+  return Status::Ok();
+}
+
 void PromoteWaiting(Txn& txn, Granted& granted) {
   const LedgerState& s = txn.state();
+  if (s.grants_closed) return;
   // Granting never frees anything, so one FIFO pass finds every grantable one.
   std::vector<RequestId> order;
   for (const auto& [id, w] : s.waiting) order.push_back(id);

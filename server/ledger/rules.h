@@ -35,6 +35,8 @@ Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& rea
                Granted& granted);
 Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
                     Granted& granted);
+// No grant is made from now on, neither new nor to waiting requests.
+Status CloseGrants(Txn& txn, const std::string& reason);
 Status Record(Txn& txn, const std::string& kind, const std::optional<std::string>& car_id,
               std::optional<VertexId> vertex, const std::string& detail);
 

@@ -40,6 +40,7 @@ class Txn {
   void PutCar(CarRecord car);
   void PutGrant(GrantRecord grant);      // active grants kept in state; others dropped
   void PutRequest(RequestRecord request); // waiting ones kept in state; others dropped
+  void CloseGrants(const std::string& reason) { state_.grants_closed = reason; }
   GrantId NextGrantId() { return ++state_.last_grant_id; }
   RequestId NextRequestId() { return ++state_.last_request_id; }
 

@@ -343,6 +343,26 @@ TEST_F(LedgerTest, DeadlockIsReportedOnceAndAudited) {
   EXPECT_EQ(rows, 1);
 }
 
+TEST_F(LedgerTest, CloseGrantsRefusesNewPathsAndFreezesWaitersButKeepsHolds) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 9);
+  const Epoch c = Enter("car-c", 2);
+  Reserve("car-a", a, {1, 6, 10, 14});
+  auto waiting = Reserve("car-b", b, {9, 10, 13}, true);  // blocked by car-a's 10
+  ASSERT_EQ(waiting.kind, Kind::kWaiting);
+  ASSERT_TRUE(ledger().CloseGrants("operator shutdown").ok());
+  auto refused = ledger().Reserve({"car-c", c, {2, 6, 5}, false});
+  EXPECT_EQ(refused.status().code(), Code::kFailedPrecondition);
+  EXPECT_EQ(refused.status().message(), "the lot grants no new paths: operator shutdown");
+  // car-a stops at its next vertex; freeing 10 and 14 grants car-b nothing.
+  ASSERT_TRUE(ledger().StopAt("car-a", a, 6, "shutdown").ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 1).ok());
+  EXPECT_EQ(ledger().Snapshot().waiting.size(), 1u);
+  EXPECT_FALSE(board().WaitFor(waiting.request_id, milliseconds(20)));
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{6, HoldKind::kOccupied}}));
+}
+
 TEST_F(LedgerTest, Record_RefusesKindsThatBelongToTheLedger) {
   EXPECT_EQ(ledger().Record("grant", std::nullopt, std::nullopt, "").code(),
             Code::kInvalidArgument);
