@@ -1,0 +1,26 @@
+# valetctl: the operator CLI. Everything but main is a library so the unit
+# tests link the formatting, time parsing and SVG rendering directly.
+add_library(valetctl_lib STATIC
+  admin_client.cc
+  app.cc
+  audit_commands.cc
+  db_snapshot.cc
+  dispatch_commands.cc
+  lot_scene.cc
+  output.cc
+  proto_rows.cc
+  query_commands.cc
+  render_command.cc
+  svg_render.cc
+  time_text.cc
+  vertex_commands.cc
+  watch_command.cc)
+target_include_directories(valetctl_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(valetctl_lib
+  PUBLIC valet_proto valet_ledger valet_store valet_lot valet_common gRPC::grpc++
+         CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt SQLite::SQLite3 Threads::Threads)
+valet_target_defaults(valetctl_lib)
+
+add_executable(valetctl main.cc)
+target_link_libraries(valetctl PRIVATE valetctl_lib)
+valet_target_defaults(valetctl)

@@ -1,0 +1,44 @@
+// valetctl's connection to valet.v1.Admin, and the one place where a failed
+// call becomes an exit code and a message that says what to do about it.
+#ifndef VALET_TOOLS_VALETCTL_ADMIN_CLIENT_H_
+#define VALET_TOOLS_VALETCTL_ADMIN_CLIENT_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "tools/valetctl/outcome.h"
+#include "valet/v1/admin.grpc.pb.h"
+
+namespace valet::ctl {
+
+class AdminClient {
+ public:
+  AdminClient(std::string address, std::chrono::milliseconds timeout);
+
+  v1::Admin::Stub& stub() { return *stub_; }
+  const std::string& address() const { return address_; }
+  // True once the channel has a live connection to the server.
+  bool Connected() const { return channel_->GetState(false) == GRPC_CHANNEL_READY; }
+
+  // Gives a unary call or a bounded stream its deadline. Calls fail fast
+  // when nothing listens (no wait-for-ready), so "unreachable" is quick.
+  void Prepare(grpc::ClientContext& context) const;
+
+  // `rpc` failed with `status`: the exit code (3 when the server could not
+  // be reached, 1 when it refused) and a message naming cause and fix.
+  Outcome Failed(std::string_view rpc, const grpc::Status& status);
+
+ private:
+  std::string address_;
+  std::chrono::milliseconds timeout_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Admin::Stub> stub_;
+};
+
+}  // namespace valet::ctl
+
+#endif  // VALET_TOOLS_VALETCTL_ADMIN_CLIENT_H_

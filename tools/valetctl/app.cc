@@ -1,0 +1,66 @@
+#include "tools/valetctl/app.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+
+#include "tools/valetctl/commands.h"
+
+namespace valet::ctl {
+
+std::string DefaultReason(const std::string& what) {
+  const char* user = std::getenv("USER");
+  return what + " by " + (user != nullptr && *user != '\0' ? user : "an operator") + " via valetctl";
+}
+
+int RunValetctl(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  Ctl ctl;
+  ctl.out = &out;
+  ctl.err = &err;
+  CLI::App app{"valetctl: operate a Valet parking lot (valet.v1.Admin) and review its audit log"};
+  app.name("valetctl");
+  app.require_subcommand(1);
+  app.fallthrough();  // global flags may follow the subcommand
+  app.add_option("--server", ctl.options.server, "valet-server address HOST:PORT")
+      ->capture_default_str();
+  app.add_option("--format", ctl.options.format, "table (aligned, local times), json (one object "
+                                                 "per line) or csv (with a header)")
+      ->check(CLI::IsMember({"table", "json", "csv"}))
+      ->capture_default_str();
+  app.add_option("--timeout", ctl.options.timeout_ms, "ms to wait for each server call")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.footer(
+      "Exit codes: 0 ok, 1 the server (or the audit log) said no, 2 usage, 3 valet-server "
+      "unreachable.");
+
+  AddQueryCommands(app, ctl);
+  AddDispatchCommands(app, ctl);
+  AddVertexCommands(app, ctl);
+  AddWatchCommand(app, ctl);
+  AddAuditCommands(app, ctl);
+  AddRenderCommand(app, ctl);
+  for (CLI::App* sub : app.get_subcommands({})) sub->fallthrough();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {  // --help
+      app.exit(e, out, err);
+      return 0;
+    }
+    err << "valetctl: " << e.what() << "\nRun valetctl --help (or valetctl COMMAND --help) for "
+                                       "the usage.\n";
+    return static_cast<int>(Exit::kUsage);
+  }
+  if (!ctl.action) {
+    err << "valetctl: no command given; run valetctl --help\n";
+    return static_cast<int>(Exit::kUsage);
+  }
+  const Outcome outcome = ctl.action();
+  out.flush();
+  if (!outcome.ok()) err << "valetctl: " << outcome.message << "\n";
+  return static_cast<int>(outcome.exit);
+}
+
+}  // namespace valet::ctl

@@ -1,0 +1,43 @@
+// A private, consistent copy of a Valet database for the offline modes
+// (--db). Reading the server's file in place would take locks the live
+// server then waits on, and could see a half-copied WAL; SQLite's online
+// backup copies one committed state instead, into a temp dir removed with
+// the snapshot. The copy is switched out of WAL so it opens read-only
+// without side files.
+#ifndef VALET_TOOLS_VALETCTL_DB_SNAPSHOT_H_
+#define VALET_TOOLS_VALETCTL_DB_SNAPSHOT_H_
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "common/status.h"
+#include "server/store/sqlite_store.h"
+
+namespace valet::ctl {
+
+class DbSnapshot {
+ public:
+  // NOT_FOUND when `database` does not exist; FAILED_PRECONDITION when it is
+  // not a Valet database.
+  static Result<std::unique_ptr<DbSnapshot>> Take(const std::filesystem::path& database);
+  ~DbSnapshot();
+  DbSnapshot(const DbSnapshot&) = delete;
+  DbSnapshot& operator=(const DbSnapshot&) = delete;
+
+  const std::filesystem::path& original() const { return original_; }
+  const std::filesystem::path& copy() const { return copy_; }
+  // A read-only audit source over the copy.
+  Result<std::unique_ptr<SqliteAuditSource>> OpenAudit() const;
+
+ private:
+  DbSnapshot(std::filesystem::path original, std::filesystem::path dir)
+      : original_(std::move(original)), dir_(std::move(dir)), copy_(dir_ / "snapshot.db") {}
+  std::filesystem::path original_;
+  std::filesystem::path dir_;
+  std::filesystem::path copy_;
+};
+
+}  // namespace valet::ctl
+
+#endif  // VALET_TOOLS_VALETCTL_DB_SNAPSHOT_H_
