@@ -1,0 +1,92 @@
+// Car: one valet-car's logic, wiring the session (server), the navigator,
+// the obstruction watch, the battery and the control law. Each pose update
+// of the own robot is one Tick: commands that arrived since the last tick
+// are applied first, so pause, stop and shutdown act on the next tick, and
+// the obstruction check runs before the wheels are set, on the same tick.
+//
+// Not thread-safe: the control loop owns it; the session hands it events
+// through its own queue.
+#ifndef VALET_CLIENT_CAR_H_
+#define VALET_CLIENT_CAR_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "client/battery.h"
+#include "client/control_law.h"
+#include "client/lot_map.h"
+#include "client/navigator.h"
+#include "client/obstruction_watch.h"
+#include "client/session.h"
+#include "sim_adapter/protocol.h"
+
+namespace valet::car {
+
+struct CarOptions {
+  std::string car_id;
+  std::string law = "heading";
+  double cruise_speed_per_s = 10;
+  double battery = 1;
+  double charge_per_s = 0.02;
+  std::chrono::milliseconds pose_report_every{500};  // while driving
+};
+
+class Car {
+ public:
+  // `first_pose` decides the vertex the car stands on. FAILED_PRECONDITION
+  // when the robot is within no vertex's radius; INVALID_ARGUMENT for bad
+  // options. REQUIRES: `session` outlives the car.
+  static Result<std::unique_ptr<Car>> Create(CarOptions options, LotMap lot, Session* session,
+                                             const dss::RobotPose& first_pose, SteadyTime now);
+
+  // One control step for a new pose of the own robot: the wheel speeds to send.
+  WheelSpeeds Tick(const dss::RobotPose& pose, SteadyTime now);
+  // No pose arrived for a while: apply commands, and report the simulator
+  // link lost (once) when `sim_stale`. The wheels cannot be commanded anyway.
+  void Idle(SteadyTime now, bool sim_stale);
+
+  // True after shutdown or hand-over: the car stands still for good and the
+  // process may exit.
+  bool finished() const { return finished_; }
+  const Navigator& navigator() const { return navigator_; }
+  double battery() const { return battery_.level(); }
+
+ private:
+  Car(CarOptions options, LotMap lot, Session* session, std::unique_ptr<ControlLaw> law,
+      ObstructionWatch watch, Battery battery);
+  void ApplySessionEvents(SteadyTime now);
+  void OnCommand(const v1::ServerCommand& command, SteadyTime now);
+  void OnWelcome(const v1::Welcome& welcome, SteadyTime now);
+  void Drive(const v1::Grant& grant, const std::string& why);
+  void HandleNavEvents(const NavTick& nav);
+  void WatchObstruction(const dss::RobotPose& pose, bool driving, SteadyTime now, bool* obstructed);
+  void StepBattery(const Eigen::Vector2d& position, SteadyTime now);
+  void ReportException(bool cleared, v1::ExceptionLevel level, v1::ExceptionKind kind,
+                       const std::string& detail);
+  void ReportBattery();
+  VertexId WhereAbouts() const;  // for exception reports
+  void LogState(const char* state);
+
+  const CarOptions options_;
+  LotMap lot_;
+  Session* const session_;
+  std::unique_ptr<ControlLaw> law_;
+  Navigator navigator_;
+  ObstructionWatch watch_;
+  Battery battery_;
+
+  std::optional<VertexId> mission_target_;  // a grant's target not yet reached
+  bool welcomed_ = false;
+  bool sim_lost_ = false;
+  bool battery_empty_reported_ = false;
+  bool finished_ = false;
+  std::optional<Eigen::Vector2d> last_position_;
+  std::optional<SteadyTime> last_tick_;
+  SteadyTime last_pose_report_{};
+  std::string logged_state_;
+};
+
+}  // namespace valet::car
+
+#endif  // VALET_CLIENT_CAR_H_

@@ -1,0 +1,139 @@
+#include "client/navigator.h"
+
+#include <algorithm>
+
+namespace valet::car {
+namespace {
+
+// A robot coming to rest at its target stops once this close (fraction of
+// the radius), or when it starts moving away again (it passed the closest
+// point: a law without a speed profile overshoots).
+constexpr double kParkedFraction = 0.25;
+
+}  // namespace
+
+Status Navigator::StandOn(VertexId vertex) {
+  if (lot_->Find(vertex) == nullptr) {
+    return Status::InvalidArgument("navigator: vertex " + std::to_string(vertex) +
+                                   " is not in the lot");
+  }
+  path_.clear();
+  next_ = 0;
+  grant_id_ = 0;
+  occupied_ = {vertex};
+  last_vertex_ = vertex;
+  return Status::Ok();
+}
+
+Status Navigator::Follow(std::int64_t grant_id, const std::vector<VertexId>& path) {
+  if (driving()) {
+    return Status::FailedPrecondition("navigator: grant " + std::to_string(grant_id_) +
+                                      " is still being driven; stop it first");
+  }
+  for (VertexId v : path) {
+    if (lot_->Find(v) == nullptr) {
+      return Status::InvalidArgument("navigator: grant " + std::to_string(grant_id) +
+                                     " names vertex " + std::to_string(v) +
+                                     ", which is not in the lot");
+    }
+  }
+  auto here = std::find(path.begin(), path.end(), last_vertex_);
+  if (here == path.end() ||
+      std::find(occupied_.begin(), occupied_.end(), last_vertex_) == occupied_.end()) {
+    return Status::FailedPrecondition("navigator: grant " + std::to_string(grant_id) +
+                                      " does not pass vertex " + std::to_string(last_vertex_) +
+                                      ", where the car stands");
+  }
+  grant_id_ = grant_id;
+  path_ = path;
+  next_ = static_cast<std::size_t>(here - path.begin()) + 1;
+  arrived_at_next_ = false;
+  return Status::Ok();
+}
+
+std::optional<VertexId> Navigator::StopAtNextVertex() {
+  if (!driving()) return std::nullopt;
+  // Still inside the vertex it arrived at last: stop right there.
+  if (!arrived_at_next_ && next_ > 0 && !occupied_.empty() &&
+      occupied_.back() == path_[next_ - 1]) {
+    path_.resize(next_);
+    next_ = path_.size();
+    stop_here_pending_ = true;
+    return path_.back();
+  }
+  path_.resize(next_ + 1);
+  return path_.back();
+}
+
+std::optional<VertexId> Navigator::next_vertex() const {
+  if (!driving()) return std::nullopt;
+  return path_[next_];
+}
+
+std::optional<VertexId> Navigator::target() const {
+  if (!driving()) return std::nullopt;
+  return path_.back();
+}
+
+std::optional<VertexId> Navigator::standing() const {
+  if (driving() || occupied_.size() != 1) return std::nullopt;
+  return occupied_.front();
+}
+
+double Navigator::DistanceTo(VertexId v, const Eigen::Vector2d& position) const {
+  return (lot_->Find(v)->position - position).norm();
+}
+
+void Navigator::Finish(NavTick& tick) {
+  tick.events.push_back({NavEvent::Kind::kGrantDone, path_.back()});
+  next_ = path_.size();
+  arrived_at_next_ = false;
+}
+
+NavTick Navigator::Tick(const Eigen::Vector2d& position) {
+  NavTick tick;
+  const double radius = lot_->policy.vertex_radius;
+  // Release what the robot has left — but not its only hold when it has no
+  // grant (a car always stands somewhere); while driving, the vertices
+  // ahead are held too.
+  for (auto it = occupied_.begin(); it != occupied_.end();) {
+    const bool only_hold = occupied_.size() == 1 && !driving();
+    if (!only_hold && DistanceTo(*it, position) > radius) {
+      tick.events.push_back({NavEvent::Kind::kDeparted, *it});
+      it = occupied_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (stop_here_pending_) {
+    stop_here_pending_ = false;
+    tick.events.push_back({NavEvent::Kind::kGrantDone, path_.back()});
+  }
+  if (!driving()) return tick;
+
+  const VertexId next = path_[next_];
+  const bool final_vertex = next_ + 1 == path_.size();
+  const double distance = DistanceTo(next, position);
+  if (!arrived_at_next_ && distance <= radius) {
+    tick.events.push_back({NavEvent::Kind::kArrived, next});
+    occupied_.push_back(next);
+    last_vertex_ = next;
+    if (final_vertex) {
+      arrived_at_next_ = true;
+    } else {
+      ++next_;
+    }
+  } else if (arrived_at_next_ &&
+             (distance <= kParkedFraction * radius || distance > last_distance_)) {
+    last_distance_ = distance;
+    Finish(tick);
+    return tick;
+  }
+  last_distance_ = distance;
+  if (paused_ || halted_) return tick;
+  const VertexId steer_to = path_[next_];
+  tick.steer = Steer{lot_->Find(steer_to)->position, next_ + 1 == path_.size()};
+  return tick;
+}
+
+}  // namespace valet::car

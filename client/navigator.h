@@ -1,0 +1,107 @@
+// Navigator: follows one granted path vertex by vertex. A pure state machine
+// fed with the robot's position each tick; it says where to steer (or to
+// stand still) and what to report. It knows nothing of gRPC or wheels.
+//
+// The rules it keeps (DESIGN.md invariants 3 and 5):
+// - It steers only toward the next vertex of its grant, so it never drives
+//   onto a vertex it was not granted.
+// - Arrival at a vertex is reported when the robot enters its radius; the
+//   navigator then steers on toward the next vertex.
+// - A vertex is reported left (released) only once the robot is outside its
+//   radius, never when it merely turns toward the next one.
+// - Pause, resume, stop-at-next-vertex and halt take effect on the next Tick,
+//   also in the middle of an edge.
+#ifndef VALET_CLIENT_NAVIGATOR_H_
+#define VALET_CLIENT_NAVIGATOR_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/control_law.h"
+#include "client/lot_map.h"
+#include "common/status.h"
+
+namespace valet::car {
+
+struct NavEvent {
+  enum class Kind {
+    kArrived,    // entered the vertex's radius: it is occupied now
+    kDeparted,   // left the vertex's radius: release it
+    kGrantDone,  // came to rest at the end of the grant
+  };
+  Kind kind;
+  VertexId vertex = 0;
+  bool operator==(const NavEvent&) const = default;
+};
+
+struct NavTick {
+  std::optional<Steer> steer;  // nullopt: stand still
+  std::vector<NavEvent> events;
+};
+
+class Navigator {
+ public:
+  // REQUIRES: `lot` outlives the navigator.
+  explicit Navigator(const LotMap* lot) : lot_(lot) {}
+
+  // The robot stands on `vertex` (within its radius) with no grant.
+  // INVALID_ARGUMENT for a vertex the lot does not have.
+  Status StandOn(VertexId vertex);
+
+  // Starts driving `path` (a grant's vertices) from the vertex the robot
+  // stands on, which must be on the path; the robot drives to every later
+  // vertex in order. FAILED_PRECONDITION while a grant is being driven or
+  // when the path does not contain the standing vertex; INVALID_ARGUMENT for
+  // a vertex the lot does not have. A path ending where it stands is done at once.
+  Status Follow(std::int64_t grant_id, const std::vector<VertexId>& path);
+
+  void Pause() { paused_ = true; }
+  void Resume() { paused_ = false; }
+  // Cuts the grant at the next vertex: the vertex the robot is still inside
+  // of, else the one it drives to. Returns it (the car reports stopping_at),
+  // or nullopt when no grant is being driven.
+  std::optional<VertexId> StopAtNextVertex();
+  // Stand still for good (shutdown, hand-over).
+  void Halt() { halted_ = true; }
+
+  NavTick Tick(const Eigen::Vector2d& position);
+
+  bool driving() const { return next_ < path_.size(); }
+  bool paused() const { return paused_; }
+  bool halted() const { return halted_; }
+  std::int64_t grant_id() const { return grant_id_; }
+  // The vertex it drives to; nullopt when not driving.
+  std::optional<VertexId> next_vertex() const;
+  // The last vertex it arrived at (or stood on); it may have left it since.
+  VertexId last_vertex() const { return last_vertex_; }
+  // Vertices it arrived at and has not yet left, oldest first.
+  const std::vector<VertexId>& occupied() const { return occupied_; }
+  // The path's target while driving.
+  std::optional<VertexId> target() const;
+  // Where it stands when it has no grant and is within a vertex: what it
+  // says in a hello.
+  std::optional<VertexId> standing() const;
+
+ private:
+  double DistanceTo(VertexId v, const Eigen::Vector2d& position) const;
+  void Finish(NavTick& tick);
+
+  const LotMap* lot_;
+  std::int64_t grant_id_ = 0;
+  std::vector<VertexId> path_;
+  std::size_t next_ = 0;               // index in path_ of the vertex driven to; == size: not driving
+  bool arrived_at_next_ = false;       // final vertex: arrived, still coming to rest
+  bool stop_here_pending_ = false;     // cut at a vertex it is inside of: done on the next Tick
+  double last_distance_ = 0;           // to the final vertex on the previous tick
+  std::vector<VertexId> occupied_;
+  VertexId last_vertex_ = 0;
+  bool paused_ = false;
+  bool halted_ = false;
+};
+
+}  // namespace valet::car
+
+#endif  // VALET_CLIENT_NAVIGATOR_H_
