@@ -143,7 +143,10 @@ TEST(DssLink, ReconnectsAfterTheSimulatorRestarts) {
   ASSERT_TRUE(after) << "no poses after the restart; last error: "
                      << link->counters().last_error;
   EXPECT_TRUE(link->IsConnected());
-  EXPECT_EQ(link->counters().connects, 2u);
+  // At least one reconnect. Not exactly one: while the old simulator exits,
+  // the kernel may still complete a connection on its listening socket that
+  // is then closed unread, and the link rightly connects again.
+  EXPECT_GE(link->counters().connects, 2u);
   EXPECT_TRUE(link->SendWheels(5, 5).ok());
 }
 
