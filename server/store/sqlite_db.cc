@@ -31,11 +31,13 @@ Status ErrorStatus(sqlite3* db, int rc, std::string_view what) {
   }
 }
 
-Result<Db> Db::Open(const std::string& path, int busy_timeout_ms, bool read_only) {
+Result<Db> Db::Open(const std::string& path, int busy_timeout_ms, bool read_only,
+                    const std::string& vfs) {
   sqlite3* raw = nullptr;
   const int flags = read_only ? SQLITE_OPEN_READONLY
                               : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  const int rc = sqlite3_open_v2(path.c_str(), &raw, flags | SQLITE_OPEN_NOMUTEX,
+                                 vfs.empty() ? nullptr : vfs.c_str());
   if (rc != SQLITE_OK) {
     Status s = ErrorStatus(raw, rc, "cannot open database " + path);
     sqlite3_close(raw);

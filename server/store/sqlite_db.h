@@ -25,7 +25,10 @@ class Db {
  public:
   // Opens (creating if needed) the database file. `busy_timeout_ms` bounds
   // how long a call waits for another process's lock before kUnavailable.
-  static Result<Db> Open(const std::string& path, int busy_timeout_ms, bool read_only = false);
+  // `vfs` names a registered SQLite VFS (empty: the default); tests use one
+  // that injects I/O faults.
+  static Result<Db> Open(const std::string& path, int busy_timeout_ms, bool read_only = false,
+                         const std::string& vfs = "");
 
   Db(Db&& other) noexcept;
   Db& operator=(Db&& other) noexcept;

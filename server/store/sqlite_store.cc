@@ -59,7 +59,7 @@ struct SqliteStore::Statements {
 Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
                                                         const SqliteOptions& options,
                                                         std::span<const Migration> migrations) {
-  auto db = sqlite::Db::Open(path, options.busy_timeout_ms);
+  auto db = sqlite::Db::Open(path, options.busy_timeout_ms, /*read_only=*/false, options.vfs);
   if (!db.ok()) return db.status();
   // journal_mode=WAL persists in the file; the others are per connection.
   auto mode = db->Prepare("PRAGMA journal_mode=WAL");

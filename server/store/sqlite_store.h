@@ -19,6 +19,7 @@ struct SqliteOptions {
   // (kill -9) but may lose the last commits on power loss.
   enum class Sync { kFull, kNormal } synchronous = Sync::kFull;
   int busy_timeout_ms = 2000;
+  std::string vfs;  // a registered SQLite VFS; empty: the default (fault injection in tests)
 };
 
 class SqliteStore final : public Store {

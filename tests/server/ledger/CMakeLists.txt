@@ -20,3 +20,8 @@ target_include_directories(ledger_crash_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(ledger_crash_test PRIVATE
   LEDGER_CRASH_CHILD="$<TARGET_FILE:ledger_crash_child>")
 add_dependencies(ledger_crash_test ledger_crash_child)
+
+valet_add_test(NAME ledger_fault_test LABEL unit TIMEOUT 600
+  SOURCES ledger_fault_test.cc ../store/fault_vfs.cc
+  LIBS valet_ledger SQLite::SQLite3)
+target_include_directories(ledger_fault_test PRIVATE ${PROJECT_SOURCE_DIR})
