@@ -1,0 +1,58 @@
+// The parking manager's own thread: events and requests from any thread are
+// queued and handed to the ParkingManager one at a time, in order, so its
+// state needs no locks; between them the loop wakes for the manager's timed
+// checks (obstruction timeout, shutdown deadline).
+//
+// Posting never blocks (the Drive handlers post every report). A request
+// (Call) blocks its caller until the manager has answered.
+#ifndef VALET_SERVER_MANAGER_MANAGER_LOOP_H_
+#define VALET_SERVER_MANAGER_MANAGER_LOOP_H_
+
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "server/manager/parking_manager.h"
+
+namespace valet {
+
+class ManagerLoop {
+ public:
+  // `clock` must be the manager's clock (ms, monotonic).
+  ManagerLoop(std::unique_ptr<ParkingManager> manager, ManagerClock clock);
+  ~ManagerLoop();  // handles what is queued, then stops the thread
+
+  ManagerLoop(const ManagerLoop&) = delete;
+  ManagerLoop& operator=(const ManagerLoop&) = delete;
+
+  void Post(std::function<void(ParkingManager&)> event);
+
+  template <typename T>
+  T Call(std::function<T(ParkingManager&)> request) {
+    auto promise = std::make_shared<std::promise<T>>();
+    std::future<T> answer = promise->get_future();
+    Post([promise, request = std::move(request)](ParkingManager& m) {
+      promise->set_value(request(m));
+    });
+    return answer.get();
+  }
+
+ private:
+  void Run();
+
+  std::unique_ptr<ParkingManager> manager_;  // touched only by thread_
+  ManagerClock clock_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::function<void(ParkingManager&)>> queue_;  // guarded by mu_
+  bool stopping_ = false;                                    // guarded by mu_
+  std::thread thread_;
+};
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_MANAGER_MANAGER_LOOP_H_

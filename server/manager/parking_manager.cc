@@ -1,0 +1,493 @@
+// The user story's decisions: drop-off, charging, parking, pick-up and
+// hand-over. The ordered shutdown is in parking_manager_shutdown.cc.
+#include "server/manager/parking_manager.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace valet {
+
+namespace {
+
+std::string Fraction(double value) {
+  if (value < 0) return "unknown";
+  char text[16];
+  std::snprintf(text, sizeof text, "%.2f", value);
+  return text;
+}
+
+std::string Who(const std::optional<std::string>& car_id) { return car_id ? *car_id : "any"; }
+
+}  // namespace
+
+ParkingManager::ParkingManager(const Lot& lot, FleetPort& port, ManagerClock clock,
+                               ManagerOptions options)
+    : lot_(lot), port_(port), clock_(std::move(clock)), options_(options) {}
+
+ParkingManager::Car& ParkingManager::Track(const std::string& car_id) {
+  auto [it, fresh] = cars_.try_emplace(car_id);
+  if (fresh) it->second.since = clock_();
+  return it->second;
+}
+
+void ParkingManager::SetPhase(const std::string& /*car_id*/, Car& car, Phase phase,
+                              VertexId target) {
+  car.phase = phase;
+  car.target = target;
+  car.since = clock_();
+  if (Ready(phase)) car.ready_since = car.since;
+  if (phase != Phase::kToPickup && phase != Phase::kHandedOver) car.pickup.reset();
+}
+
+void ParkingManager::Audit(const std::string& kind, const std::optional<std::string>& car_id,
+                           std::optional<VertexId> vertex, const std::string& detail) {
+  port_.Audit(kind, car_id, vertex, detail);
+}
+
+std::optional<Phase> ParkingManager::PhaseOf(const std::string& car_id) const {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return std::nullopt;
+  return it->second.phase;
+}
+
+std::optional<VertexId> ParkingManager::TargetOf(const std::string& car_id) const {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end() || it->second.target == 0) return std::nullopt;
+  return it->second.target;
+}
+
+// ---- Car reports
+
+void ParkingManager::OnEntered(const std::string& car_id, Epoch epoch, VertexId vertex,
+                               double battery, bool resumed) {
+  const bool known = cars_.count(car_id) != 0;
+  Car& car = Track(car_id);
+  car.epoch = epoch;
+  car.vertex = vertex;
+  car.battery = battery;
+  car.connected = true;
+  car.obstructed_since.reset();
+  if (shutdown_) return CheckShutdown();  // no new missions; it may come to rest
+  if (known && resumed) return Reconcile();  // its mission goes on where it was
+  SetPhase(car_id, car, Phase::kIdle, 0);
+  const LotView view = port_.View();
+  const CarView* seen = view.Find(car_id);
+  if (seen != nullptr && !seen->ahead.empty()) {
+    // Resumed in the middle of a grant the manager did not give (it
+    // restarted): the grant's target says what the mission was.
+    const VertexId target = seen->ahead.back();
+    const Vertex* v = lot_.Find(target);
+    const Role role = v == nullptr ? Role::kNone : v->role;
+    if (role == Role::kParking) SetPhase(car_id, car, Phase::kToParking, target);
+    if (role == Role::kCharging) SetPhase(car_id, car, Phase::kToCharging, target);
+    return;
+  }
+  Adopt(car_id, car, vertex, view);
+  Reconcile();
+}
+
+// A car at rest on `vertex` that is on no mission: what its place means.
+void ParkingManager::Adopt(const std::string& car_id, Car& car, VertexId vertex,
+                           const LotView& view) {
+  const Vertex* v = lot_.Find(vertex);
+  switch (v == nullptr ? Role::kNone : v->role) {
+    case Role::kDropoff:
+      if (options_.auto_dropoff) {
+        Audit("dropoff", car_id, vertex, "by=car battery=" + Fraction(car.battery));
+        (void)Decide(car_id, car, view);  // a failure is audited; the operator may retry
+      }
+      return;
+    case Role::kParking:
+      SetPhase(car_id, car, Phase::kParked, 0);
+      return;
+    case Role::kCharging:
+      StartCharging(car_id, car);
+      return;
+    case Role::kPickup:
+    case Role::kNone:
+      return;
+  }
+}
+
+void ParkingManager::OnArrived(const std::string& car_id, VertexId vertex) {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return;
+  Car& car = it->second;
+  car.vertex = vertex;
+  if (shutdown_) return CheckShutdown();
+  if (OnTheWay(car.phase) && vertex == car.target) {
+    ArrivedAtTarget(car_id, car);
+    return Reconcile();
+  }
+  if (car.phase != Phase::kIdle) return;
+  const Vertex* v = lot_.Find(vertex);
+  if (v == nullptr || v->role == Role::kNone) return;
+  const LotView view = port_.View();
+  const CarView* seen = view.Find(car_id);
+  if (seen == nullptr || !seen->ahead.empty()) return;  // only passing through
+  Adopt(car_id, car, vertex, view);
+  Reconcile();
+}
+
+void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
+  const VertexId at = car.target;
+  Audit("mission_done", car_id, at, "mission=" + std::string(PhaseName(car.phase)));
+  switch (car.phase) {
+    case Phase::kToCharging:
+      StartCharging(car_id, car);
+      return;
+    case Phase::kToParking:
+      SetPhase(car_id, car, Phase::kParked, 0);
+      return;
+    case Phase::kToPickup: {
+      const PickupId pickup = car.pickup ? car.pickup->id : 0;
+      const auto request = car.pickup;
+      SetPhase(car_id, car, Phase::kHandedOver, at);
+      car.pickup = request;
+      Audit("handover", car_id, at, "pickup=" + std::to_string(pickup));
+      // The session registry marks the car handed over before the command
+      // goes out, so its stream closing next is the user driving off.
+      port_.Tell(car_id, CarCommand::kHandOver,
+                 "pick-up request " + std::to_string(pickup) + ": the user takes over");
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+void ParkingManager::StartCharging(const std::string& car_id, Car& car) {
+  const double charged = lot_.policy().battery_charged;
+  SetPhase(car_id, car, Phase::kCharging, 0);
+  if (car.battery >= charged) return Charged(car_id, car);
+  Audit("charge_start", car_id, car.vertex,
+        "battery=" + Fraction(car.battery) + " until=" + Fraction(charged));
+  port_.Tell(car_id, CarCommand::kCharge,
+             "charge until battery_charged " + Fraction(charged));
+}
+
+void ParkingManager::OnBattery(const std::string& car_id, double battery) {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return;
+  Car& car = it->second;
+  car.battery = battery;
+  if (car.phase == Phase::kCharging && battery >= lot_.policy().battery_charged) {
+    Charged(car_id, car);
+    Reconcile();
+  }
+}
+
+// Charged: to pick-up if a user is waiting, else to parking, else it rests
+// at the charger, ready.
+void ParkingManager::Charged(const std::string& car_id, Car& car) {
+  Audit("charged", car_id, car.vertex, "battery=" + Fraction(car.battery));
+  SetPhase(car_id, car, Phase::kCharged, 0);
+  if (shutdown_) return;
+  const LotView view = port_.View();
+  ServePickups(view);
+  if (car.phase != Phase::kCharged) return;
+  if (auto spot = FreeTarget(Role::kParking, car.vertex, view)) {
+    (void)Send(car_id, car, Phase::kToParking, *spot, "charged; to parking");
+  }
+}
+
+void ParkingManager::OnDeparted(const std::string& car_id, VertexId vertex) {
+  auto it = cars_.find(car_id);
+  if (it != cars_.end() && it->second.phase == Phase::kHandedOver &&
+      vertex == it->second.target) {
+    DrivenAway(car_id, it->second, "it left the pick-up vertex's radius");
+  }
+  if (shutdown_) return CheckShutdown();
+  Reconcile();  // a vertex was freed
+}
+
+void ParkingManager::OnObstruction(const std::string& car_id, VertexId vertex, bool cleared) {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return;
+  Car& car = it->second;
+  if (cleared) {
+    car.obstructed_since.reset();
+  } else if (!car.obstructed_since) {
+    car.obstructed_since = clock_();
+    car.obstructed_at = vertex;
+  }
+  if (shutdown_) return CheckShutdown();
+  CheckObstructions();
+}
+
+void ParkingManager::OnStopping(const std::string& /*car_id*/, VertexId /*vertex*/) {
+  if (shutdown_) CheckShutdown();
+}
+
+void ParkingManager::OnSessionEnded(const std::string& car_id, Epoch epoch,
+                                    const std::string& why) {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end() || it->second.epoch != epoch) return;  // an older session
+  Car& car = it->second;
+  car.connected = false;
+  car.obstructed_since.reset();  // a lost car's obstruction is not known any more
+  if (car.phase == Phase::kHandedOver) {
+    DrivenAway(car_id, car, "its session ended after hand_over (" + why + ")");
+  }
+  if (shutdown_) return CheckShutdown();
+  Reconcile();
+}
+
+void ParkingManager::DrivenAway(const std::string& car_id, Car& car, const std::string& how) {
+  const VertexId at = car.target;
+  if (Status left = port_.Leave(car_id, car.epoch, "driven away by its user: " + how);
+      !left.ok()) {
+    Audit("leave_failed", car_id, at, "why=" + left.message());
+  }
+  cars_.erase(car_id);
+}
+
+void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId target) {
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return;
+  Car& car = it->second;
+  if (car.phase == Phase::kIdle) return;
+  Audit("mission_cancelled", car_id, car.target == 0 ? std::nullopt : std::optional(car.target),
+        "mission=" + std::string(PhaseName(car.phase)) + " reason=operator SendCar to " +
+            std::to_string(target));
+  if (car.pickup && car.phase == Phase::kToPickup) {
+    pickups_.Requeue(*car.pickup);  // the user still waits; another car serves them
+  }
+  SetPhase(car_id, car, Phase::kIdle, 0);
+  Reconcile();
+}
+
+// ---- Operator requests
+
+Result<DropOffOutcome> ParkingManager::DropOff(const std::string& car_id) {
+  if (shutdown_) {
+    return Status::FailedPrecondition("the lot is shutting down (" + shutdown_->reason +
+                                      "); no new missions");
+  }
+  const LotView view = port_.View();
+  const CarView* seen = view.Find(car_id);
+  if (seen == nullptr) return Status::NotFound("unknown car '" + car_id + "'; see ListCars");
+  if (!seen->connected) {
+    return Status::FailedPrecondition(car_id + " is not connected; it cannot be sent anywhere "
+                                               "until it reopens Fleet.Drive");
+  }
+  const Vertex* at = lot_.Find(seen->vertex);
+  if (at == nullptr || at->role != Role::kDropoff) {
+    return Status::FailedPrecondition(
+        car_id + " stands on vertex " + std::to_string(seen->vertex) + " (" +
+        std::string(RoleName(at == nullptr ? Role::kNone : at->role)) +
+        "), not on a drop-off vertex; drive it to drop-off first");
+  }
+  if (!seen->ahead.empty()) {
+    return Status::FailedPrecondition(car_id + " is driving a grant; drop it off once it stands");
+  }
+  Car& car = Track(car_id);
+  if (car.phase != Phase::kIdle && car.phase != Phase::kAwaitingSpace) {
+    return Status::FailedPrecondition(car_id + " is already " + std::string(PhaseName(car.phase)) +
+                                      (car.target ? " (target " + std::to_string(car.target) + ")"
+                                                  : std::string()));
+  }
+  car.vertex = seen->vertex;
+  Audit("dropoff", car_id, seen->vertex, "by=operator battery=" + Fraction(car.battery));
+  return Decide(car_id, car, view);
+}
+
+Result<DropOffOutcome> ParkingManager::Decide(const std::string& car_id, Car& car,
+                                              const LotView& view) {
+  const Policy& policy = lot_.policy();
+  const bool low = car.battery >= 0 && car.battery < policy.battery_low;
+  std::optional<VertexId> charger =
+      low ? FreeTarget(Role::kCharging, car.vertex, view) : std::nullopt;
+  std::optional<VertexId> spot =
+      charger ? std::nullopt : FreeTarget(Role::kParking, car.vertex, view);
+  if (!charger && !spot) {
+    if (car.phase != Phase::kAwaitingSpace) {
+      SetPhase(car_id, car, Phase::kAwaitingSpace, 0);
+      Audit("dropoff_wait", car_id, car.vertex,
+            std::string("battery=") + Fraction(car.battery) +
+                (low ? " reason=no free charging station or parking spot"
+                     : " reason=no free parking spot") +
+                "; the car waits at drop-off until one frees");
+    }
+    return DropOffOutcome{Phase::kAwaitingSpace, 0};
+  }
+  const Phase phase = charger ? Phase::kToCharging : Phase::kToParking;
+  const VertexId target = charger ? *charger : *spot;
+  const std::string why =
+      charger ? "drop-off: battery " + Fraction(car.battery) + " < battery_low " +
+                    Fraction(policy.battery_low) + "; to charging"
+              : std::string("drop-off: to parking") +
+                    (low ? " (battery low, no charging station free)" : "");
+  if (Status sent = Send(car_id, car, phase, target, why); !sent.ok()) {
+    SetPhase(car_id, car, Phase::kIdle, 0);
+    return sent;
+  }
+  return DropOffOutcome{phase, target};
+}
+
+Status ParkingManager::Send(const std::string& car_id, Car& car, Phase phase, VertexId target,
+                            const std::string& why) {
+  if (Status sent = port_.Dispatch(car_id, target, why); !sent.ok()) {
+    Audit("dispatch_failed", car_id, target,
+          "mission=" + std::string(PhaseName(phase)) + " why=" + sent.message());
+    return sent;
+  }
+  SetPhase(car_id, car, phase, target);
+  Audit("dispatch", car_id, target, "mission=" + std::string(PhaseName(phase)) + " reason=" + why);
+  return Status::Ok();
+}
+
+Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::string>& car_id) {
+  if (shutdown_) {
+    return Status::FailedPrecondition("the lot is shutting down (" + shutdown_->reason +
+                                      "); no new missions");
+  }
+  if (car_id) {
+    const LotView view = port_.View();
+    if (view.Find(*car_id) == nullptr) {
+      return Status::NotFound("unknown car '" + *car_id + "' (or it has left the lot); see ListCars");
+    }
+    const Car& car = Track(*car_id);
+    if (car.phase == Phase::kToPickup || car.phase == Phase::kHandedOver) {
+      return Status::FailedPrecondition(*car_id + " is already " +
+                                        std::string(PhaseName(car.phase)) + " at pick-up vertex " +
+                                        std::to_string(car.target));
+    }
+    if (pickups_.Names(*car_id)) {
+      return Status::FailedPrecondition("a pick-up of " + *car_id + " is already queued");
+    }
+  }
+  const PickupRequest request = pickups_.Add(car_id, clock_());
+  Audit("pickup_request", car_id, std::nullopt,
+        "pickup=" + std::to_string(request.id) + " car=" + Who(car_id));
+  ServePickups(port_.View());
+  if (const int position = pickups_.PositionOf(request.id); position > 0) {
+    Audit("pickup_queued", car_id, std::nullopt,
+          "pickup=" + std::to_string(request.id) + " position=" + std::to_string(position) +
+              " reason=" + (car_id ? *car_id + " is not ready or no pick-up vertex is free"
+                                   : std::string("no ready car or no pick-up vertex is free")));
+    return PickupOutcome{request.id, std::nullopt, 0, position};
+  }
+  for (const auto& [id, car] : cars_) {
+    if (car.phase == Phase::kToPickup && car.pickup && car.pickup->id == request.id) {
+      return PickupOutcome{request.id, id, car.target, 0};
+    }
+  }
+  return Status::Internal("pick-up request " + std::to_string(request.id) +
+                          " was neither served nor queued");
+}
+
+// ---- Serving what waits
+
+void ParkingManager::Reconcile() {
+  if (shutdown_ || stopped_) return;
+  const bool waiting = std::any_of(cars_.begin(), cars_.end(), [](const auto& entry) {
+    return entry.second.phase == Phase::kAwaitingSpace || entry.second.phase == Phase::kCharged;
+  });
+  if (pickups_.empty() && !waiting) return;
+  const LotView view = port_.View();
+  // Users at pick-up first: they wait in person.
+  ServePickups(view);
+  ServeAwaitingSpace(view);
+}
+
+bool ParkingManager::ServePickups(const LotView& view) {
+  bool served = false;
+  const std::deque<PickupRequest> queued = pickups_.requests();
+  for (const PickupRequest& request : queued) {
+    if (lot_.WithRole(Role::kPickup).empty()) break;
+    const std::optional<std::string> car_id = ReadyCarFor(request, view);
+    if (!car_id) continue;
+    Car& car = cars_.at(*car_id);
+    const std::optional<VertexId> pickup = FreeTarget(Role::kPickup, car.vertex, view);
+    if (!pickup) break;  // every pick-up vertex busy: nobody can be served
+    if (!Send(*car_id, car, Phase::kToPickup, *pickup,
+              "pick-up request " + std::to_string(request.id))
+             .ok()) {
+      continue;
+    }
+    car.pickup = request;
+    pickups_.Remove(request.id);
+    served = true;
+  }
+  return served;
+}
+
+void ParkingManager::ServeAwaitingSpace(const LotView& view) {
+  // Oldest first: cars wait at drop-off in the order they were left there.
+  std::vector<std::pair<std::int64_t, std::string>> order;
+  for (const auto& [id, car] : cars_) {
+    if (car.connected && (car.phase == Phase::kAwaitingSpace || car.phase == Phase::kCharged)) {
+      order.emplace_back(car.since, id);
+    }
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [since, id] : order) {
+    Car& car = cars_.at(id);
+    const CarView* seen = view.Find(id);
+    if (seen == nullptr || !seen->ahead.empty()) continue;
+    if (car.phase == Phase::kAwaitingSpace) {
+      (void)Decide(id, car, view);
+    } else if (auto spot = FreeTarget(Role::kParking, car.vertex, view)) {
+      // A charged car does not rest at a charger while a parking spot is free.
+      (void)Send(id, car, Phase::kToParking, *spot, "charged; a parking spot freed");
+    }
+  }
+}
+
+// ---- Targets
+
+bool ParkingManager::Targeted(VertexId vertex) const {
+  return std::any_of(cars_.begin(), cars_.end(), [&](const auto& entry) {
+    return OnTheWay(entry.second.phase) && entry.second.target == vertex;
+  });
+}
+
+std::optional<VertexId> ParkingManager::FreeTarget(Role role, VertexId from,
+                                                   const LotView& view) const {
+  std::optional<VertexId> best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (VertexId v : lot_.WithRole(role)) {
+    if (view.held.count(v) != 0 || Targeted(v)) continue;
+    double d = lot_.Distance(from, v);
+    if (!std::isfinite(d)) d = std::numeric_limits<double>::max();
+    if (!best || d < best_distance) {  // ties: the lower id (WithRole is sorted)
+      best = v;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+// The car to send for `request`: the one it names, if it stands ready; for
+// any car, a charged one resting at a charger first (that frees the
+// charger), then the one parked longest — never one another user asked for.
+std::optional<std::string> ParkingManager::ReadyCarFor(const PickupRequest& request,
+                                                       const LotView& view) const {
+  auto at_rest = [&](const std::string& id, const Car& car) {
+    const CarView* seen = view.Find(id);
+    return car.connected && seen != nullptr && seen->connected && seen->ahead.empty();
+  };
+  if (request.car_id) {
+    auto it = cars_.find(*request.car_id);
+    if (it == cars_.end() || !at_rest(it->first, it->second)) return std::nullopt;
+    const Phase p = it->second.phase;
+    const bool standing = Ready(p) || p == Phase::kAwaitingSpace || p == Phase::kIdle;
+    return standing ? std::optional(it->first) : std::nullopt;
+  }
+  std::optional<std::string> best;
+  std::tuple<int, std::int64_t> best_key{0, 0};
+  for (const auto& [id, car] : cars_) {
+    if (!Ready(car.phase) || !at_rest(id, car) || pickups_.Names(id)) continue;
+    const std::tuple<int, std::int64_t> key{car.phase == Phase::kCharged ? 0 : 1, car.ready_since};
+    if (!best || key < best_key) {
+      best = id;
+      best_key = key;
+    }
+  }
+  return best;
+}
+
+}  // namespace valet

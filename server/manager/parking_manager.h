@@ -1,0 +1,173 @@
+// The parking manager: the paper's user story (DESIGN.md) as mission policy.
+// It turns what cars report and what operators ask into missions — drop-off
+// → charging or parking, charged → parking or pick-up, pick-up requests
+// served FIFO, hand-over and leaving — and runs the lot's ordered shutdown
+// (operator's, or an obstruction that outlasts the lot's timeout).
+//
+// A plain single-threaded class: it owns its state and is driven by events,
+// one at a time (ManagerLoop gives it a thread of its own in the server; unit
+// tests call it directly). Time comes from the injected clock, so timeouts are
+// tested without sleeping. It acts only through the FleetPort, and audits
+// every decision there.
+//
+// A target vertex is "free" when nobody holds it (ledger) and no other
+// mission is heading for it.
+#ifndef VALET_SERVER_MANAGER_PARKING_MANAGER_H_
+#define VALET_SERVER_MANAGER_PARKING_MANAGER_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "server/lot/lot.h"
+#include "server/manager/car_phase.h"
+#include "server/manager/fleet_port.h"
+#include "server/manager/pickup_queue.h"
+
+namespace valet {
+
+using ManagerClock = std::function<std::int64_t()>;  // ms, monotonic
+
+struct ManagerOptions {
+  // true: a car that enters the lot on a drop-off vertex, or completes a
+  // drive there, is dropped off at once. false: only Admin.DropOff does it.
+  bool auto_dropoff = true;
+  // How long the ordered shutdown waits for cars in motion to come to rest.
+  std::int64_t shutdown_deadline_ms = 30000;
+};
+
+struct DropOffOutcome {
+  Phase phase = Phase::kAwaitingSpace;  // kToCharging, kToParking or kAwaitingSpace
+  VertexId target = 0;                  // 0 while awaiting space
+};
+
+struct PickupOutcome {
+  PickupId pickup_id = 0;
+  std::optional<std::string> car_id;  // the car sent; nullopt while queued
+  VertexId pickup_vertex = 0;         // where it is sent; 0 while queued
+  int position = 0;                   // in the queue (1 = next); 0 when served at once
+};
+
+struct ShutdownOutcome {
+  int cars_connected = 0;             // every one is told `shutdown` once all are at rest
+  std::vector<std::string> stopping;  // in motion: told to stop at their next vertex
+  int requests_withdrawn = 0;         // waiting reservations given up
+  std::int64_t deadline_ms = 0;       // on the manager's clock
+};
+
+class ParkingManager {
+ public:
+  // `lot` and `port` must outlive the manager.
+  ParkingManager(const Lot& lot, FleetPort& port, ManagerClock clock, ManagerOptions options = {});
+
+  // ---- Car reports (after the ledger has applied them).
+  // A car opened a session standing on `vertex` (resumed: it was known).
+  void OnEntered(const std::string& car_id, Epoch epoch, VertexId vertex, double battery,
+                 bool resumed);
+  void OnArrived(const std::string& car_id, VertexId vertex);
+  void OnDeparted(const std::string& car_id, VertexId vertex);
+  void OnBattery(const std::string& car_id, double battery);
+  // An obstruction started (cleared = false) or ended.
+  void OnObstruction(const std::string& car_id, VertexId vertex, bool cleared);
+  // The car answered stop_at_next_vertex.
+  void OnStopping(const std::string& car_id, VertexId vertex);
+  // Its stream closed or it missed its heartbeat.
+  void OnSessionEnded(const std::string& car_id, Epoch epoch, const std::string& why);
+  // An operator sent the car somewhere (Admin.SendCar): its mission, if any, ends.
+  void OnOperatorDispatch(const std::string& car_id, VertexId target);
+
+  // ---- Operator requests.
+  // The car stands on a drop-off vertex: decide where it goes.
+  // NOT_FOUND unknown car; FAILED_PRECONDITION not connected, not on a
+  // drop-off vertex, driving, already on a mission, or the lot shutting down.
+  Result<DropOffOutcome> DropOff(const std::string& car_id);
+  // A user wants `car_id` (or any ready car) at pick-up. Served at once when
+  // a car and a pick-up vertex are free; otherwise queued FIFO.
+  // NOT_FOUND unknown car; FAILED_PRECONDITION the car is already going to
+  // or at pick-up, already requested, lost, or the lot shutting down.
+  Result<PickupOutcome> RequestPickup(const std::optional<std::string>& car_id);
+  // Ordered shutdown: no new grants, cars in motion stop at their next
+  // vertex, then every car is told to shut down. FAILED_PRECONDITION when it
+  // has already begun.
+  Result<ShutdownOutcome> Shutdown(const std::string& reason);
+
+  // Checks the clock: obstruction timeout, shutdown deadline.
+  void Tick();
+  // When Tick next has something to check; nullopt: nothing is timed.
+  std::optional<std::int64_t> NextDeadline() const;
+
+  bool shutting_down() const { return shutdown_.has_value(); }
+  bool stopped() const { return stopped_; }
+  // For queries and tests: the phase of a car the manager knows.
+  std::optional<Phase> PhaseOf(const std::string& car_id) const;
+  std::optional<VertexId> TargetOf(const std::string& car_id) const;
+  const PickupQueue& pickups() const { return pickups_; }
+
+ private:
+  struct Car {
+    Phase phase = Phase::kIdle;
+    Epoch epoch = 0;
+    VertexId vertex = 0;           // where it stands or last arrived
+    VertexId target = 0;           // mission target (OnTheWay, kHandedOver: the pick-up vertex)
+    std::int64_t since = 0;        // when it entered its phase
+    double battery = -1;           // -1 never reported
+    bool connected = true;
+    std::int64_t ready_since = 0;  // when it became ready (parked/charged)
+    std::optional<PickupRequest> pickup;  // the request it serves (kToPickup, kHandedOver)
+    std::optional<std::int64_t> obstructed_since;
+    VertexId obstructed_at = 0;
+  };
+  struct ShutdownState {
+    std::string reason;
+    std::int64_t deadline = 0;
+  };
+
+  Car& Track(const std::string& car_id);
+  void SetPhase(const std::string& car_id, Car& car, Phase phase, VertexId target);
+
+  // Decisions.
+  Result<DropOffOutcome> Decide(const std::string& car_id, Car& car, const LotView& view);
+  Status Send(const std::string& car_id, Car& car, Phase phase, VertexId target,
+              const std::string& why);
+  void Adopt(const std::string& car_id, Car& car, VertexId vertex, const LotView& view);
+  void ArrivedAtTarget(const std::string& car_id, Car& car);
+  void StartCharging(const std::string& car_id, Car& car);
+  void Charged(const std::string& car_id, Car& car);
+  void DrivenAway(const std::string& car_id, Car& car, const std::string& how);
+  // Serves what waits (pick-ups, cars at drop-off) now that something changed.
+  void Reconcile();
+  bool ServePickups(const LotView& view);
+  void ServeAwaitingSpace(const LotView& view);
+
+  // Targets.
+  std::optional<VertexId> FreeTarget(Role role, VertexId from, const LotView& view) const;
+  bool Targeted(VertexId vertex) const;
+  std::optional<std::string> ReadyCarFor(const PickupRequest& request, const LotView& view) const;
+
+  // Ordered shutdown (parking_manager_shutdown.cc).
+  void BeginShutdown(const std::string& cause, const std::string& reason,
+                     ShutdownOutcome* outcome);
+  void CheckObstructions();
+  void CheckShutdown();
+  void FinishShutdown(const LotView& view, const std::vector<std::string>& not_at_rest);
+
+  void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+             std::optional<VertexId> vertex, const std::string& detail);
+
+  const Lot& lot_;
+  FleetPort& port_;
+  ManagerClock clock_;
+  ManagerOptions options_;
+  std::map<std::string, Car> cars_;  // by car id; cars that left are forgotten
+  PickupQueue pickups_;
+  std::optional<ShutdownState> shutdown_;
+  bool stopped_ = false;
+};
+
+}  // namespace valet
+
+#endif  // VALET_SERVER_MANAGER_PARKING_MANAGER_H_

@@ -1,0 +1,136 @@
+// An in-memory FleetPort for the parking manager's unit tests: it plays the
+// ledger and the cars' streams. Dispatch grants at once (the car's grant is
+// just its target); Drive() then moves the car there and reports it to the
+// manager as the Drive handler would. Everything the manager did is recorded.
+#ifndef VALET_TESTS_SERVER_MANAGER_FAKE_FLEET_H_
+#define VALET_TESTS_SERVER_MANAGER_FAKE_FLEET_H_
+
+#include <algorithm>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "server/manager/fleet_port.h"
+#include "server/manager/parking_manager.h"
+
+namespace valet::manager_testing {
+
+struct Told {
+  std::string car_id;
+  CarCommand command;
+};
+
+struct AuditRow {
+  std::string kind;
+  std::string car_id;  // "" when none
+  VertexId vertex = 0;
+  std::string detail;
+};
+
+class FakeFleet final : public FleetPort {
+ public:
+  // ---- The lot, as the tests set it up.
+  void Stand(const std::string& car_id, VertexId vertex) {
+    CarView& c = view_.cars[car_id];
+    c.car_id = car_id;
+    c.epoch = 1;
+    c.vertex = vertex;
+    c.connected = true;
+    view_.held.insert(vertex);
+  }
+  void Hold(VertexId vertex) { view_.held.insert(vertex); }
+  void Free(VertexId vertex) { view_.held.erase(vertex); }
+  CarView& car(const std::string& id) { return view_.cars.at(id); }
+
+  // The car drives its grant to the end: leaves where it stood, arrives.
+  void Drive(ParkingManager& manager, const std::string& car_id) {
+    CarView& c = view_.cars.at(car_id);
+    ASSERT_FALSE(c.ahead.empty()) << car_id << " has no grant to drive";
+    const VertexId from = c.vertex;
+    const VertexId to = c.ahead.back();
+    c.ahead.clear();
+    c.vertex = to;
+    view_.held.erase(from);
+    view_.held.insert(to);
+    manager.OnDeparted(car_id, from);
+    manager.OnArrived(car_id, to);
+  }
+  // The car leaves the lot's graph (its user drives it off the pick-up vertex).
+  void DriveOff(ParkingManager& manager, const std::string& car_id) {
+    const VertexId at = view_.cars.at(car_id).vertex;
+    view_.held.erase(at);
+    manager.OnDeparted(car_id, at);
+  }
+
+  // ---- What the manager did.
+  std::vector<std::pair<std::string, VertexId>> dispatched;
+  std::vector<Told> told;
+  std::vector<AuditRow> audit;
+  std::vector<std::string> left;
+  int stop_new_grants = 0;
+  int lot_stopped = 0;
+  Status refuse_dispatch;  // non-OK: Dispatch fails with it
+
+  std::vector<std::string> Kinds() const {
+    std::vector<std::string> out;
+    for (const AuditRow& r : audit) out.push_back(r.kind);
+    return out;
+  }
+  long Count(const std::string& kind) const {
+    return std::count_if(audit.begin(), audit.end(),
+                         [&](const AuditRow& r) { return r.kind == kind; });
+  }
+  const AuditRow* Last(const std::string& kind) const {
+    for (auto it = audit.rbegin(); it != audit.rend(); ++it) {
+      if (it->kind == kind) return &*it;
+    }
+    return nullptr;
+  }
+  bool WasTold(const std::string& car_id, CarCommand command) const {
+    return std::any_of(told.begin(), told.end(), [&](const Told& t) {
+      return t.car_id == car_id && t.command == command;
+    });
+  }
+  VertexId TargetOf(const std::string& car_id) const {
+    for (auto it = dispatched.rbegin(); it != dispatched.rend(); ++it) {
+      if (it->first == car_id) return it->second;
+    }
+    return 0;
+  }
+
+  // ---- FleetPort
+  LotView View() override { return view_; }
+  Status Dispatch(const std::string& car_id, VertexId target, const std::string&) override {
+    if (!refuse_dispatch.ok()) return refuse_dispatch;
+    CarView& c = view_.cars.at(car_id);
+    c.ahead = {target};
+    view_.held.insert(target);
+    dispatched.emplace_back(car_id, target);
+    return Status::Ok();
+  }
+  bool Tell(const std::string& car_id, CarCommand command, const std::string&) override {
+    told.push_back({car_id, command});
+    return view_.cars.at(car_id).connected;
+  }
+  Status Leave(const std::string& car_id, Epoch, const std::string&) override {
+    for (VertexId v : std::vector<VertexId>{view_.cars.at(car_id).vertex}) view_.held.erase(v);
+    view_.cars.erase(car_id);
+    left.push_back(car_id);
+    return Status::Ok();
+  }
+  void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+             std::optional<VertexId> vertex, const std::string& detail) override {
+    audit.push_back({kind, car_id.value_or(""), vertex.value_or(0), detail});
+  }
+  int StopNewGrants(const std::string&) override { return ++stop_new_grants, 0; }
+  void LotStopped() override { ++lot_stopped; }
+
+ private:
+  LotView view_;
+};
+
+}  // namespace valet::manager_testing
+
+#endif  // VALET_TESTS_SERVER_MANAGER_FAKE_FLEET_H_
