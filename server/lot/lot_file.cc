@@ -220,9 +220,13 @@ class LotFileReader {
 Result<Lot> LoadLotFile(const std::filesystem::path& toml_path) {
   Result<std::string> text = ReadTextFile(toml_path);
   if (!text.ok()) return text.status();
+  return ParseLotFile(*text, toml_path);
+}
+
+Result<Lot> ParseLotFile(std::string_view text, const std::filesystem::path& toml_path) {
   toml::table root;
   try {
-    root = toml::parse(*text, toml_path.string());
+    root = toml::parse(text, toml_path.string());
   } catch (const toml::parse_error& e) {
     // toml++ reports syntax errors by exception; the core returns them as values.
     std::ostringstream m;

@@ -18,6 +18,7 @@
 #define VALET_SERVER_LOT_LOT_FILE_H_
 
 #include <filesystem>
+#include <string_view>
 
 #include "common/status.h"
 #include "server/lot/lot.h"
@@ -28,6 +29,10 @@ namespace valet {
 // (toml++ syntax errors keep their line and column); a graph file error names
 // the graph file and its line instead. NOT_FOUND when a file cannot be read.
 Result<Lot> LoadLotFile(const std::filesystem::path& toml);
+
+// The same, for lot-file text already in memory that claims to live at
+// `toml_path` (the graph is read relative to it). Used by the fuzzer.
+Result<Lot> ParseLotFile(std::string_view text, const std::filesystem::path& toml_path);
 
 }  // namespace valet
 

@@ -38,3 +38,5 @@ function(valet_add_fuzz_target)
 endfunction()
 
 valet_add_fuzz_target(NAME protocol INSTRUMENT valet_sim_protocol LIBS valet_common)
+valet_add_fuzz_target(NAME graph INSTRUMENT valet_lot LIBS valet_common)
+valet_add_fuzz_target(NAME lotfile INSTRUMENT valet_lot LIBS valet_common tomlplusplus::tomlplusplus)
