@@ -1,0 +1,38 @@
+# valet-bench: whole-system benchmarks (the SQLite floor, the ledger in
+# process and through valet-server, the fleet model against the paper's
+# locking) and valet-bench-micro (Google Benchmark). Benchmarks report
+# figures; nothing here fails on timing.
+if(NOT TARGET valet_ledger OR NOT TARGET valet_proto OR NOT TARGET valet-server)
+  message(STATUS "bench: valet_ledger, valet_proto or valet-server missing; valet-bench not built")
+  return()
+endif()
+
+add_library(valet_bench_support STATIC
+  support/bundled_lots.cc
+  support/latency.cc
+  support/scratch_dir.cc
+  support/table.cc)
+target_include_directories(valet_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(valet_bench_support PUBLIC valet_lot valet_common)
+valet_target_defaults(valet_bench_support)
+
+add_library(valet_bench_ledger STATIC
+  ledger/bench_routes.cc
+  ledger/grpc_car.cc
+  ledger/grpc_cycles.cc
+  ledger/inprocess_cycles.cc
+  ledger/ledger_bench.cc
+  ledger/server_child.cc
+  ledger/sqlite_floor.cc)
+target_link_libraries(valet_bench_ledger PUBLIC valet_bench_support valet_ledger valet_store
+  valet_proto gRPC::grpc++ SQLite::SQLite3 Threads::Threads)
+valet_target_defaults(valet_bench_ledger)
+
+add_executable(valet-bench main.cc)
+target_compile_definitions(valet-bench PRIVATE
+  VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
+  VALET_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(valet-bench PRIVATE valet_bench_ledger CLI11::CLI11)
+valet_target_defaults(valet-bench)
+# Not a build dependency: the gRPC cells spawn valet-server (build it too, or
+# pass --server); the other sections run without it.
