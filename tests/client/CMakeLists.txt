@@ -7,3 +7,19 @@ endif()
 valet_add_test(NAME client_unit_test LABEL unit
   SOURCES control_law_test.cc navigator_test.cc obstruction_watch_test.cc battery_test.cc
   LIBS valet_car_law_trial valet_car_navigator valet_car_watch valet_sim_world)
+
+# Integration: real processes. Needs the server and the simulator targets.
+if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
+  add_library(valet_process_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/process.cc)
+  target_include_directories(valet_process_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+  valet_target_defaults(valet_process_test_support)
+
+  valet_add_test(NAME client_car_process_test LABEL integration TIMEOUT 600
+    SOURCES car_process_test.cc
+    LIBS valet_process_test_support valet_sim_test_support valet_proto gRPC::grpc++)
+  target_compile_definitions(client_car_process_test PRIVATE
+    VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"
+    VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
+    VALET_CAR_BIN="$<TARGET_FILE:valet-car>")
+  add_dependencies(client_car_process_test valet-server valet-sim valet-car)
+endif()
