@@ -26,6 +26,17 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
                  "on SIGINT/SIGTERM, how long running calls get before they are cancelled")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{600000}))
       ->capture_default_str();
+  app.add_option("--dropoff", o.dropoff,
+                 "auto: a car entering on a drop-off vertex is dropped off at once; "
+                 "operator: only Admin.DropOff drops a car off")
+      ->check(CLI::IsMember({"auto", "operator"}))
+      ->capture_default_str();
+  std::int64_t shutdown_ms = o.shutdown_deadline.count();
+  app.add_option("--shutdown-deadline-ms", shutdown_ms,
+                 "ordered shutdown: how long cars in motion get to come to rest before the "
+                 "server exits anyway, naming them")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -36,6 +47,7 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   parsed.options.lot = lot;
   parsed.options.db = db;
   parsed.options.drain_timeout = std::chrono::milliseconds(drain_ms);
+  parsed.options.shutdown_deadline = std::chrono::milliseconds(shutdown_ms);
   return parsed;
 }
 

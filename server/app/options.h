@@ -17,6 +17,11 @@ struct ServerOptions {
   std::filesystem::path db = "valet.db";   // the ledger's SQLite database
   std::string log_level = "info";          // trace, debug, info, warn, error, off
   std::chrono::milliseconds drain_timeout{5000};  // SIGTERM: calls get this long to finish
+  // auto: a car entering (or stopping) on a drop-off vertex is dropped off by
+  // the parking manager at once; operator: only Admin.DropOff does it.
+  std::string dropoff = "auto";
+  // The lot's ordered shutdown waits this long for cars in motion to stop.
+  std::chrono::milliseconds shutdown_deadline{30000};
 };
 
 struct ParsedCommandLine {

@@ -1,6 +1,7 @@
 #include "server/app/serve.h"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <iostream>
 
@@ -18,6 +19,7 @@ sigset_t StopSignals() {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGUSR1);  // our own: the lot's ordered shutdown is complete
   return set;
 }
 
@@ -56,6 +58,11 @@ int Serve(const ServerOptions& options) {
   config.listen = options.listen;
   config.db_path = options.db.string();
   config.drain_timeout = options.drain_timeout;
+  config.manager.auto_dropoff = options.dropoff == "auto";
+  config.manager.shutdown_deadline_ms = options.shutdown_deadline.count();
+  // Every thread blocks the stop signals, so this one stays pending until
+  // the sigwait below takes it.
+  config.on_lot_stopped = [] { kill(getpid(), SIGUSR1); };
   auto server = rpc::ValetServer::Start(*lot, config);
   if (!server.ok()) {
     std::cerr << "valet-server: " << server.status().ToString() << "\n";
@@ -67,7 +74,11 @@ int Serve(const ServerOptions& options) {
   const sigset_t set = StopSignals();
   int signal = 0;
   sigwait(&set, &signal);
-  spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+  if (signal == SIGUSR1) {
+    spdlog::info("event=exit why=\"the lot's ordered shutdown is complete\"");
+  } else {
+    spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+  }
   (*server)->Drain();
   return 0;
 }

@@ -1,5 +1,6 @@
 // valet-server's serving mode: load the lot, start the gRPC server, print
-// where it listens, and drain on SIGINT/SIGTERM.
+// where it listens, and drain on SIGINT/SIGTERM or once the lot's ordered
+// shutdown (Admin.Shutdown, an obstruction timeout) is complete.
 #ifndef VALET_SERVER_APP_SERVE_H_
 #define VALET_SERVER_APP_SERVE_H_
 
@@ -13,7 +14,8 @@ namespace valet {
 // the database or the address is unusable (the reason is on stderr).
 int Serve(const ServerOptions& options);
 
-// Blocks SIGINT and SIGTERM in the calling thread; threads started later inherit it.
+// Blocks SIGINT, SIGTERM and SIGUSR1 (the server's own "lot stopped") in the
+// calling thread; threads started later inherit it.
 void BlockStopSignals();
 
 }  // namespace valet

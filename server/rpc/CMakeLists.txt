@@ -1,6 +1,6 @@
 # valet_rpc: the gRPC edge of the server (Fleet and Admin services, sessions,
-# heartbeat watchdog, event fan-out). The core libraries it wraps (lot,
-# planner, ledger) know nothing of gRPC.
+# heartbeat watchdog, event fan-out, the parking manager's port). The core
+# libraries it wraps (lot, planner, ledger, manager) know nothing of gRPC.
 add_library(valet_rpc STATIC
   admin_audit_handlers.cc
   admin_dispatch_handlers.cc
@@ -8,11 +8,13 @@ add_library(valet_rpc STATIC
   admin_vertex_handlers.cc
   car_planning.cc
   convert.cc
+  dispatch.cc
   drive_handler.cc
   drive_outbox.cc
   event_hub.cc
   grant_board.cc
   heartbeat_watchdog.cc
+  manager_port.cc
   reserve_handler.cc
   rpc_core.cc
   services.cc
@@ -21,6 +23,6 @@ add_library(valet_rpc STATIC
   vertex_report_handlers.cc)
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_rpc
-  PUBLIC valet_proto valet_ledger valet_planner valet_lot valet_common gRPC::grpc++
+  PUBLIC valet_proto valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++
   PRIVATE gRPC::grpc++_reflection spdlog::spdlog)
 valet_target_defaults(valet_rpc)

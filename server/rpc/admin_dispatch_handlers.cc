@@ -1,35 +1,14 @@
-// Admin commands to cars: dispatch (SendCar), the lot's ordered shutdown,
-// pause and resume. Commands travel on each car's Drive stream; every one is
-// audited with the operator's reason.
+// Admin commands to cars: dispatch (SendCar), the parking manager's
+// drop-off and pick-up, the lot's ordered shutdown, pause and resume.
+// Commands travel on each car's Drive stream; every one is audited.
 #include <spdlog/spdlog.h>
 
 #include "server/rpc/admin_handlers.h"
-#include "server/rpc/car_planning.h"
 #include "server/rpc/convert.h"
+#include "server/rpc/dispatch.h"
 
 namespace valet::rpc {
 namespace {
-
-v1::ServerCommand NavigateCommand(const Grant& grant, const std::string& reason) {
-  v1::ServerCommand cmd;
-  ToProto(grant, cmd.mutable_navigate()->mutable_grant());
-  cmd.mutable_navigate()->set_reason(reason);
-  return cmd;
-}
-
-// The connected session of a car the ledger knows, or why it has none.
-Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
-  if (car_id.empty()) return Status::InvalidArgument("car_id is empty");
-  bool known = false;
-  for (const CarRecord& c : core.ledger().Snapshot().cars) known = known || c.car_id == car_id;
-  if (!known) return Status::NotFound("unknown car '" + car_id + "'; see ListCars");
-  auto session = core.sessions().FindCar(car_id);
-  if (!session || !session->sink || session->lost) {
-    return Status::FailedPrecondition(car_id + " is not connected (no open Fleet.Drive stream); "
-                                               "it cannot be told anything until it reconnects");
-  }
-  return *session;
-}
 
 // Pause and Resume: one car, or every connected car when car_id is empty.
 Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_id,
@@ -55,95 +34,81 @@ Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_
   return told;
 }
 
+std::string DecisionName(Phase phase) {
+  switch (phase) {
+    case Phase::kToCharging: return "charging";
+    case Phase::kToParking: return "parking";
+    default: return "waiting";
+  }
+}
+
 }  // namespace
 
 grpc::Status HandleSendCar(RpcCore& core, const v1::SendCarRequest& request,
                            v1::SendCarReply* reply) {
   if (Status bad = core.CheckText("reason", request.reason(), false); !bad.ok()) return ToGrpc(bad);
-  auto session = ConnectedCar(core, request.car_id());
-  if (!session.ok()) return ToGrpc(session.status());
-  if (Status accepting = core.AcceptingWork(); !accepting.ok()) return ToGrpc(accepting);
-  const LedgerSnapshot snap = core.ledger().Snapshot();
-  auto from = StandingVertex(snap, session->car_id, session->vertex);
-  if (!from.ok()) return ToGrpc(from.status());
-  auto path = PlanForCar(core.lot(), snap, session->car_id, *from, request.target_vertex_id());
-  if (!path.ok()) return ToGrpc(path.status());
-  auto outcome =
-      core.ledger().Reserve(ReserveRequest{session->car_id, session->epoch, *path, true});
-  if (!outcome.ok()) return ToGrpc(outcome.status());
   const std::string why = "operator SendCar to " + std::to_string(request.target_vertex_id()) +
                           (request.reason().empty() ? "" : ": " + request.reason());
+  auto outcome = DispatchCar(core, request.car_id(), request.target_vertex_id(), why);
+  if (!outcome.ok()) return ToGrpc(outcome.status());
+  // The operator has the car now: whatever mission it was on ends.
+  core.ToManager([car = request.car_id(), target = request.target_vertex_id()](ParkingManager& m) {
+    m.OnOperatorDispatch(car, target);
+  });
   reply->set_request_id(outcome->request_id);
   if (outcome->kind == ReserveOutcome::Kind::kGranted) {
     ToProto(outcome->grant, reply->mutable_grant());
-    core.sessions().Push(session->car_id, NavigateCommand(outcome->grant, why));
     return grpc::Status::OK;
   }
   reply->set_waiting(true);
   for (const Conflict& c : outcome->conflicts) ToProto(c, reply->add_waiting_for());
-  // Runs on the ledger's writer thread when granted: only queue the command.
-  SessionRegistry* sessions = &core.sessions();
-  const std::string car = session->car_id;
-  core.board().WhenGranted(outcome->request_id, [sessions, car, why](const Grant& grant) {
-    if (!sessions->Push(car, NavigateCommand(grant, why))) {
-      spdlog::warn("event=navigate_undelivered car={} grant={} why=\"not connected; the car "
-                   "gets the grant in its next welcome\"", car, grant.grant_id);
-    }
-  });
   return grpc::Status::OK;
 }
 
-grpc::Status HandleDropOff(RpcCore& /*core*/, const v1::DropOffRequest& /*request*/,
-                           v1::DropOffReply* /*reply*/) {
-  return {grpc::StatusCode::UNIMPLEMENTED,
-          "DropOff needs the parking manager (issue 6), which is not built yet; move the car "
-          "with SendCar meanwhile"};
+grpc::Status HandleDropOff(RpcCore& core, const v1::DropOffRequest& request,
+                           v1::DropOffReply* reply) {
+  if (request.car_id().empty()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "car_id is empty: name the car left at drop-off"};
+  }
+  auto outcome = core.manager().Call<Result<DropOffOutcome>>(
+      [car = request.car_id()](ParkingManager& m) { return m.DropOff(car); });
+  if (!outcome.ok()) return ToGrpc(outcome.status());
+  reply->set_decision(DecisionName(outcome->phase));
+  reply->set_target_vertex_id(outcome->target);
+  return grpc::Status::OK;
 }
 
-grpc::Status HandleRequestPickup(RpcCore& /*core*/, const v1::RequestPickupRequest& /*request*/,
-                                 v1::RequestPickupReply* /*reply*/) {
-  return {grpc::StatusCode::UNIMPLEMENTED,
-          "RequestPickup needs the parking manager (issue 6), which is not built yet; send the "
-          "car to a pickup vertex with SendCar meanwhile"};
+grpc::Status HandleRequestPickup(RpcCore& core, const v1::RequestPickupRequest& request,
+                                 v1::RequestPickupReply* reply) {
+  std::optional<std::string> car;
+  if (!request.car_id().empty()) car = request.car_id();
+  auto outcome = core.manager().Call<Result<PickupOutcome>>(
+      [car](ParkingManager& m) { return m.RequestPickup(car); });
+  if (!outcome.ok()) return ToGrpc(outcome.status());
+  reply->set_pickup_id(outcome->pickup_id);
+  reply->set_car_id(outcome->car_id.value_or(""));
+  reply->set_pickup_vertex_id(outcome->pickup_vertex);
+  reply->set_queued(!outcome->car_id.has_value());
+  reply->set_position(outcome->position);
+  return grpc::Status::OK;
 }
 
 grpc::Status HandleShutdown(RpcCore& core, const v1::ShutdownRequest& request,
                             v1::ShutdownReply* reply) {
   if (Status bad = core.CheckText("reason", request.reason(), true); !bad.ok()) return ToGrpc(bad);
-  if (!core.ShutDownLot(request.reason())) {
-    return {grpc::StatusCode::FAILED_PRECONDITION, "the lot is already shut down"};
-  }
+  if (core.draining()) return ToGrpc(core.AcceptingWork());
   spdlog::warn("event=lot_shutdown reason=\"{}\"", request.reason());
-  if (Status s = core.ledger().Record("shutdown", std::nullopt, std::nullopt,
-                                      "reason=" + request.reason());
-      !s.ok()) {
-    return ToGrpc(s);
-  }
-  // No new grants: give up every waiting request (their waiting calls wake
-  // up and answer FAILED_PRECONDITION).
-  const LedgerSnapshot snap = core.ledger().Snapshot();
-  int withdrawn = 0;
-  for (const RequestRecord& r : snap.waiting) {
-    for (const CarRecord& c : snap.cars) {
-      if (c.car_id != r.car_id) continue;
-      core.board().Forget(r.request_id);
-      if (core.ledger().Withdraw(c.car_id, c.epoch, r.request_id, "lot shutdown").ok()) ++withdrawn;
-    }
-  }
-  // Cars in motion stop at their next vertex; then every car shuts down.
-  v1::ServerCommand stop;
-  stop.mutable_stop_at_next_vertex()->set_reason("lot shutdown: " + request.reason());
-  v1::ServerCommand off;
-  off.mutable_shutdown()->set_reason("lot shutdown: " + request.reason());
-  int told = 0;
-  for (const auto& [car, sink] : core.sessions().Sinks()) {
-    bool driving = false;
-    for (const GrantRecord& g : snap.active_grants) driving = driving || g.car_id == car;
-    if (driving) sink->Push(stop);
-    told += sink->Push(off) ? 1 : 0;
-  }
-  reply->set_cars_told(told);
-  reply->set_requests_withdrawn(withdrawn);
+  auto outcome = core.manager().Call<Result<ShutdownOutcome>>(
+      [reason = request.reason()](ParkingManager& m) { return m.Shutdown(reason); });
+  if (!outcome.ok()) return ToGrpc(outcome.status());
+  reply->set_cars_told(outcome->cars_connected);
+  reply->set_requests_withdrawn(outcome->requests_withdrawn);
+  for (const std::string& car : outcome->stopping) reply->add_stopping(car);
+  // The manager's clock is steady; operators read wall-clock time.
+  const auto left = std::chrono::milliseconds(outcome->deadline_ms - ManagerNowMs());
+  reply->set_deadline_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
+                             (std::chrono::system_clock::now() + left).time_since_epoch())
+                             .count());
   return grpc::Status::OK;
 }
 

@@ -1,5 +1,6 @@
 // Fleet.Drive: the car's session stream. Attach on hello, apply each report
-// through the ledger, quarantine the car when the stream ends unexpectedly.
+// through the ledger, then hand it to the parking manager; quarantine the car
+// when the stream ends unexpectedly.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -69,6 +70,11 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
     if (serious) cs.faulted = !e.cleared();
   });
   core.PublishCarEvent(s.car_id, "exception", detail);
+  if (e.kind() == v1::OBSTRUCTION) {
+    core.ToManager([car = s.car_id, at = e.vertex_id(), cleared = e.cleared()](ParkingManager& m) {
+      m.OnObstruction(car, at, cleared);
+    });
+  }
   return Status::Ok();
 }
 
@@ -85,19 +91,28 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
       const VertexId v = r.arrived().vertex_id();
       VALET_RETURN_IF_ERROR(ledger.Arrive(s.car_id, s.epoch, v));
       core.sessions().Touch(s.session_id, [&](CarSession& cs) { cs.vertex = v; });
+      core.ToManager([car = s.car_id, v](ParkingManager& m) { m.OnArrived(car, v); });
       return Status::Ok();
     }
-    case v1::CarReport::kDeparted:
-      return ledger.Release(s.car_id, s.epoch, r.departed().vertex_id());
-    case v1::CarReport::kStoppingAt:
-      return ledger.StopAt(s.car_id, s.epoch, r.stopping_at().vertex_id(),
-                           "car stops at its next vertex as told");
+    case v1::CarReport::kDeparted: {
+      return ReportDeparture(core, s, r.departed().vertex_id());
+    }
+    case v1::CarReport::kStoppingAt: {
+      const VertexId v = r.stopping_at().vertex_id();
+      VALET_RETURN_IF_ERROR(
+          ledger.StopAt(s.car_id, s.epoch, v, "car stops at its next vertex as told"));
+      core.ToManager([car = s.car_id, v](ParkingManager& m) { m.OnStopping(car, v); });
+      return Status::Ok();
+    }
     case v1::CarReport::kException:
       return ApplyException(core, s, r.exception());
     case v1::CarReport::kBattery: {
       VALET_RETURN_IF_ERROR(CheckBattery(r.battery().battery()));
       core.sessions().Touch(s.session_id,
                             [&](CarSession& cs) { cs.battery = r.battery().battery(); });
+      core.ToManager([car = s.car_id, b = r.battery().battery()](ParkingManager& m) {
+        m.OnBattery(car, b);
+      });
       return Status::Ok();
     }
     case v1::CarReport::REPORT_NOT_SET:
@@ -164,6 +179,12 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
   }
   // The older stream of this car is fenced: its epoch is stale now.
   if (*replaced) (*replaced)->Cancel();
+  // The manager hears of the car before the car hears its welcome, so an
+  // operator acting on the welcomed car is handled after its entry.
+  core.ToManager([car = session.car_id, epoch = session.epoch, vertex = session.vertex,
+                  battery = session.battery, resumed = attached->resumed](ParkingManager& m) {
+    m.OnEntered(car, epoch, vertex, battery, resumed);
+  });
   Welcome(core, *attached, *outbox, session.session_id);
   core.PublishCarEvent(session.car_id, "connected",
                        "session=" + session.session_id + " epoch=" +
@@ -187,14 +208,26 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
     }
   }
   outbox->Close();
+  const auto latest = core.sessions().FindCar(session.car_id);
+  const bool handed_over =
+      latest && latest->session_id == session.session_id && latest->handed_over;
   // Still the car's session and nobody declared it lost: the stream dropped
   // under a car that may be driving. Its holds stay blocked (quarantine).
-  // While draining, the server itself ends streams; the restarted server
-  // gives every car a heartbeat timeout to come back.
+  // While draining, or once the lot's ordered shutdown told every car to
+  // shut down, the server itself ends streams; the restarted server gives
+  // every car a heartbeat timeout to come back. A car handed over to its
+  // user is driven away: the parking manager lets it leave instead.
   if (core.sessions().Close(session.session_id) && !core.draining()) {
-    Status q = core.ledger().Quarantine(session.car_id, "stream closed");
-    if (!q.ok()) spdlog::error("event=quarantine_failed car={} why=\"{}\"", session.car_id, q.message());
-    core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
+    if (!handed_over && !core.lot_stopped()) {
+      Status q = core.ledger().Quarantine(session.car_id, "stream closed");
+      if (!q.ok()) {
+        spdlog::error("event=quarantine_failed car={} why=\"{}\"", session.car_id, q.message());
+      }
+      core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
+    }
+    core.ToManager([car = session.car_id, epoch = session.epoch](ParkingManager& m) {
+      m.OnSessionEnded(car, epoch, "stream closed");
+    });
   }
   return grpc::Status::OK;
 }

@@ -18,6 +18,11 @@ grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
                                const v1::ReservePathRequest& request,
                                v1::ReservePathReply* reply);
 // vertex_report_handlers.cc
+// A departure (Drive's `departed`, Fleet.ReleaseVertex): the ledger frees
+// the vertex and the parking manager hears of it. A car handed over to its
+// user that leaves the pick-up vertex is driven away: the ledger would
+// refuse to free a car's last vertex, so the manager's Leave ends its holds.
+Status ReportDeparture(RpcCore& core, const CarSession& session, VertexId vertex);
 grpc::Status HandleReleaseVertex(RpcCore& core, const v1::ReleaseVertexRequest& request,
                                  v1::ReleaseVertexReply* reply);
 grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& request,

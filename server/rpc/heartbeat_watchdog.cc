@@ -30,8 +30,21 @@ void HeartbeatWatchdog::Loop() {
 }
 
 void HeartbeatWatchdog::Sweep() {
-  if (core_.draining()) return;  // the server itself is ending the streams
+  // The server itself is ending the streams.
+  if (core_.draining() || core_.lot_stopped()) return;
   for (const CarSession& s : core_.sessions().TakeSilent(timeout_)) {
+    auto tell_manager = [&] {
+      core_.ToManager([car = s.car_id, epoch = s.epoch](ParkingManager& m) {
+        m.OnSessionEnded(car, epoch, "heartbeat missed");
+      });
+    };
+    if (s.handed_over) {
+      // A car handed over to its user goes quiet as it is driven away: the
+      // manager lets it leave the lot.
+      if (s.sink) s.sink->Cancel();
+      tell_manager();
+      continue;
+    }
     const std::string why = "no report for more than " + std::to_string(timeout_.count()) +
                             " ms (heartbeat_timeout_s)" +
                             (s.sink ? "" : " after the server started; the car did not reconnect");
@@ -42,6 +55,7 @@ void HeartbeatWatchdog::Sweep() {
       continue;
     }
     core_.PublishCarEvent(s.car_id, "lost", "reason=heartbeat_missed");
+    tell_manager();
   }
 }
 

@@ -65,6 +65,12 @@ bool RpcCore::ShutDownLot(const std::string& reason) {
   return true;
 }
 
+void RpcCore::LotStopped() {
+  if (lot_stopped_.exchange(true)) return;
+  spdlog::warn("event=lot_stopped");
+  if (on_lot_stopped_) on_lot_stopped_();
+}
+
 RpcCore::CallScope::CallScope(RpcCore& core) : core_(core) {
   std::lock_guard lock(core_.mu_);
   ++core_.calls_;

@@ -17,12 +17,20 @@
 #include "common/status.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot.h"
+#include "server/manager/manager_loop.h"
 #include "server/rpc/event_hub.h"
 #include "server/rpc/grant_board.h"
 #include "server/rpc/session_registry.h"
 #include "server/store/store.h"
 
 namespace valet::rpc {
+
+// The parking manager's clock: monotonic milliseconds.
+inline std::int64_t ManagerNowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 struct RpcLimits {
   std::size_t max_watchers = 64;         // WatchEvents streams at once
@@ -43,6 +51,14 @@ class RpcCore {
   LedgerListener Listener();
   void SetLedger(Ledger* ledger) { ledger_ = ledger; }
 
+  // The parking manager's loop (set once at start, before serving).
+  void SetManager(ManagerLoop* manager) { manager_ = manager; }
+  ManagerLoop& manager() { return *manager_; }
+  // Hands a car report to the parking manager, after the ledger applied it.
+  void ToManager(std::function<void(ParkingManager&)> event) {
+    if (manager_ != nullptr) manager_->Post(std::move(event));
+  }
+
   const Lot& lot() const { return lot_; }
   Ledger& ledger() { return *ledger_; }
   SessionRegistry& sessions() { return sessions_; }
@@ -60,6 +76,12 @@ class RpcCore {
   // Admin.Shutdown: no new grants from now on. False if it already was.
   bool ShutDownLot(const std::string& reason);
   bool lot_shut_down() const { return lot_shut_down_.load(); }
+  // The ordered shutdown is complete: every car is being told `shutdown`,
+  // so their streams closing is expected (no quarantine). Calls the
+  // callback given to SetOnLotStopped once (the process then exits).
+  void LotStopped();
+  bool lot_stopped() const { return lot_stopped_.load(); }
+  void SetOnLotStopped(std::function<void()> then) { on_lot_stopped_ = std::move(then); }
 
   // Counts a Fleet/Admin call while it runs, so a drain can tell when every
   // call has finished (gRPC's own shutdown also waits for idle connections
@@ -88,11 +110,14 @@ class RpcCore {
   AuditSourceFactory open_audit_;
   RpcLimits limits_;
   Ledger* ledger_ = nullptr;
+  ManagerLoop* manager_ = nullptr;
+  std::function<void()> on_lot_stopped_;  // set before serving
   SessionRegistry sessions_;
   GrantBoard board_;
   EventHub events_;
   std::atomic<bool> draining_{false};
   std::atomic<bool> lot_shut_down_{false};
+  std::atomic<bool> lot_stopped_{false};
   mutable std::mutex mu_;
   std::string shutdown_reason_;  // guarded by mu_
   std::condition_variable idle_cv_;

@@ -35,6 +35,7 @@ struct CarSession {
   bool paused = false;
   bool obstructed = false;
   bool faulted = false;
+  bool handed_over = false;  // told hand_over: its stream ending is the user driving away
   std::shared_ptr<CommandSink> sink;  // null when not connected
 };
 

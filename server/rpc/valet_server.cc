@@ -29,6 +29,12 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   s->ledger_ = std::move(ledger).value();
   s->core_->SetLedger(s->ledger_.get());
   VALET_RETURN_IF_ERROR(s->Resume());
+  s->manager_port_ = std::make_unique<ManagerPort>(*s->core_);
+  s->manager_ = std::make_unique<ManagerLoop>(
+      std::make_unique<ParkingManager>(lot, *s->manager_port_, ManagerNowMs, s->config_.manager),
+      ManagerNowMs);
+  s->core_->SetManager(s->manager_.get());
+  s->core_->SetOnLotStopped(s->config_.on_lot_stopped);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -53,8 +59,10 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   const auto timeout = std::chrono::milliseconds(
       static_cast<std::int64_t>(lot.policy().heartbeat_timeout_s * 1000));
   s->watchdog_ = std::make_unique<HeartbeatWatchdog>(*s->core_, timeout);
-  spdlog::info("event=serving listen={} port={} lot={} db={}", s->config_.listen, s->port_,
-               lot.name(), db);
+  spdlog::info("event=serving listen={} port={} lot={} db={} dropoff={} shutdown_deadline_ms={}",
+               s->config_.listen, s->port_, lot.name(), db,
+               s->config_.manager.auto_dropoff ? "auto" : "operator",
+               s->config_.manager.shutdown_deadline_ms);
   return s;
 }
 
@@ -89,14 +97,17 @@ void ValetServer::Drain() {
   off.mutable_shutdown()->set_reason("valet-server is shutting down; reconnect when it is back");
   for (const auto& [car, sink] : core_->sessions().Sinks()) sink->Push(off);
   // Calls finish on their own (cars close their streams when told); those
-  // still running at the deadline are cancelled by a Shutdown that is
-  // already due, which also closes idle client connections at once.
+  // still running at the deadline are cancelled by a Shutdown due almost at
+  // once, which also closes idle client connections. The short grace lets
+  // the replies of calls that just returned (an Admin.Shutdown that
+  // completed the lot's ordered shutdown) reach their callers.
   const bool idle = core_->WaitIdle(std::chrono::steady_clock::now() + config_.drain_timeout);
   spdlog::info("event=drain_calls_done all_finished={}", idle ? 1 : 0);
-  server_->Shutdown(std::chrono::system_clock::now());
+  server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
   server_->Wait();
   watchdog_.reset();
-  ledger_.reset();  // finishes queued tasks; closes the database
+  manager_.reset();  // handles what the streams posted last; may still use the ledger
+  ledger_.reset();   // finishes queued tasks; closes the database
   spdlog::info("event=stopped");
 }
 

@@ -14,7 +14,10 @@
 #include "common/status.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot.h"
+#include "server/manager/manager_loop.h"
+#include "server/manager/parking_manager.h"
 #include "server/rpc/heartbeat_watchdog.h"
+#include "server/rpc/manager_port.h"
 #include "server/rpc/rpc_core.h"
 #include "server/rpc/services.h"
 
@@ -26,6 +29,10 @@ struct ServerConfig {
   std::chrono::milliseconds drain_timeout{5000};  // calls still running after it are cancelled
   int max_message_bytes = 1 << 20;  // larger requests fail with RESOURCE_EXHAUSTED
   RpcLimits limits;
+  ManagerOptions manager;  // the parking manager's policy switches
+  // Called once, from the manager's thread, when the lot's ordered shutdown
+  // is complete: the owner should Drain() and end the process (exit 0).
+  std::function<void()> on_lot_stopped;
 };
 
 class ValetServer {
@@ -51,6 +58,8 @@ class ValetServer {
   ServerConfig config_;
   std::unique_ptr<RpcCore> core_;
   std::unique_ptr<Ledger> ledger_;
+  std::unique_ptr<ManagerPort> manager_port_;
+  std::unique_ptr<ManagerLoop> manager_;
   std::unique_ptr<FleetService> fleet_;
   std::unique_ptr<AdminService> admin_;
   std::unique_ptr<HeartbeatWatchdog> watchdog_;

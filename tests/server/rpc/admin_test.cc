@@ -147,13 +147,22 @@ TEST_F(AdminTest, SendCar_ErrorsSayWhatIsWrong) {
   EXPECT_RPC_ERROR(SendCar("car-a", 14, &r), FAILED_PRECONDITION, "car-a is not connected");
 }
 
-TEST_F(AdminTest, DropOffAndRequestPickup_AreUnimplementedUntilTheParkingManager) {
+TEST_F(AdminTest, DropOffAndRequestPickup_RefuseWhatTheyCannotDo) {
+  auto a = Car("car-a", 2);
   v1::DropOffReply d;
-  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::DropOff, v1::DropOffRequest{}, &d), UNIMPLEMENTED,
-                   "issue 6");
+  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::DropOff, v1::DropOffRequest{}, &d), INVALID_ARGUMENT,
+                   "car_id is empty");
+  v1::DropOffRequest drop;
+  drop.set_car_id("ghost");
+  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::DropOff, drop, &d), NOT_FOUND, "unknown car 'ghost'");
+  drop.set_car_id("car-a");
+  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::DropOff, drop, &d), FAILED_PRECONDITION,
+                   "car-a stands on vertex 2 (parking), not on a drop-off vertex");
+  v1::RequestPickupRequest pick;
+  pick.set_car_id("ghost");
   v1::RequestPickupReply p;
-  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::RequestPickup, v1::RequestPickupRequest{}, &p),
-                   UNIMPLEMENTED, "issue 6");
+  EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::RequestPickup, pick, &p), NOT_FOUND,
+                   "unknown car 'ghost'");
 }
 
 TEST_F(AdminTest, PauseAndResume_ReachTheCarAndAreAudited) {
@@ -219,7 +228,7 @@ TEST_F(AdminTest, BlockUnblockForceRelease_OverrideTheLedgerWithAReason) {
   EXPECT_EQ(rows[0].detail(), "was=quarantined reason=car-a towed away");
 }
 
-TEST_F(AdminTest, Shutdown_StopsNewGrantsAndTellsEveryCar) {
+TEST_F(AdminTest, Shutdown_StopsNewGrantsStopsCarsInMotionThenTellsEveryCarAndExits) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 2);
   auto c = Car("car-c", 14);
@@ -237,25 +246,39 @@ TEST_F(AdminTest, Shutdown_StopsNewGrantsAndTellsEveryCar) {
   req.set_reason("fire drill");
   ASSERT_TRUE(Call3(&v1::Admin::Stub::Shutdown, req, &reply).ok());
   EXPECT_EQ(reply.cars_told(), 3);
+  ASSERT_EQ(reply.stopping_size(), 1);
+  EXPECT_EQ(reply.stopping(0), "car-a");
+  EXPECT_GT(reply.deadline_ms(), 0);
   EXPECT_RPC_ERROR(waiting.get(), FAILED_PRECONDITION, "the lot is shut down (fire drill)");
   ASSERT_TRUE(a->Await([](const v1::ServerCommand& x) { return x.has_stop_at_next_vertex(); }));
-  ASSERT_TRUE(a->Await([](const v1::ServerCommand& x) { return x.has_shutdown(); }));
-  ASSERT_TRUE(c->Await([](const v1::ServerCommand& x) { return x.has_shutdown(); }));
   EXPECT_FALSE(c->Await([](const v1::ServerCommand& x) { return x.has_stop_at_next_vertex(); },
                         0ms));
   EXPECT_RPC_ERROR(c->ReserveTarget(15, false, &r), FAILED_PRECONDITION, "the lot is shut down");
   EXPECT_RPC_ERROR(Call3(&v1::Admin::Stub::Shutdown, req, &reply), FAILED_PRECONDITION,
                    "already shut down");
-  // The car in motion stops at its next vertex: the rest of its grant is released.
+  // The car in motion stops at its next vertex: the rest of its grant is
+  // released. Until it stands there, nobody is told to shut down.
   v1::CarReport stop;
   stop.mutable_stopping_at()->set_vertex_id(6);
   ASSERT_TRUE(a->Report(stop));
   ASSERT_TRUE(Eventually([&] { return Vertices()[5].state() == v1::VERTEX_FREE; }));
   EXPECT_EQ(Vertices()[6].holder(), "car-a");
   EXPECT_EQ(Vertices()[1].holder(), "car-a");  // holds are kept
-  v1::QueryAuditRequest q;
-  q.set_kind("shutdown");
-  EXPECT_EQ(Audit(q).size(), 1u);
+  EXPECT_FALSE(c->Await([](const v1::ServerCommand& x) { return x.has_shutdown(); }, 0ms));
+  ASSERT_TRUE(a->Arrived(6));
+  for (CarClient* car : {a.get(), b.get(), c.get()}) {
+    EXPECT_TRUE(car->Await([](const v1::ServerCommand& x) { return x.has_shutdown(); }))
+        << car->car_id();
+  }
+  AwaitServerExit();
+  ASSERT_EQ(AuditInDb("shutdown_begin").size(), 1u);
+  // Withdrawn once: by the shutdown, or by the waiting call it woke.
+  EXPECT_EQ(AuditInDb("withdraw").size(), 1u);
+  const auto done = AuditInDb("shutdown_done");
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_NE(done[0].detail.find("at_rest=car-a@6,car-b@2,car-c@14"), std::string::npos)
+      << done[0].detail;
+  EXPECT_NE(done[0].detail.find("not_at_rest=-"), std::string::npos) << done[0].detail;
 }
 
 TEST_F(AdminTest, QueryAudit_FiltersAndRefusesBadRanges) {

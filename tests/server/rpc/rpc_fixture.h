@@ -32,11 +32,22 @@ class RpcTest : public ::testing::Test {
   // across restarts of the same test.
   void StartServer(const std::string& lot = BundledLot("seed-16"),
                    std::vector<std::string> extra = {}) {
+    extra.insert(extra.begin(), manager_flags_.begin(), manager_flags_.end());
     server_ = std::make_unique<ServerProcess>(
         ServerProcess::Options{lot, db(), dir_.File("server.log"), std::move(extra)});
     ASSERT_TRUE(server_->Start()) << server_->why();
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
     admin_ = v1::Admin::NewStub(channel_);
+  }
+
+  // The server exits by itself (ordered shutdown); it must exit 0 within `within`.
+  void AwaitServerExit(std::chrono::milliseconds within = std::chrono::seconds(20)) {
+    ASSERT_TRUE(server_);
+    const auto code = server_->AwaitExit(within);
+    ASSERT_TRUE(code.has_value()) << "valet-server did not exit within " << within.count()
+                                  << " ms\n" << server_->Log();
+    EXPECT_EQ(*code, 0) << server_->Log();
+    server_.reset();
   }
 
   // SIGTERM; the server must exit 0 within `within`.
@@ -95,6 +106,22 @@ class RpcTest : public ::testing::Test {
     return out;
   }
 
+  // Audit rows of `kind` read from the database (the server may have exited).
+  std::vector<AuditRecord> AuditInDb(const std::string& kind) {
+    std::vector<AuditRecord> rows;
+    auto source = SqliteAuditSource::Open(db());
+    EXPECT_TRUE(source.ok()) << source.status().ToString();
+    if (!source.ok()) return rows;
+    AuditQuery q;
+    q.kind = kind;
+    Status read = (*source)->ReadAudit(q, [&](const AuditRecord& r) {
+      rows.push_back(r);
+      return true;
+    });
+    EXPECT_TRUE(read.ok()) << read.ToString();
+    return rows;
+  }
+
   // Audit rows matching `query`, oldest first.
   std::vector<v1::AuditEvent> Audit(const v1::QueryAuditRequest& query = {}) {
     grpc::ClientContext ctx;
@@ -131,6 +158,11 @@ class RpcTest : public ::testing::Test {
   }
 
   std::string db() const { return dir_.File("valet.db"); }
+
+  // Most tests drive the ledger by hand, car by car: the parking manager
+  // must not send a car that enters at drop-off anywhere by itself. The
+  // manager's own tests clear this to run the server as shipped.
+  std::vector<std::string> manager_flags_ = {"--dropoff", "operator"};
 
   TempDir dir_;
   std::unique_ptr<ServerProcess> server_;

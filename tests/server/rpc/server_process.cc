@@ -83,6 +83,11 @@ bool ServerProcess::Start(std::chrono::milliseconds timeout) {
 std::optional<int> ServerProcess::Stop(int signal, std::chrono::milliseconds within) {
   if (pid_ <= 0) return std::nullopt;
   kill(pid_, signal);
+  return AwaitExit(within);
+}
+
+std::optional<int> ServerProcess::AwaitExit(std::chrono::milliseconds within) {
+  if (pid_ <= 0) return std::nullopt;
   const auto until = std::chrono::steady_clock::now() + within;
   while (true) {
     int status = 0;

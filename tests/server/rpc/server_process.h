@@ -34,6 +34,9 @@ class ServerProcess {
   // Sends `signal` and waits up to `within` for the exit. The exit code
   // (128 + signal when killed by one), or nullopt when it did not exit in time.
   std::optional<int> Stop(int signal, std::chrono::milliseconds within);
+  // Waits up to `within` for the server to exit on its own; its exit code
+  // as Stop gives it, or nullopt.
+  std::optional<int> AwaitExit(std::chrono::milliseconds within);
   std::string Log() const;  // the server's stderr so far
 
  private:

@@ -1,0 +1,62 @@
+#include "server/rpc/dispatch.h"
+
+#include <spdlog/spdlog.h>
+
+#include "server/rpc/car_planning.h"
+#include "server/rpc/convert.h"
+
+namespace valet::rpc {
+namespace {
+
+v1::ServerCommand NavigateCommand(const Grant& grant, const std::string& reason) {
+  v1::ServerCommand cmd;
+  ToProto(grant, cmd.mutable_navigate()->mutable_grant());
+  cmd.mutable_navigate()->set_reason(reason);
+  return cmd;
+}
+
+}  // namespace
+
+Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
+  if (car_id.empty()) return Status::InvalidArgument("car_id is empty");
+  bool known = false;
+  for (const CarRecord& c : core.ledger().Snapshot().cars) known = known || c.car_id == car_id;
+  if (!known) return Status::NotFound("unknown car '" + car_id + "'; see ListCars");
+  auto session = core.sessions().FindCar(car_id);
+  if (!session || !session->sink || session->lost) {
+    return Status::FailedPrecondition(car_id + " is not connected (no open Fleet.Drive stream); "
+                                               "it cannot be told anything until it reconnects");
+  }
+  return *session;
+}
+
+Result<ReserveOutcome> DispatchCar(RpcCore& core, const std::string& car_id, VertexId target,
+                                   const std::string& why) {
+  auto session = ConnectedCar(core, car_id);
+  if (!session.ok()) return session.status();
+  VALET_RETURN_IF_ERROR(core.AcceptingWork());
+  const LedgerSnapshot snap = core.ledger().Snapshot();
+  auto from = StandingVertex(snap, session->car_id, session->vertex);
+  if (!from.ok()) return from.status();
+  auto path = PlanForCar(core.lot(), snap, session->car_id, *from, target);
+  if (!path.ok()) return path.status();
+  auto outcome =
+      core.ledger().Reserve(ReserveRequest{session->car_id, session->epoch, *path, true});
+  if (!outcome.ok()) return outcome.status();
+  if (outcome->kind == ReserveOutcome::Kind::kGranted) {
+    core.sessions().Push(session->car_id, NavigateCommand(outcome->grant, why));
+    return outcome;
+  }
+  // Runs on the ledger's writer thread when granted: only queue the command.
+  SessionRegistry* sessions = &core.sessions();
+  const std::string car = session->car_id;
+  core.board().WhenGranted(outcome->request_id, [sessions, car, why](const Grant& grant) {
+    if (!sessions->Push(car, NavigateCommand(grant, why))) {
+      spdlog::warn("event=navigate_undelivered car={} grant={} why=\"not connected; the car "
+                   "gets the grant in its next welcome\"", car, grant.grant_id);
+    }
+  });
+  return outcome;
+}
+
+}  // namespace valet::rpc

@@ -1,0 +1,108 @@
+#include "server/rpc/manager_port.h"
+
+#include <spdlog/spdlog.h>
+
+#include <map>
+
+#include "server/rpc/car_planning.h"
+#include "server/rpc/dispatch.h"
+
+namespace valet::rpc {
+
+LotView ManagerPort::View() {
+  const LedgerSnapshot snap = core_.ledger().Snapshot();
+  LotView view;
+  std::map<VertexId, const HoldRecord*> holds;
+  for (const HoldRecord& h : snap.holds) {
+    view.held.insert(h.vertex_id);
+    holds[h.vertex_id] = &h;
+  }
+  for (const CarRecord& c : snap.cars) {
+    if (!c.active) continue;
+    CarView car;
+    car.car_id = c.car_id;
+    car.epoch = c.epoch;
+    const auto session = core_.sessions().FindCar(c.car_id);
+    const VertexId hint = session ? session->vertex : 0;
+    auto standing = StandingVertex(snap, c.car_id, hint);
+    car.vertex = standing.ok() ? *standing : hint;
+    car.connected = !c.lost && session && session->sink && !session->lost;
+    car.halted = session && (session->obstructed || session->paused || session->faulted);
+    for (const GrantRecord& g : snap.active_grants) {
+      if (g.car_id != c.car_id) continue;
+      for (VertexId v : g.path) {
+        auto h = holds.find(v);
+        if (h != holds.end() && h->second->holder == c.car_id &&
+            h->second->kind == HoldKind::kReserved) {
+          car.ahead.push_back(v);
+        }
+      }
+    }
+    view.cars[c.car_id] = std::move(car);
+  }
+  return view;
+}
+
+Status ManagerPort::Dispatch(const std::string& car_id, VertexId target,
+                             const std::string& reason) {
+  auto outcome = DispatchCar(core_, car_id, target, "parking manager: " + reason);
+  return outcome.ok() ? Status::Ok() : outcome.status();
+}
+
+bool ManagerPort::Tell(const std::string& car_id, CarCommand command, const std::string& reason) {
+  v1::ServerCommand cmd;
+  switch (command) {
+    case CarCommand::kCharge:
+      cmd.mutable_charge()->set_reason(reason);
+      break;
+    case CarCommand::kHandOver:
+      // Before the command goes out: the car's stream closing after it is
+      // its user driving away, not a lost car.
+      core_.sessions().Update(car_id, [](CarSession& s) { s.handed_over = true; });
+      cmd.mutable_hand_over()->set_reason(reason);
+      break;
+    case CarCommand::kStopAtNextVertex:
+      cmd.mutable_stop_at_next_vertex()->set_reason(reason);
+      break;
+    case CarCommand::kShutdown:
+      cmd.mutable_shutdown()->set_reason(reason);
+      break;
+  }
+  const bool told = core_.sessions().Push(car_id, cmd);
+  if (!told) spdlog::warn("event=command_undelivered car={} why=\"not connected\"", car_id);
+  return told;
+}
+
+Status ManagerPort::Leave(const std::string& car_id, Epoch epoch, const std::string& reason) {
+  return core_.ledger().Leave(car_id, epoch, reason);
+}
+
+void ManagerPort::Audit(const std::string& kind, const std::optional<std::string>& car_id,
+                        std::optional<VertexId> vertex, const std::string& detail) {
+  if (Status s = core_.ledger().Record(kind, car_id, vertex, detail); !s.ok()) {
+    spdlog::error("event=audit_failed kind={} car={} why=\"{}\"", kind, car_id.value_or("-"),
+                  s.message());
+  }
+}
+
+int ManagerPort::StopNewGrants(const std::string& reason) {
+  core_.ShutDownLot(reason);
+  // Waiting requests are given up: their waiting calls wake and answer
+  // FAILED_PRECONDITION; a manager dispatch that waited is simply dropped.
+  const LedgerSnapshot snap = core_.ledger().Snapshot();
+  int withdrawn = 0;
+  for (const RequestRecord& r : snap.waiting) {
+    for (const CarRecord& c : snap.cars) {
+      if (c.car_id != r.car_id) continue;
+      core_.board().Forget(r.request_id);
+      if (core_.ledger().Withdraw(c.car_id, c.epoch, r.request_id, "lot shutdown").ok()) {
+        ++withdrawn;
+      }
+    }
+  }
+  return withdrawn;
+}
+
+void ManagerPort::LotStopped() { core_.LotStopped(); }
+
+}  // namespace valet::rpc
