@@ -1,7 +1,7 @@
 # Tests mirror the source tree. Each folder registers its own executables with
 # valet_add_test(... LABEL unit|integration|e2e ...).
 foreach(dir common server/lot server/planner server/store server/ledger
-            server/manager server/rpc sim_adapter client tools e2e fuzz)
+            server/manager server/rpc sim_adapter client tools e2e fuzz reliability)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -1,0 +1,9 @@
+# Fault tests against real processes (issue 9): crash storms.
+if(NOT TARGET valet_rpc_test_support)
+  return()
+endif()
+valet_add_test(NAME crash_storm_test LABEL integration TIMEOUT 900
+  SOURCES crash_storm_test.cc
+  LIBS valet_rpc_test_support valet_ledger valet_proto gRPC::grpc++)
+target_include_directories(crash_storm_test PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(crash_storm_test valet-server)
