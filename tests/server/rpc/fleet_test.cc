@@ -291,9 +291,10 @@ class HeartbeatTest : public RpcTest {
 };
 
 TEST_F(HeartbeatTest, LostCar_SilentPastTheHeartbeatTimeoutIsQuarantined) {
+  // Taken before car-a's hello: the server cannot have heard from it earlier.
+  const auto start = std::chrono::steady_clock::now();
   auto silent = Car("car-a", 1);
   auto chatty = Car("car-b", 2);
-  const auto start = std::chrono::steady_clock::now();
   // car-b reports as a car must (every heartbeat_interval_ms); car-a says nothing.
   while (!silent->AwaitEnd(std::chrono::milliseconds(chatty->welcome().heartbeat_interval_ms()))) {
     ASSERT_TRUE(chatty->Heartbeat());

@@ -72,8 +72,13 @@ std::vector<int> FreeTargets(v1::Admin::Stub& admin, const std::vector<int>& tar
 // vertex by vertex. Waits may end in DEADLINE_EXCEEDED: cars waiting for
 // each other's vertices can block one another until a deadline (see the
 // report on FIFO-order cycles); this test is about exclusivity.
+//
+// Every car makes `attempts` reservations, and the cars go on (up to ten
+// times as many) until `min_grants` were granted in all: how many requests
+// conflict depends on how the threads interleave on a loaded machine, and
+// the exclusivity check needs real grants to mean something.
 RaceResult Race(const std::shared_ptr<grpc::Channel>& channel, const std::vector<int>& starts,
-                const std::vector<int>& targets, int attempts) {
+                const std::vector<int>& targets, int attempts, int min_grants) {
   auto admin = v1::Admin::NewStub(channel);
   HoldModel model;
   std::vector<std::unique_ptr<CarClient>> cars;
@@ -95,7 +100,12 @@ RaceResult Race(const std::shared_ptr<grpc::Channel>& channel, const std::vector
       while (!go.load()) std::this_thread::yield();
       int here = starts[i];
       const bool wait = i % 2 == 0;
-      for (int attempt = 0; attempt < attempts; ++attempt) {
+      auto enough = [&] {
+        std::lock_guard lock(mu);
+        return result.grants >= min_grants;
+      };
+      for (int attempt = 0; attempt < 10 * attempts && (attempt < attempts || !enough());
+           ++attempt) {
         const std::vector<int> free = FreeTargets(*admin, targets);
         const int target = free[rng() % free.size()];
         if (target == here) continue;
@@ -148,7 +158,7 @@ TEST_F(RaceTest, EightCarsOnSeed16NeverShareAVertex) {
   // crosses the same four intersections and most requests conflict.
   StartServer();
   const RaceResult r = Race(channel_, {1, 2, 3, 4, 5, 8, 9, 12},
-                            {1, 2, 3, 4, 5, 8, 9, 12, 13, 14, 15, 16}, 30);
+                            {1, 2, 3, 4, 5, 8, 9, 12, 13, 14, 15, 16}, 30, 8);
   for (const std::string& v : r.violations) ADD_FAILURE() << v;
   EXPECT_GE(r.grants, 8) << "timeouts: " << r.timeouts;
 }
@@ -165,7 +175,7 @@ TEST_F(RaceTest, SixteenCarsOnAThousandVertexLotNeverShareAVertex) {
   std::vector<int> targets(parking.begin() + 16, parking.begin() + 40);
   targets.insert(targets.end(), starts.begin(), starts.end());
   StartServer(lot_file);
-  const RaceResult r = Race(channel_, starts, targets, 20);
+  const RaceResult r = Race(channel_, starts, targets, 20, 16);
   for (const std::string& v : r.violations) ADD_FAILURE() << v;
   EXPECT_GE(r.grants, 16) << "timeouts: " << r.timeouts;
 }
