@@ -19,7 +19,6 @@ int RunValetctl(int argc, const char* const* argv, std::ostream& out, std::ostre
   ctl.err = &err;
   CLI::App app{"valetctl: operate a Valet parking lot (valet.v1.Admin) and review its audit log"};
   app.name("valetctl");
-  app.require_subcommand(1);
   app.fallthrough();  // global flags may follow the subcommand
   app.add_option("--server", ctl.options.server, "valet-server address HOST:PORT")
       ->capture_default_str();

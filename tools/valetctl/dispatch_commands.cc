@@ -47,7 +47,8 @@ Outcome DropOff(Ctl& ctl, const std::string& car) {
   if (auto s = client.stub().DropOff(&context, request, &reply); !s.ok()) {
     return client.Failed("DropOff", s);
   }
-  PrintObject(ctl.format(), *ctl.out, {{"car"}, {"dropped_off"}}, {Cell::Str(car), Cell::Bool(true)});
+  PrintObject(ctl.format(), *ctl.out, {{"car"}, {"decision"}, {"target"}},
+              {Cell::Str(car), Cell::Str(reply.decision()), Cell::IdOrNull(reply.target_vertex_id())});
   return Outcome::Ok();
 }
 
@@ -61,8 +62,11 @@ Outcome Pickup(Ctl& ctl, const std::string& car) {
   if (auto s = client.stub().RequestPickup(&context, request, &reply); !s.ok()) {
     return client.Failed("RequestPickup", s);
   }
-  PrintObject(ctl.format(), *ctl.out, {{"car"}, {"pickup_requested"}},
-              {Cell::StrOrNull(car), Cell::Bool(true)});
+  PrintObject(ctl.format(), *ctl.out,
+              {{"pickup"}, {"car"}, {"pickup_vertex"}, {"queued"}, {"position"}},
+              {Cell::Int(reply.pickup_id()), Cell::StrOrNull(reply.car_id()),
+               Cell::IdOrNull(reply.pickup_vertex_id()), Cell::Bool(reply.queued()),
+               reply.queued() ? Cell::Int(reply.position()) : Cell::Null()});
   return Outcome::Ok();
 }
 
@@ -99,9 +103,11 @@ Outcome Shutdown(Ctl& ctl, const std::string& reason) {
   if (auto s = client.stub().Shutdown(&context, request, &reply); !s.ok()) {
     return client.Failed("Shutdown", s);
   }
-  PrintObject(ctl.format(), *ctl.out, {{"cars_told"}, {"requests_withdrawn"}, {"reason"}},
+  std::vector<std::string> stopping(reply.stopping().begin(), reply.stopping().end());
+  PrintObject(ctl.format(), *ctl.out,
+              {{"cars_told"}, {"requests_withdrawn"}, {"stopping"}, {"deadline"}, {"reason"}},
               {Cell::Int(reply.cars_told()), Cell::Int(reply.requests_withdrawn()),
-               Cell::Str(reason)});
+               Cell::Strings(stopping), Cell::Time(reply.deadline_ms()), Cell::Str(reason)});
   return Outcome::Ok();
 }
 
@@ -127,14 +133,14 @@ void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
   }
   {
     auto args = std::make_shared<CarArgs>();
-    auto* cmd = app.add_subcommand("dropoff", "a user left CAR at drop-off (DropOff)");
+    auto* cmd = app.add_subcommand("dropoff", "a user left CAR at drop-off: the manager sends it to charging or parking (DropOff)");
     cmd->add_option("CAR", args->car, "the car standing on a drop-off vertex")->required();
     cmd->callback([&ctl, args] { ctl.action = [&ctl, args] { return DropOff(ctl, args->car); }; });
   }
   {
     auto args = std::make_shared<CarArgs>();
-    auto* cmd = app.add_subcommand("pickup", "a user wants a car back at pick-up (RequestPickup)");
-    cmd->add_option("CAR", args->car, "the car the user wants back");
+    auto* cmd = app.add_subcommand("pickup", "a user wants CAR (or any ready car) back at pick-up (RequestPickup)");
+    cmd->add_option("CAR", args->car, "the car the user wants back; omit for any ready car");
     cmd->callback([&ctl, args] { ctl.action = [&ctl, args] { return Pickup(ctl, args->car); }; });
   }
   for (const bool pause : {true, false}) {
@@ -167,7 +173,7 @@ void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
     auto* cmd = app.add_subcommand(
         "shutdown",
         "ordered shutdown of the lot: no new grants, moving cars stop at their next vertex, "
-        "then every car shuts down; the server keeps answering queries (Shutdown)");
+        "then every car shuts down and valet-server exits (Shutdown)");
     cmd->add_option("--reason", args->reason, "written to the audit log");
     cmd->callback([&ctl, args] {
       ctl.action = [&ctl, args] {

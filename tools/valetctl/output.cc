@@ -12,7 +12,7 @@ namespace valet::ctl {
 namespace {
 
 // What csv prints for a machine value: strings bare, lists comma-joined.
-std::string PlainText(const nlohmann::json& v) {
+std::string PlainText(const nlohmann::ordered_json& v) {
   if (v.is_null()) return "";
   if (v.is_string()) return v.get<std::string>();
   if (v.is_array()) {
@@ -31,8 +31,8 @@ std::string Upper(std::string s) {
   return s;
 }
 
-nlohmann::json ObjectOf(const std::vector<Column>& columns, const Record& record) {
-  nlohmann::json obj = nlohmann::json::object();
+nlohmann::ordered_json ObjectOf(const std::vector<Column>& columns, const Record& record) {
+  nlohmann::ordered_json obj = nlohmann::ordered_json::object();
   for (std::size_t i = 0; i < columns.size() && i < record.size(); ++i) {
     obj[columns[i].name] = record[i].value;
   }
@@ -77,7 +77,7 @@ Cell Cell::Time(std::int64_t ms) {
   return Cell{Rfc3339Utc(ms), LocalHumanTime(ms)};
 }
 Cell Cell::Ids(const std::vector<std::int32_t>& ids) {
-  nlohmann::json arr = nlohmann::json::array();
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
   std::string text;
   for (std::int32_t id : ids) {
     arr.push_back(id);
@@ -87,7 +87,7 @@ Cell Cell::Ids(const std::vector<std::int32_t>& ids) {
   return Cell{arr, text.empty() ? "-" : text};
 }
 Cell Cell::Strings(const std::vector<std::string>& items) {
-  nlohmann::json arr = nlohmann::json::array();
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
   std::string text;
   for (const std::string& s : items) {
     arr.push_back(s);

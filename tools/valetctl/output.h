@@ -22,7 +22,7 @@ enum class Format { kTable, kJson, kCsv };
 std::optional<Format> ParseFormat(std::string_view name);
 
 struct Cell {
-  nlohmann::json value;  // json and csv
+  nlohmann::ordered_json value;  // json and csv, in column order
   std::string text;      // table
 
   static Cell Str(std::string s);

@@ -1,0 +1,28 @@
+# valetctl tests: unit (formatting, times, scene, SVG) and integration (the
+# valetctl binary against a real valet-server on port 0 with a temp database).
+if(NOT TARGET valetctl_lib)
+  return()
+endif()
+
+valet_add_test(NAME valetctl_unit_test LABEL unit
+  SOURCES valetctl_unit_test.cc
+  LIBS valetctl_lib)
+
+if(NOT TARGET valet-server OR NOT TARGET valetctl)
+  return()
+endif()
+
+add_library(valetctl_test_support STATIC process.cc test_car.cc)
+target_include_directories(valetctl_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(valetctl_test_support PUBLIC
+  VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
+  VALETCTL_BIN="$<TARGET_FILE:valetctl>")
+target_link_libraries(valetctl_test_support
+  PUBLIC valet_proto gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest Threads::Threads)
+valet_target_defaults(valetctl_test_support)
+
+valet_add_test(NAME valetctl_integration_test LABEL integration TIMEOUT 300
+  SOURCES valetctl_query_test.cc valetctl_command_test.cc valetctl_audit_test.cc
+          valetctl_render_test.cc
+  LIBS valetctl_test_support SQLite::SQLite3)
+add_dependencies(valetctl_integration_test valet-server valetctl)
