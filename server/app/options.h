@@ -18,8 +18,11 @@ struct ServerOptions {
   std::string log_level = "info";          // trace, debug, info, warn, error, off
   std::chrono::milliseconds drain_timeout{5000};  // SIGTERM: calls get this long to finish
   // auto: a car entering (or stopping) on a drop-off vertex is dropped off by
-  // the parking manager at once; operator: only Admin.DropOff does it.
-  std::string dropoff = "auto";
+  // the parking manager at once; operator: only Admin.DropOff does it. The
+  // default keeps cars that start on drop-off still until told (the tests
+  // and tools that drive cars by hand rely on it); the user story runs with
+  // auto.
+  std::string dropoff = "operator";
   // The lot's ordered shutdown waits this long for cars in motion to stop.
   std::chrono::milliseconds shutdown_deadline{30000};
 };

@@ -35,7 +35,7 @@ using ManagerClock = std::function<std::int64_t()>;  // ms, monotonic
 struct ManagerOptions {
   // true: a car that enters the lot on a drop-off vertex, or completes a
   // drive there, is dropped off at once. false: only Admin.DropOff does it.
-  bool auto_dropoff = true;
+  bool auto_dropoff = false;
   // How long the ordered shutdown waits for cars in motion to come to rest.
   std::int64_t shutdown_deadline_ms = 30000;
 };

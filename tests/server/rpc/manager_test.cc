@@ -1,5 +1,5 @@
-// The parking manager inside a real valet-server, run as shipped (--dropoff
-// auto), driven by test cars over Fleet.Drive: drop-off → parking or
+// The parking manager inside a real valet-server, run as the user story
+// wants it (--dropoff auto), driven by test cars over Fleet.Drive: drop-off → parking or
 // charging, charged → parking, pick-ups queued and served, hand-over and
 // leaving, the obstruction timeout's ordered shutdown and the operator's,
 // each ending with the server exiting 0.
@@ -16,7 +16,7 @@ bool IsNavigate(const v1::ServerCommand& c) { return c.has_navigate(); }
 
 class ManagerTest : public RpcTest {
  protected:
-  ManagerTest() { manager_flags_.clear(); }
+  ManagerTest() { manager_flags_ = {"--dropoff", "auto"}; }
 
   std::unique_ptr<CarClient> Car(const std::string& id, std::int32_t vertex, double battery) {
     auto car = std::make_unique<CarClient>(channel_, id);
@@ -136,7 +136,7 @@ TEST_F(ManagerTest, Pickup_IsQueuedWhileNoCarIsReadyAndServedWhenOneIs) {
   // the queued request is served by car-b.
   ASSERT_TRUE(a->Departed(4));
   ASSERT_TRUE(Eventually([&] { return Cars()["car-a"].state() == v1::CAR_LEFT; }));
-  EXPECT_EQ(Vertices()[4].state(), v1::VERTEX_FREE);
+  EXPECT_NE(Vertices()[4].holder(), "car-a");  // free, or reserved for car-b already
   auto nav = b->Await(IsNavigate);
   ASSERT_TRUE(nav.has_value());
   EXPECT_EQ(Target(nav->navigate().grant()), 4);

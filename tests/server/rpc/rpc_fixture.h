@@ -160,8 +160,8 @@ class RpcTest : public ::testing::Test {
   std::string db() const { return dir_.File("valet.db"); }
 
   // Most tests drive the ledger by hand, car by car: the parking manager
-  // must not send a car that enters at drop-off anywhere by itself. The
-  // manager's own tests clear this to run the server as shipped.
+  // must not send a car that enters at drop-off anywhere by itself (the
+  // server's default, said explicitly). The manager's tests use auto.
   std::vector<std::string> manager_flags_ = {"--dropoff", "operator"};
 
   TempDir dir_;
