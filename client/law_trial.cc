@@ -33,17 +33,22 @@ TrialResult RunTrial(const ControlLaw& law, const LotMap& lot, const std::vector
   if (!nav.StandOn(path.front()).ok() || !nav.Follow(1, path).ok()) return result;
   double cross_sum = 0;
   int samples = 0;
+  std::vector<VertexId> released;
   for (double t = 0; t <= time_limit_s; t += kTickS) {
     const sim::Pose2 pose = world->robot(0).pose;
     const Eigen::Vector2d at(pose.position.x, pose.position.y);
     const NavTick tick = nav.Tick(at);
     for (const NavEvent& e : tick.events) {
       result.events.push_back(e);
+      if (e.kind == NavEvent::Kind::kDeparted) released.push_back(e.vertex);
       if (e.kind == NavEvent::Kind::kGrantDone) {
         result.reached = true;
         result.time_s = t;
         result.final_error = (lot.Find(e.vertex)->position - at).norm();
       }
+    }
+    for (VertexId v : released) {
+      if ((lot.Find(v)->position - at).norm() <= lot.policy.vertex_radius) ++result.reentries;
     }
     if (result.reached) break;
     WheelSpeeds wheels;

@@ -20,6 +20,7 @@ struct TrialResult {
   double max_cross_track = 0;
   double final_error = 0;        // distance from the last vertex at rest
   double reverse_distance = 0;   // sim units driven backwards (blind: the IR sensors face forward)
+  int reentries = 0;             // ticks spent inside a vertex's radius after releasing it
   std::vector<NavEvent> events;  // in order
 };
 

@@ -9,6 +9,11 @@ namespace {
 // the radius), or when it starts moving away again (it passed the closest
 // point: a law without a speed profile overshoots).
 constexpr double kParkedFraction = 0.25;
+// A vertex is released once the robot is this far (fraction of the radius)
+// beyond its radius: a law that wobbles while turning (the paper's backs up
+// when its target is behind) must not leave the radius, release, and cross
+// back in — measured on the physics, the paper's law pokes 0.2 units out.
+constexpr double kReleaseMarginFraction = 0.25;
 
 }  // namespace
 
@@ -98,7 +103,7 @@ NavTick Navigator::Tick(const Eigen::Vector2d& position) {
   // ahead are held too.
   for (auto it = occupied_.begin(); it != occupied_.end();) {
     const bool only_hold = occupied_.size() == 1 && !driving();
-    if (!only_hold && DistanceTo(*it, position) > radius) {
+    if (!only_hold && DistanceTo(*it, position) > radius * (1 + kReleaseMarginFraction)) {
       tick.events.push_back({NavEvent::Kind::kDeparted, *it});
       it = occupied_.erase(it);
     } else {

@@ -8,7 +8,8 @@
 // - Arrival at a vertex is reported when the robot enters its radius; the
 //   navigator then steers on toward the next vertex.
 // - A vertex is reported left (released) only once the robot is outside its
-//   radius, never when it merely turns toward the next one.
+//   radius (by a quarter of it, so a wobble cannot carry it back in), never
+//   when it merely turns toward the next one.
 // - Pause, resume, stop-at-next-vertex and halt take effect on the next Tick,
 //   also in the middle of an edge.
 #ifndef VALET_CLIENT_NAVIGATOR_H_

@@ -85,11 +85,11 @@ class CarProcessTest : public ::testing::Test {
  protected:
   // --tick-ms 50: simulated time runs twice as fast as wall time, and a car
   // delayed by a loaded machine still reacts within a few ticks.
-  void StartAll(const std::string& law) {
+  void StartAll(const std::string& law, const std::string& tick_ms = "50") {
     std::string why;
     sim_ = ChildProcess::Start({.binary = VALET_SIM_BINARY,
                                 .args = {"--listen", "127.0.0.1:0", "--lot", kLot, "--spawn", "1",
-                                         "--tick-ms", "50"},
+                                         "--tick-ms", tick_ms},
                                 .log = dir_.File("sim.log"),
                                 .listening_prefix = "valet-sim listening on "},
                                &why);
@@ -229,7 +229,9 @@ class CarDrives : public CarProcessTest, public ::testing::WithParamInterface<st
 // on 5, the simulator shows it there, and each vertex was released only once
 // the robot had left its radius — not when it turned toward the next vertex.
 TEST_P(CarDrives, FromDropOffToParkingReleasingEachVertexOnlyAfterLeavingIt) {
-  StartAll(GetParam());
+  // Real time (dss's 100 ms): the turn inside 6 lasts about 400 ms of wall
+  // time, far more than the slack below.
+  StartAll(GetParam(), "100");
   ASSERT_TRUE(SendCar(5).ok()) << Logs();
   ASSERT_TRUE(Eventually([&] { return ArrivedAt(5); }, kLong)) << Logs();
 
@@ -252,9 +254,9 @@ TEST_P(CarDrives, FromDropOffToParkingReleasingEachVertexOnlyAfterLeavingIt) {
   EXPECT_LT(release1->seq(), arrive6->seq());
   EXPECT_LT(arrive6->seq(), release6->seq());
   EXPECT_LT(release6->seq(), arrive5->seq());
-  // The robot stays inside 6 for the whole turn toward 5 (several hundred
-  // ms here); a car releasing on turning would release that much before it
-  // was last seen inside. The slack covers this test reading poses late.
+  // The robot stays inside 6 for the whole turn toward 5; a car releasing on
+  // turning releases ~400 ms before it is last seen inside (checked by
+  // making the navigator do so). The slack covers this test reading poses late.
   constexpr std::int64_t kSlackMs = 150;
   EXPECT_GE(release6->at_ms() + kSlackMs, LastSeenInside(40, 40))
       << "vertex 6 was released while the robot was still inside its radius";

@@ -157,6 +157,8 @@ TEST_P(SeedRoute, FollowsRouteAcrossTwoIntersectionsFromEveryHeading) {
     const TrialResult r = RunTrial(**law, lot, route, k * kPi / 6, 60);
     ASSERT_TRUE(r.reached) << GetParam() << " heading " << k * 30;
     EXPECT_LT(r.final_error, lot.policy.vertex_radius);
+    EXPECT_EQ(r.reentries, 0) << GetParam() << " heading " << k * 30
+                              << ": the robot crossed back into a vertex it had released";
     std::vector<NavEvent> expected = {{NavEvent::Kind::kDeparted, 5},
                                       {NavEvent::Kind::kArrived, 6},
                                       {NavEvent::Kind::kDeparted, 6},
@@ -165,6 +167,23 @@ TEST_P(SeedRoute, FollowsRouteAcrossTwoIntersectionsFromEveryHeading) {
                                       {NavEvent::Kind::kArrived, 9},
                                       {NavEvent::Kind::kGrantDone, 9}};
     EXPECT_EQ(r.events, expected) << GetParam() << " heading " << k * 30;
+  }
+}
+
+// The paper's law backs up while turning at 6 toward 5 (its target is
+// behind): it must not poke out of 6's radius, release 6, and cross back in.
+TEST_P(SeedRoute, NeverCrossesBackIntoAReleasedVertex) {
+  auto law = MakeControlLaw(GetParam(), 10, 20);
+  ASSERT_TRUE(law.ok());
+  const LotMap lot = Seed16Map();
+  for (const std::vector<VertexId>& route :
+       {std::vector<VertexId>{1, 6, 5}, std::vector<VertexId>{2, 6, 7, 3}}) {
+    for (int k = 0; k < 12; ++k) {
+      const TrialResult r = RunTrial(**law, lot, route, k * kPi / 6, 60);
+      ASSERT_TRUE(r.reached);
+      EXPECT_EQ(r.reentries, 0) << GetParam() << " route from " << route.front() << " heading "
+                                << k * 30;
+    }
   }
 }
 

@@ -32,22 +32,24 @@ TEST_F(NavigatorTest, ReleasesAVertexOnlyAfterLeavingItsRadius) {
   ASSERT_TRUE(nav_.Follow(7, {1, 6, 5}).ok());
   EXPECT_TRUE(nav_.Tick(At(1)).events.empty());
   EXPECT_TRUE(nav_.Tick(Toward(1, 6, 3.9)).events.empty());
-  EXPECT_EQ(nav_.Tick(Toward(1, 6, 4.1)).events, (std::vector<NavEvent>{{Kind::kDeparted, 1}}));
+  // Just outside the radius (4): not yet, a wobble could carry it back in.
+  EXPECT_TRUE(nav_.Tick(Toward(1, 6, 4.9)).events.empty());
+  EXPECT_EQ(nav_.Tick(Toward(1, 6, 5.1)).events, (std::vector<NavEvent>{{Kind::kDeparted, 1}}));
   // Enters 6's radius: arrived, and steers on toward 5 at once.
   const NavTick arrived = nav_.Tick(Toward(6, 1, 3.9));
   EXPECT_EQ(arrived.events, (std::vector<NavEvent>{{Kind::kArrived, 6}}));
   ASSERT_TRUE(arrived.steer);
   EXPECT_EQ(arrived.steer->target, At(5));
   // Turning on the spot toward 5 and crossing the centre: 6 is still held.
-  for (const Eigen::Vector2d& p : {At(6), Toward(6, 5, 1.0), Toward(6, 5, 3.99)}) {
+  for (const Eigen::Vector2d& p : {At(6), Toward(6, 5, 1.0), Toward(6, 5, 3.99), Toward(6, 5, 4.9)}) {
     EXPECT_TRUE(nav_.Tick(p).events.empty());
   }
-  EXPECT_EQ(nav_.Tick(Toward(6, 5, 4.01)).events, (std::vector<NavEvent>{{Kind::kDeparted, 6}}));
+  EXPECT_EQ(nav_.Tick(Toward(6, 5, 5.01)).events, (std::vector<NavEvent>{{Kind::kDeparted, 6}}));
 }
 
 TEST_F(NavigatorTest, ArrivesOnEnteringTheTargetRadiusAndIsDoneAtRest) {
   ASSERT_TRUE(nav_.Follow(7, {1, 6}).ok());
-  nav_.Tick(Toward(1, 6, 5));
+  nav_.Tick(Toward(1, 6, 6));
   const NavTick enter = nav_.Tick(Toward(6, 1, 3.5));
   EXPECT_EQ(enter.events, (std::vector<NavEvent>{{Kind::kArrived, 6}}));
   ASSERT_TRUE(enter.steer);
@@ -108,7 +110,7 @@ TEST_F(NavigatorTest, PausedCarStillReportsWhatItLeavesAndReaches) {
   ASSERT_TRUE(nav_.Follow(7, {1, 6}).ok());
   nav_.Pause();
   // Pushed or coasting: physics is reported whatever the mode.
-  EXPECT_EQ(nav_.Tick(Toward(1, 6, 5)).events, (std::vector<NavEvent>{{Kind::kDeparted, 1}}));
+  EXPECT_EQ(nav_.Tick(Toward(1, 6, 6)).events, (std::vector<NavEvent>{{Kind::kDeparted, 1}}));
 }
 
 TEST_F(NavigatorTest, HaltMidEdgeStopsSteeringForGood) {
