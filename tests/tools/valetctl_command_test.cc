@@ -118,6 +118,7 @@ TEST_F(CommandTest, Shutdown_TellsTheCarsAndTheServerThenExits) {
   EXPECT_EQ(reply["stopping"], nlohmann::json::array()) << "car-1 stands still";
   EXPECT_EQ(reply["reason"], "end of day");
   EXPECT_TRUE(car->Await([](const v1::ServerCommand& c) { return c.has_shutdown(); }));
+  car.reset();  // as a real car does on shutdown: it closes its stream
   // Every car at rest: the server exits 0, and valetctl then says it is gone.
   const auto code = server_->Stop(0);
   ASSERT_TRUE(code.has_value());
@@ -186,7 +187,9 @@ TEST_F(CommandTest, Watch_CountStopsAfterThatManyEventsAndFiltersByCar) {
   const auto lines = Lines(watch.out());
   ASSERT_EQ(lines.size(), 2u) << watch.out();
   EXPECT_EQ(lines[0].rfind("AT  ", 0), 0u) << lines[0];
-  EXPECT_NE(lines[0].find("EVENT     SEQ       KIND      CAR"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("EVENT     SEQ    KIND               CAR       VERTEX    DETAIL"),
+            std::string::npos)
+      << lines[0];
   EXPECT_NE(lines[1].find("pause"), std::string::npos) << lines[1];
   EXPECT_NE(lines[1].find("car-1"), std::string::npos) << lines[1];
   EXPECT_EQ(watch.out().find("block"), std::string::npos);

@@ -50,7 +50,9 @@ void PrintCsvLine(std::ostream& out, const std::vector<std::string>& fields) {
 // Fixed widths of a streamed table: wide enough for most values; a longer
 // value pushes the rest of its line right rather than being cut.
 std::size_t StreamWidth(const std::string& name) {
-  if (name == "at") return 27;
+  if (name == "at") return 27;       // "2025-03-04 12:34:56.789 CET"
+  if (name == "kind") return 17;     // "mission_cancelled"
+  if (name == "seq") return 5;
   if (name == "detail") return 0;
   return std::max<std::size_t>(name.size(), 8);
 }

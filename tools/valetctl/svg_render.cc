@@ -12,7 +12,7 @@ constexpr double kArenaPx = 800;   // the arena's side on the page
 constexpr double kLeft = 50;
 constexpr double kTop = 80;        // room for the title
 constexpr double kLegendX = kLeft + kArenaPx + 40;
-constexpr double kWidth = kLegendX + 270;
+constexpr double kWidth = kLegendX + 300;
 constexpr double kHeight = kTop + kArenaPx + 50;
 
 struct StateStyle {
