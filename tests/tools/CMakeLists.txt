@@ -6,7 +6,7 @@ endif()
 
 valet_add_test(NAME valetctl_unit_test LABEL unit
   SOURCES valetctl_unit_test.cc
-  LIBS valetctl_lib)
+  LIBS valetctl_lib SQLite::SQLite3)
 
 if(NOT TARGET valet-server OR NOT TARGET valetctl)
   return()

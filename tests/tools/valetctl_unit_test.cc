@@ -2,6 +2,11 @@
 // from ledger records, and the SVG (checked with the XML checker).
 #include <gtest/gtest.h>
 
+#include <sqlite3.h>
+
+#include <cstdlib>
+#include <ctime>
+#include <optional>
 #include <sstream>
 
 #include "server/lot/lot_file.h"
@@ -51,10 +56,32 @@ TEST(TimeText, RefusesWhatIsNotATimeAndSaysWhatIs) {
   }
 }
 
-TEST(TimeText, LocalHumanTimeShowsMillisecondsAndZone) {
-  const std::string t = LocalHumanTime(kNow);
-  EXPECT_EQ(t.size(), std::string("2025-03-04 12:34:56.789").size() + 1 + t.substr(24).size());
-  EXPECT_NE(t.find(":56.789 "), std::string::npos) << t;
+// Sets TZ for one test and puts the old value back.
+class ScopedTimeZone {
+ public:
+  explicit ScopedTimeZone(const char* tz) {
+    if (const char* old = std::getenv("TZ")) old_ = old;
+    setenv("TZ", tz, 1);
+    tzset();
+  }
+  ~ScopedTimeZone() {
+    if (old_) setenv("TZ", old_->c_str(), 1); else unsetenv("TZ");
+    tzset();
+  }
+
+ private:
+  std::optional<std::string> old_;
+};
+
+TEST(TimeText, LocalHumanTimeIsInTheLocalZoneWithMilliseconds) {
+  {
+    ScopedTimeZone utc("UTC");
+    EXPECT_EQ(LocalHumanTime(kNow), "2025-03-04 12:34:56.789 UTC");
+  }
+  {
+    ScopedTimeZone cet("CET-1");
+    EXPECT_EQ(LocalHumanTime(kNow), "2025-03-04 13:34:56.789 CET");
+  }
 }
 
 std::vector<Column> Cols() { return {{"id"}, {"name"}, {"secret", false}, {"path"}}; }
@@ -211,13 +238,22 @@ TEST(DbSnapshot, AFileThatIsNotADatabaseIsRefused) {
   valet::testing::TempDir dir;
   const auto file = dir.Write("junk.db", std::string(8192, 'x'));
   auto snap = DbSnapshot::Take(file);
-  if (snap.ok()) {
-    auto source = (*snap)->OpenAudit();
-    ASSERT_FALSE(source.ok());
-    EXPECT_NE(source.status().message().find("junk.db"), std::string::npos);
-  } else {
-    EXPECT_NE(snap.status().message().find("junk.db"), std::string::npos);
-  }
+  ASSERT_FALSE(snap.ok());
+  EXPECT_NE(snap.status().message().find("junk.db"), std::string::npos) << snap.status().message();
+}
+
+TEST(DbSnapshot, AnSqliteFileThatIsNotAValetDatabaseIsNamed) {
+  valet::testing::TempDir dir;
+  const std::string file = dir.File("other.db");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE t (x)", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  auto snap = DbSnapshot::Take(file);
+  ASSERT_TRUE(snap.ok()) << snap.status().ToString();
+  auto source = (*snap)->OpenAudit();
+  ASSERT_FALSE(source.ok());
+  EXPECT_EQ(source.status().message(), file + " is not a Valet database (schema version 0)");
 }
 
 }  // namespace
