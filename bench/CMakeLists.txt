@@ -28,11 +28,43 @@ target_link_libraries(valet_bench_ledger PUBLIC valet_bench_support valet_ledger
   valet_proto gRPC::grpc++ SQLite::SQLite3 Threads::Threads)
 valet_target_defaults(valet_bench_ledger)
 
+add_library(valet_bench_fleet STATIC
+  fleet/fleet_bench.cc
+  fleet/fleet_sim.cc
+  fleet/mission_script.cc
+  fleet/paper_locking.cc
+  fleet/svg_plot.cc
+  fleet/valet_strategy.cc)
+target_link_libraries(valet_bench_fleet PUBLIC valet_bench_support valet_ledger valet_store
+  valet_planner Threads::Threads)
+valet_target_defaults(valet_bench_fleet)
+
 add_executable(valet-bench main.cc)
 target_compile_definitions(valet-bench PRIVATE
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
   VALET_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(valet-bench PRIVATE valet_bench_ledger CLI11::CLI11)
+target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet CLI11::CLI11)
 valet_target_defaults(valet-bench)
 # Not a build dependency: the gRPC cells spawn valet-server (build it too, or
 # pass --server); the other sections run without it.
+
+if(TARGET benchmark::benchmark)
+  add_executable(valet-bench-micro micro/micro_bench.cc)
+  target_link_libraries(valet-bench-micro PRIVATE valet_bench_support valet_ledger valet_planner
+    benchmark::benchmark)
+  valet_target_defaults(valet-bench-micro)
+else()
+  message(STATUS "bench: Google Benchmark not found; valet-bench-micro not built")
+endif()
+
+# Smoke test: the benchmarks run and print their tables. Never timing.
+add_test(NAME bench_smoke_fleet
+  COMMAND valet-bench fleet --lots seed-16 --cars 5 --missions 2
+          --svg ${CMAKE_CURRENT_BINARY_DIR}/out/smoke-fleet.svg --dir ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(bench_smoke_fleet PROPERTIES LABELS unit TIMEOUT 20
+  PASS_REGULAR_EXPRESSION "\\| seed-16 \\|[^\n]*valet[^\n]*\n[^\n]*variant-4[^\n]*\n[^\n]*csharp[^\n]*\n[^\n]*semaphore[^\n]*\n[^\n]*next-vertex")
+add_test(NAME bench_smoke_ledger
+  COMMAND valet-bench ledger --seconds 0.2 --lots seed-16 --cars 1 --lengths 2
+          --sections inprocess --dir ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(bench_smoke_ledger PROPERTIES LABELS unit TIMEOUT 20
+  PASS_REGULAR_EXPRESSION "SQLite floor[^\n]*\n.*\\| seed-16 \\| disjoint")

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "bench/fleet/fleet_bench.h"
 #include "bench/ledger/ledger_bench.h"
 #include "bench/support/bundled_lots.h"
 
@@ -26,6 +27,21 @@ void AddLedger(CLI::App& app, valet::bench::LedgerBenchOptions& o, std::string& 
   cmd->add_option("--server", o.server_binary, "the valet-server binary");
 }
 
+void AddFleet(CLI::App& app, valet::bench::FleetBenchOptions& o, std::string& lots,
+              std::string& strategies) {
+  auto* cmd = app.add_subcommand("fleet", "discrete-event fleet model: Valet vs the paper's locking");
+  cmd->add_option("--lots", lots, "comma-separated lot names or .toml paths");
+  cmd->add_option("--cars", o.cars, "fleet sizes (capped by each lot's spots)")->delimiter(',');
+  cmd->add_option("--strategies", strategies, "valet,variant-4,csharp,semaphore,next-vertex");
+  cmd->add_option("--missions", o.script.missions_per_car, "missions per car")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o.script.seed, "the mission script's seed");
+  cmd->add_option("--speed", o.script.speed, "sim units per second")->check(CLI::PositiveNumber);
+  cmd->add_option("--obstruction", o.script.obstruction_per_step, "chance of an obstruction per step");
+  cmd->add_option("--tow-s", o.script.tow_s, "deadlock rescue time, simulated seconds");
+  cmd->add_option("--svg", o.svg, "where the plot goes");
+  cmd->add_option("--dir", o.dir, "scratch databases for the Valet ledger");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -38,6 +54,12 @@ int main(int argc, char** argv) {
   std::string ledger_lots, ledger_sections;
   AddLedger(app, ledger, ledger_lots, ledger_sections);
 
+  valet::bench::FleetBenchOptions fleet;
+  fleet.svg = std::string(VALET_BENCH_BINARY_DIR) + "/out/fleet.svg";
+  fleet.dir = std::string(VALET_BENCH_BINARY_DIR) + "/tmp";
+  std::string fleet_lots, fleet_strategies;
+  AddFleet(app, fleet, fleet_lots, fleet_strategies);
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (app.got_subcommand("ledger")) {
@@ -45,6 +67,11 @@ int main(int argc, char** argv) {
       if (!ledger_sections.empty()) ledger.sections = valet::bench::SplitList(ledger_sections);
       ledger.group_lot = ledger.grpc_lot;
       return valet::bench::RunLedgerBench(ledger, std::cout);
+    }
+    if (app.got_subcommand("fleet")) {
+      if (!fleet_lots.empty()) fleet.lots = valet::bench::SplitList(fleet_lots);
+      if (!fleet_strategies.empty()) fleet.strategies = valet::bench::SplitList(fleet_strategies);
+      return valet::bench::RunFleetBench(fleet, std::cout);
     }
   } catch (const std::exception& e) {
     std::cerr << "valet-bench: " << e.what() << "\n";
