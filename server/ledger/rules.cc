@@ -1,5 +1,7 @@
 #include "server/ledger/rules.h"
 
+#include "server/ledger/wait_graph.h"
+
 #include <algorithm>
 #include <map>
 #include <set>
@@ -49,63 +51,15 @@ std::string HolderName(const HoldRecord& h) {
   return h.holder == kOperatorHolder ? std::string("an operator block") : h.holder;
 }
 
-bool Overlaps(const std::vector<VertexId>& a, const std::vector<VertexId>& b,
-              VertexId* shared) {
-  // Paths are short; a.size() * b.size() beats hashing for the usual case.
-  for (std::size_t i = 1; i < a.size(); ++i) {
-    for (std::size_t j = 1; j < b.size(); ++j) {
-      if (a[i] == b[j]) {
-        *shared = a[i];
-        return true;
-      }
-    }
-  }
-  return false;
-}
-
-// The cars a waiting request `w` waits for, before exemptions: every car
-// holding a vertex of its path, and every car with an earlier waiting
-// request that shares a vertex with it.
-std::set<std::string> RawBlockers(const LedgerState& state, const RequestRecord& w) {
-  std::set<std::string> out;
-  for (std::size_t i = 1; i < w.path.size(); ++i) {
-    const HoldRecord* h = state.FindHold(w.path[i]);
-    if (h != nullptr && h->holder != w.car_id && h->holder != kOperatorHolder) {
-      out.insert(h->holder);
-    }
-  }
-  for (const auto& [id, earlier] : state.waiting) {
-    if (id >= w.request_id) break;
-    VertexId shared = 0;
-    if (earlier.car_id != w.car_id && Overlaps(earlier.path, w.path, &shared)) {
-      out.insert(earlier.car_id);
-    }
-  }
-  return out;
-}
-
-// True when `w` waits, directly or through other waiting cars, for `car`.
-// Such a request must not hold `car` back: `car` moving is what lets it go
-// (the paper's figure 9, and its longer chains through the queue).
-bool WaitsFor(const LedgerState& state, const RequestRecord& w, const std::string& car) {
-  std::set<std::string> seen = {w.car_id};
-  std::vector<const RequestRecord*> frontier = {&w};
-  while (!frontier.empty()) {
-    const RequestRecord* r = frontier.back();
-    frontier.pop_back();
-    for (const std::string& blocker : RawBlockers(state, *r)) {
-      if (blocker == car) return true;
-      if (!seen.insert(blocker).second) continue;
-      if (const RequestRecord* next = state.WaitingOf(blocker)) frontier.push_back(next);
-    }
-  }
-  return false;
-}
-
 // What stands between `car` and `path`: vertices held by others, and earlier
-// waiting requests of other cars that need a vertex of it (fairness).
-std::vector<Conflict> ConflictsFor(const LedgerState& state, const std::string& car,
-                                   const std::vector<VertexId>& path, RequestId before) {
+// waiting requests of other cars that need a vertex of it (fairness) —
+// except those that wait, directly or through other waiters, for `car`
+// itself: queueing behind them would leave neither able to go (the paper's
+// figure 9, and its longer chains through the queue). Granting `car` is what
+// lets them through.
+std::vector<Conflict> ConflictsFor(const LedgerState& state, const WaitGraph& graph,
+                                   const std::string& car, const std::vector<VertexId>& path,
+                                   RequestId before) {
   std::vector<Conflict> out;
   for (std::size_t i = 1; i < path.size(); ++i) {
     const HoldRecord* h = state.FindHold(path[i]);
@@ -113,16 +67,17 @@ std::vector<Conflict> ConflictsFor(const LedgerState& state, const std::string& 
       out.push_back(Conflict{path[i], h->holder, h->kind, std::nullopt});
     }
   }
-  for (const auto& [id, w] : state.waiting) {
-    if (id >= before) break;
-    if (w.car_id == car) continue;
-    // An earlier request that waits for this very car to move away does not
-    // hold it back: queueing it would leave neither able to go (the paper's
-    // figure 9). Granting this one is what lets the earlier one through.
-    if (WaitsFor(state, w, car)) continue;
-    VertexId shared = 0;
-    if (Overlaps(w.path, path, &shared)) {
-      out.push_back(Conflict{shared, w.car_id, std::nullopt, id});
+  const std::vector<RequestId> earlier = graph.EarlierSharing(path, before, car);
+  if (earlier.empty()) return out;
+  const std::unordered_set<VertexId> mine(path.begin() + 1, path.end());
+  for (RequestId id : earlier) {
+    const RequestRecord& w = state.waiting.at(id);
+    if (graph.Reaches(w.car_id, car)) continue;
+    for (std::size_t i = 1; i < w.path.size(); ++i) {
+      if (mine.count(w.path[i]) > 0) {
+        out.push_back(Conflict{w.path[i], w.car_id, std::nullopt, id});
+        break;
+      }
     }
   }
   return out;
@@ -333,7 +288,7 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
   const AuditSeq requested = txn.Audit(
       {.kind = "request", .car_id = r.car_id, .vertex_id = r.path.back(), .grant_id = std::nullopt,
        .request_id = out.request_id, .detail = path_text + (r.wait ? " wait=1" : " wait=0")});
-  out.conflicts = ConflictsFor(s, r.car_id, r.path, out.request_id);
+  out.conflicts = ConflictsFor(s, WaitGraph(s), r.car_id, r.path, out.request_id);
   if (out.conflicts.empty()) {
     out.kind = ReserveOutcome::Kind::kGranted;
     out.grant = GrantPath(txn, r.car_id, r.epoch, r.path, out.request_id);
@@ -592,13 +547,16 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
   // Granting never frees anything, so one FIFO pass finds every grantable one.
   std::vector<RequestId> order;
   for (const auto& [id, w] : s.waiting) order.push_back(id);
+  std::optional<WaitGraph> graph;  // rebuilt after each grant changes the state
   for (RequestId id : order) {
     auto it = s.waiting.find(id);
     if (it == s.waiting.end()) continue;
     const RequestRecord w = it->second;
     const HoldRecord* start = s.FindHold(w.path.front());
     if (start == nullptr || start->holder != w.car_id) continue;  // left its start: stays waiting
-    if (!ConflictsFor(s, w.car_id, w.path, id).empty()) continue;
+    if (!graph) graph.emplace(s);
+    if (!ConflictsFor(s, *graph, w.car_id, w.path, id).empty()) continue;
+    graph.reset();
     const CarRecord* car = s.FindCar(w.car_id);
     Grant g = GrantPath(txn, w.car_id, car->epoch, w.path, id);
     RequestRecord done = w;
@@ -613,8 +571,9 @@ std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
   // Edges are what really blocks each waiter now: holders of its path and
   // the earlier waiters it is queued behind (after the figure-9 exemption).
   std::map<std::string, std::set<std::string>> waits_for;
+  const WaitGraph graph(state);
   for (const auto& [id, w] : state.waiting) {
-    for (const Conflict& c : ConflictsFor(state, w.car_id, w.path, id)) {
+    for (const Conflict& c : ConflictsFor(state, graph, w.car_id, w.path, id)) {
       if (c.holder != kOperatorHolder) waits_for[w.car_id].insert(c.holder);
     }
   }

@@ -1,0 +1,57 @@
+#include "server/ledger/wait_graph.h"
+
+namespace valet {
+
+WaitGraph::WaitGraph(const LedgerState& state) : state_(state) {
+  for (const auto& [id, w] : state.waiting) {
+    for (std::size_t i = 1; i < w.path.size(); ++i) wanted_[w.path[i]].push_back(id);
+  }
+  for (const auto& [id, w] : state.waiting) {
+    std::set<std::string>& out = edges_[w.car_id];
+    for (std::size_t i = 1; i < w.path.size(); ++i) {
+      const HoldRecord* h = state.FindHold(w.path[i]);
+      if (h != nullptr && h->holder != w.car_id && h->holder != kOperatorHolder) {
+        out.insert(h->holder);
+      }
+    }
+    for (RequestId earlier : EarlierSharing(w.path, id, w.car_id)) {
+      out.insert(state.waiting.at(earlier).car_id);
+    }
+  }
+}
+
+std::vector<RequestId> WaitGraph::EarlierSharing(const std::vector<VertexId>& path,
+                                                 RequestId before,
+                                                 const std::string& car) const {
+  std::set<RequestId> found;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    auto it = wanted_.find(path[i]);
+    if (it == wanted_.end()) continue;
+    for (RequestId id : it->second) {
+      if (id >= before) break;
+      if (state_.waiting.at(id).car_id != car) found.insert(id);
+    }
+  }
+  return {found.begin(), found.end()};
+}
+
+bool WaitGraph::Reaches(const std::string& waiter, const std::string& car) const {
+  auto memo = reach_.find(waiter);
+  if (memo == reach_.end()) {
+    std::set<std::string> seen;
+    std::vector<std::string> frontier = {waiter};
+    while (!frontier.empty()) {
+      const std::string at = frontier.back();
+      frontier.pop_back();
+      auto edges = edges_.find(at);
+      if (edges == edges_.end()) continue;  // not waiting: waits for nobody
+      for (const std::string& next : edges->second) {
+        if (seen.insert(next).second) frontier.push_back(next);
+      }
+    }
+    memo = reach_.emplace(waiter, std::move(seen)).first;
+  }
+  return memo->second.count(car) > 0;
+}
+
+}  // namespace valet
