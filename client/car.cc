@@ -78,6 +78,7 @@ WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now) {
 
   const NavTick nav = navigator_.Tick(position);
   HandleNavEvents(nav);
+  WatchHandOver(position);
   bool obstructed = false;
   WatchObstruction(pose, navigator_.driving(), now, &obstructed);
 
@@ -184,23 +185,20 @@ void Car::OnCommand(const v1::ServerCommand& command, SteadyTime now) {
       return;
     case v1::ServerCommand::kHandOver:
       navigator_.Halt();
-      finished_ = true;
+      handed_over_at_ = navigator_.last_vertex();
       spdlog::info("event=hand_over car={} vertex={} reason=\"{}\"", options_.car_id,
                    navigator_.last_vertex(), command.hand_over().reason());
       return;
     case v1::ServerCommand::kCharge: {
-      const auto standing = navigator_.standing();
-      const LotVertex* here = standing ? lot_.Find(*standing) : nullptr;
-      if (here == nullptr || !here->charging) {
-        spdlog::warn("event=charge_refused car={} why=\"not standing on a charging vertex\"",
-                     options_.car_id);
-        ReportException(false, v1::WARNING, v1::OTHER,
-                        "told to charge but not standing on a charging vertex");
+      const auto target = navigator_.target();
+      const LotVertex* coming_to = target ? lot_.Find(*target) : nullptr;
+      if (coming_to != nullptr && coming_to->charging &&
+          navigator_.next_vertex() == navigator_.target()) {
+        charge_pending_ = true;  // arrived at the charger, still coming to rest
+        spdlog::info("event=charge_pending car={} vertex={}", options_.car_id, *target);
         return;
       }
-      battery_.StartCharging();
-      spdlog::info("event=charging car={} vertex={} battery={:.2f}", options_.car_id, *standing,
-                   battery_.level());
+      StartCharging();
       return;
     }
     case v1::ServerCommand::kRejected:
@@ -254,6 +252,7 @@ void Car::Drive(const v1::Grant& grant, const std::string& why) {
     return;
   }
   battery_.StopCharging();
+  charge_pending_ = false;
   mission_target_ = path.back();
   spdlog::info("event=drive car={} grant={} path={} from={} why=\"{}\"", options_.car_id,
                grant.grant_id(), FormatPath(grant), navigator_.last_vertex(), why);
@@ -274,6 +273,7 @@ void Car::HandleNavEvents(const NavTick& nav) {
         spdlog::info("event=grant_done car={} grant={} vertex={}", options_.car_id,
                      navigator_.grant_id(), e.vertex);
         if (mission_target_ == e.vertex) mission_target_.reset();
+        if (charge_pending_) StartCharging();
         break;
     }
   }
@@ -299,6 +299,34 @@ void Car::WatchObstruction(const dss::RobotPose& pose, bool driving, SteadyTime 
                  LevelName(report->level), report->min_reading);
   }
   ReportException(report->cleared, ToProto(report->level), v1::OBSTRUCTION, detail);
+}
+
+void Car::StartCharging() {
+  charge_pending_ = false;
+  const auto standing = navigator_.standing();
+  const LotVertex* here = standing ? lot_.Find(*standing) : nullptr;
+  if (here == nullptr || !here->charging) {
+    spdlog::warn("event=charge_refused car={} why=\"not standing on a charging vertex\"",
+                 options_.car_id);
+    ReportException(false, v1::WARNING, v1::OTHER,
+                    "told to charge but not standing on a charging vertex");
+    return;
+  }
+  battery_.StartCharging();
+  spdlog::info("event=charging car={} vertex={} battery={:.2f}", options_.car_id, *standing,
+               battery_.level());
+}
+
+void Car::WatchHandOver(const Eigen::Vector2d& position) {
+  if (!handed_over_at_ || finished_) return;
+  const LotVertex* pickup = lot_.Find(*handed_over_at_);
+  const double margin = lot_.policy.vertex_radius * (1 + kReleaseMarginFraction);
+  if (pickup != nullptr && (pickup->position - position).norm() <= margin) return;
+  // The user drove it away: the pick-up vertex is free, and the car has
+  // left the lot (the server ends its holds on this departure).
+  spdlog::info("event=driven_away car={} vertex={}", options_.car_id, *handed_over_at_);
+  session_->ReleaseVertex(*handed_over_at_);
+  finished_ = true;
 }
 
 void Car::StepBattery(const Eigen::Vector2d& position, SteadyTime now) {

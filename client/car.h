@@ -61,6 +61,8 @@ class Car {
   void Drive(const v1::Grant& grant, const std::string& why);
   void HandleNavEvents(const NavTick& nav);
   void WatchObstruction(const dss::RobotPose& pose, bool driving, SteadyTime now, bool* obstructed);
+  void StartCharging();
+  void WatchHandOver(const Eigen::Vector2d& position);
   void StepBattery(const Eigen::Vector2d& position, SteadyTime now);
   void ReportException(bool cleared, v1::ExceptionLevel level, v1::ExceptionKind kind,
                        const std::string& detail);
@@ -77,6 +79,13 @@ class Car {
   Battery battery_;
 
   std::optional<VertexId> mission_target_;  // a grant's target not yet reached
+  // Told hand_over here: the user has the car; it stays connected (holding
+  // the pick-up vertex) until the robot has left that vertex's radius, so
+  // the next car is not sent onto a vertex this robot still stands on.
+  std::optional<VertexId> handed_over_at_;
+  // Told to charge on entering a charging target's radius, before coming to
+  // rest there (the server acts on the arrival): charging starts at rest.
+  bool charge_pending_ = false;
   bool welcomed_ = false;
   bool sim_lost_ = false;
   bool battery_empty_reported_ = false;

@@ -9,11 +9,6 @@ namespace {
 // the radius), or when it starts moving away again (it passed the closest
 // point: a law without a speed profile overshoots).
 constexpr double kParkedFraction = 0.25;
-// A vertex is released once the robot is this far (fraction of the radius)
-// beyond its radius: a law that wobbles while turning (the paper's backs up
-// when its target is behind) must not leave the radius, release, and cross
-// back in — measured on the physics, the paper's law pokes 0.2 units out.
-constexpr double kReleaseMarginFraction = 0.25;
 
 }  // namespace
 

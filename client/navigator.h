@@ -27,6 +27,12 @@
 
 namespace valet::car {
 
+// A vertex is released once the robot is this far (fraction of the radius)
+// beyond its radius: a law that wobbles while turning (the paper's backs up
+// when its target is behind) must not leave the radius, release, and cross
+// back in — measured on the physics, the paper's law pokes 0.2 units out.
+inline constexpr double kReleaseMarginFraction = 0.25;
+
 struct NavEvent {
   enum class Kind {
     kArrived,    // entered the vertex's radius: it is occupied now

@@ -1,0 +1,339 @@
+#include "tests/e2e/lot_harness.h"
+
+#include <signal.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "server/ledger/audit_replay.h"
+#include "server/store/sqlite_store.h"
+
+namespace valet::testing {
+namespace {
+
+using namespace std::chrono_literals;
+using SystemClock = std::chrono::system_clock;
+
+const std::string kSourceLot = std::string(VALET_SOURCE_DIR) + "/lots/seed-16.toml";
+const std::string kSourceGraph = std::string(VALET_SOURCE_DIR) + "/lots/seed-16.graph";
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Tail(const std::string& s, std::size_t n = 6000) {
+  return s.size() > n ? s.substr(s.size() - n) : s;
+}
+
+template <typename Reply, typename Call>
+grpc::Status Unary(Call call, Reply* reply) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(SystemClock::now() + 10s);
+  return call(&ctx, reply);
+}
+
+}  // namespace
+
+std::array<double, 3> OnVertex(int vertex, double angle_rad) {
+  // seed-16 is a 4 x 4 grid, 20 apart from (20, 20), numbered by rows.
+  const int i = vertex - 1;
+  return {20.0 + 20.0 * (i % 4), 20.0 + 20.0 * (i / 4), angle_rad};
+}
+
+std::array<double, 3> OffLot(int i) { return {6.0 + 10.0 * i, 6.0, 0.0}; }
+
+// --- EventLog ---
+
+EventLog::EventLog(v1::Admin::Stub* admin) {
+  reader_ = admin->WatchEvents(&context_, v1::WatchEventsRequest{});
+  // Subscribed once the server's initial metadata is in: nothing is missed.
+  reader_->WaitForInitialMetadata();
+  thread_ = std::thread([this] { Run(); });
+}
+
+EventLog::~EventLog() {
+  context_.TryCancel();
+  if (thread_.joinable()) thread_.join();
+}
+
+void EventLog::Run() {
+  v1::Event e;
+  while (reader_->Read(&e)) {
+    std::lock_guard lock(mu_);
+    events_.push_back(e);
+    cv_.notify_all();
+  }
+  (void)reader_->Finish();
+  std::lock_guard lock(mu_);
+  ended_ = true;
+  cv_.notify_all();
+}
+
+std::optional<v1::AuditEvent> EventLog::WaitAudit(
+    const std::function<bool(const v1::AuditEvent&)>& match, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  std::size_t checked = 0;
+  std::optional<v1::AuditEvent> found;
+  cv_.wait_for(lock, timeout, [&] {
+    for (; checked < events_.size(); ++checked) {
+      const v1::Event& e = events_[checked];
+      if (e.has_audit() && match(e.audit())) {
+        found = e.audit();
+        return true;
+      }
+    }
+    return ended_;
+  });
+  return found;
+}
+
+std::optional<v1::AuditEvent> EventLog::WaitAudit(const std::string& kind, const std::string& car,
+                                                  std::chrono::milliseconds timeout) {
+  return WaitAudit(
+      [&](const v1::AuditEvent& a) { return a.kind() == kind && (car.empty() || a.car_id() == car); },
+      timeout);
+}
+
+std::vector<v1::AuditEvent> EventLog::Audit() const {
+  std::lock_guard lock(mu_);
+  std::vector<v1::AuditEvent> out;
+  for (const v1::Event& e : events_) {
+    if (e.has_audit()) out.push_back(e.audit());
+  }
+  return out;
+}
+
+std::vector<v1::Event> EventLog::Events() const {
+  std::lock_guard lock(mu_);
+  return events_;
+}
+
+std::string EventLog::Describe() const {
+  std::string out;
+  for (const v1::AuditEvent& a : Audit()) {
+    out += std::to_string(a.seq()) + " " + a.kind() + " " + a.car_id() + " " +
+           (a.has_vertex_id() ? std::to_string(a.vertex_id()) : "-") + " " + a.detail() + "\n";
+  }
+  return out;
+}
+
+// --- LotHarness ---
+
+void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Options options) {
+  // A copy of seed-16 with the test's obstruction timeout; the graph beside it.
+  std::string lot = ReadAll(kSourceLot);
+  lot = std::regex_replace(lot, std::regex("obstruction_timeout_s = [0-9.]+"),
+                           "obstruction_timeout_s = " + std::to_string(options.obstruction_timeout_s));
+  dir_.Write("seed-16.graph", ReadAll(kSourceGraph));
+  lot_file_ = dir_.Write("seed-16.toml", lot).string();
+  db_file_ = dir_.File("ledger.db");
+  std::string spawn_text;
+  for (const auto& [x, y, a] : spawn) {
+    spawn_text += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(a) + "\n";
+  }
+  const std::string spawn_file = dir_.Write("spawn.txt", spawn_text).string();
+
+  std::string why;
+  sim_ = ChildProcess::Start({.binary = VALET_SIM_BINARY,
+                              .args = {"--listen", "127.0.0.1:0", "--spawn-file", spawn_file,
+                                       "--tick-ms", options.tick_ms, "--watchdog-ms",
+                                       options.watchdog_ms},
+                              .log = dir_.File("sim.log"),
+                              .listening_prefix = "valet-sim listening on "},
+                             &why);
+  ASSERT_TRUE(sim_) << why;
+  sim_port_ = static_cast<uint16_t>(std::stoi(sim_->address().substr(sim_->address().find(':') + 1)));
+  server_ = ChildProcess::Start(
+      {.binary = VALET_SERVER_BIN,
+       .args = {"--listen", "127.0.0.1:0", "--db", db_file_, "--lot", lot_file_, "--dropoff",
+                options.dropoff, "--shutdown-deadline-ms", options.shutdown_deadline_ms,
+                "--log-level", "debug"},
+       .log = dir_.File("server.log"),
+       .listening_prefix = "valet-server listening on "},
+      &why);
+  ASSERT_TRUE(server_) << why;
+  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  admin_ = v1::Admin::NewStub(channel_);
+  events_ = std::make_unique<EventLog>(admin_.get());
+}
+
+void LotHarness::StartCar(int robot, const CarSpec& car) {
+  std::string why;
+  // A restarted car logs to a new file, so the old process's log is kept.
+  const std::string log = dir_.File(car.car_id + "." + std::to_string(++car_starts_) + ".log");
+  auto process = ChildProcess::Start(
+      {.binary = VALET_CAR_BIN,
+       .args = {"--server", server_->address(), "--sim", sim_->address(), "--robot",
+                std::to_string(robot), "--car", car.car_id, "--battery", std::to_string(car.battery),
+                "--charge-rate", "0.25", "--log-level", "debug"},
+       .log = log,
+       .listening_prefix = ""},
+      &why);
+  ASSERT_TRUE(process) << why;
+  car_robot_[car.car_id] = robot;
+  cars_[car.car_id] = std::move(process);
+  ASSERT_TRUE(CarEventually(car.car_id, [](const v1::CarInfo& c) {
+    return !c.session_id().empty() && c.state() != v1::CAR_LOST;
+  })) << car.car_id << " did not connect\n" << Logs() << ReadAll(log);
+}
+
+void LotHarness::KillCar(const std::string& car_id) {
+  ASSERT_TRUE(cars_[car_id]);
+  EXPECT_EQ(cars_[car_id]->Stop(SIGKILL, kLong), 128 + SIGKILL);
+}
+
+void LotHarness::TearDown() {
+  if (!sim_) return;
+  // Safety, for every test: no robot came closer to another than two radii,
+  // nothing touched, and the audit log replays with no broken invariant.
+  if (auto stats = SimStats()) {
+    EXPECT_GE(stats->min_distance, kTwoRobotRadii) << "robots came too close\n" << Logs();
+    EXPECT_EQ(stats->contacts, 0) << Logs();
+  } else {
+    ADD_FAILURE() << "no stats from valet-sim";
+  }
+  for (auto& [id, car] : cars_) {
+    if (car) car->Stop(SIGTERM, 10s);
+  }
+  if (server_ && server_->Alive()) server_->Stop(SIGTERM, kLong);
+  events_.reset();
+  auto source = SqliteAuditSource::Open(db_file_);
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  auto verdict = VerifyAudit(**source);
+  ASSERT_TRUE(verdict.ok()) << verdict.status().ToString();
+  EXPECT_FALSE(verdict->chain_break) << *verdict->chain_break;
+  for (const auto& v : verdict->violations) ADD_FAILURE() << "audit seq " << v.seq << ": " << v.what;
+  for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << "holds vs replay: " << d;
+}
+
+void LotHarness::Place(int robot, double x, double y, double angle_rad) {
+  auto client = SimClient::Connect(sim_port_);
+  ASSERT_TRUE(client);
+  ASSERT_TRUE(client->Send("place " + std::to_string(robot) + " " + std::to_string(x) + " " +
+                           std::to_string(y) + " " + std::to_string(angle_rad) + "\n"));
+  // The command is applied before the next tick's poses go out.
+  ASSERT_TRUE(client->PosesUntil([&](const dss::Poses& p) {
+    const dss::RobotPose* r = p.Find(robot);
+    return r != nullptr && std::hypot(r->x - x, r->y - y) < 0.5;
+  }, kLong));
+}
+
+void LotHarness::Obstacle(double x, double y) {
+  auto client = SimClient::Connect(sim_port_);
+  ASSERT_TRUE(client);
+  ASSERT_TRUE(client->Send("obstacle " + std::to_string(x) + " " + std::to_string(y) + "\n"));
+  ASSERT_TRUE(client->NextPoses());  // applied by the time the next tick is out
+  ASSERT_TRUE(client->NextPoses());
+}
+
+void LotHarness::ObstacleOff() {
+  auto client = SimClient::Connect(sim_port_);
+  ASSERT_TRUE(client);
+  ASSERT_TRUE(client->Send("obstacle off\n"));
+  ASSERT_TRUE(client->NextPoses());
+  ASSERT_TRUE(client->NextPoses());
+}
+
+std::optional<dss::StatsReport> LotHarness::SimStats() {
+  auto client = SimClient::Connect(sim_port_);
+  if (!client || !client->Send("stats\n")) return std::nullopt;
+  return client->NextStats();
+}
+
+std::optional<dss::Poses> LotHarness::LatestPoses() {
+  auto client = SimClient::Connect(sim_port_);
+  if (!client) return std::nullopt;
+  return client->NextPoses();
+}
+
+std::optional<v1::CarInfo> LotHarness::FindCar(const std::string& id) {
+  auto cars = Cars();
+  auto it = cars.find(id);
+  if (it == cars.end()) return std::nullopt;
+  return it->second;
+}
+
+std::map<std::string, v1::CarInfo> LotHarness::Cars() {
+  v1::ListCarsReply reply;
+  std::map<std::string, v1::CarInfo> out;
+  if (!Unary([&](grpc::ClientContext* c, v1::ListCarsReply* r) {
+        return admin_->ListCars(c, {}, r);
+      }, &reply).ok()) {
+    return out;
+  }
+  for (const auto& c : reply.cars()) out[c.car_id()] = c;
+  return out;
+}
+
+grpc::Status LotHarness::SendCar(const std::string& car, int target, v1::SendCarReply* reply) {
+  v1::SendCarReply ignored;
+  v1::SendCarRequest request;
+  request.set_car_id(car);
+  request.set_target_vertex_id(target);
+  request.set_reason("e2e test");
+  return Unary([&](grpc::ClientContext* c, v1::SendCarReply* r) {
+    return admin_->SendCar(c, request, r);
+  }, reply != nullptr ? reply : &ignored);
+}
+
+grpc::Status LotHarness::RequestPickup(const std::string& car, v1::RequestPickupReply* reply) {
+  v1::RequestPickupReply ignored;
+  v1::RequestPickupRequest request;
+  request.set_car_id(car);
+  return Unary([&](grpc::ClientContext* c, v1::RequestPickupReply* r) {
+    return admin_->RequestPickup(c, request, r);
+  }, reply != nullptr ? reply : &ignored);
+}
+
+grpc::Status LotHarness::Shutdown(const std::string& reason) {
+  v1::ShutdownReply reply;
+  v1::ShutdownRequest request;
+  request.set_reason(reason);
+  return Unary([&](grpc::ClientContext* c, v1::ShutdownReply* r) {
+    return admin_->Shutdown(c, request, r);
+  }, &reply);
+}
+
+bool LotHarness::CarEventually(const std::string& id,
+                               const std::function<bool(const v1::CarInfo&)>& done,
+                               std::chrono::milliseconds timeout) {
+  return Eventually([&] {
+    auto car = FindCar(id);
+    if (car && done(*car)) return true;
+    std::this_thread::sleep_for(20ms);  // poll the server gently
+    return false;
+  }, timeout);
+}
+
+bool LotHarness::RestsAt(const std::string& id, int vertex) {
+  return CarEventually(id, [&](const v1::CarInfo& c) {
+    return c.vertex_id() == vertex && c.grant().grant_id() == 0 && c.holds_size() == 1 &&
+           c.holds(0) == vertex;
+  });
+}
+
+std::optional<int> LotHarness::WaitServerExit(std::chrono::milliseconds timeout) {
+  return server_->Wait(timeout);
+}
+
+std::optional<AuditRecord> LotHarness::DbAudit(const std::string& kind) {
+  auto source = SqliteAuditSource::Open(db_file_);
+  if (!source.ok()) return std::nullopt;
+  std::optional<AuditRecord> last;
+  (void)(*source)->ReadAudit({}, [&](const AuditRecord& r) {
+    if (r.kind == kind) last = r;
+    return true;
+  });
+  return last;
+}
+
+std::string LotHarness::Logs() const {
+  return "\n--- server.log (tail)\n" + Tail(server_ ? server_->Log() : "") + "\n--- audit\n" +
+         Tail(events_ ? events_->Describe() : "", 12000);
+}
+
+}  // namespace valet::testing

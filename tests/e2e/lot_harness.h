@@ -1,0 +1,147 @@
+// End-to-end harness: a whole lot with real processes — valet-sim, one
+// valet-server and one valet-car per robot — on seed-16 at accelerated ticks.
+// The test sees what an operator sees (Admin calls, WatchEvents) and what
+// the simulator sees (poses, stats); the simulator's test extensions stand
+// in for people (users driving cars on and off, obstacles on the lane).
+//
+// Every wait is on an event with a deadline (kLong); nothing sleeps to
+// synchronise. TearDown checks safety for every test: minimum pairwise
+// robot distance at least two radii, no contacts, and the audit log replayed
+// from empty with no invariant broken (no vertex ever held twice).
+#ifndef VALET_TESTS_E2E_LOT_HARNESS_H_
+#define VALET_TESTS_E2E_LOT_HARNESS_H_
+
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/store/records.h"
+#include "tests/sim_adapter/sim_process.h"
+#include "tests/support/process.h"
+#include "tests/support/temp_dir.h"
+#include "valet/v1/admin.grpc.pb.h"
+
+namespace valet::testing {
+
+// Only a failing test waits this long; a loaded 2-core machine stays far below.
+inline constexpr std::chrono::seconds kLong{45};
+inline constexpr double kTwoRobotRadii = 7.4;
+
+// Every WatchEvents event since the harness subscribed, kept in order.
+class EventLog {
+ public:
+  explicit EventLog(v1::Admin::Stub* admin);
+  ~EventLog();
+  // Waits until an audit row satisfying `match` is in the log (also one seen
+  // before the call); returns it.
+  std::optional<v1::AuditEvent> WaitAudit(const std::function<bool(const v1::AuditEvent&)>& match,
+                                          std::chrono::milliseconds timeout = kLong);
+  std::optional<v1::AuditEvent> WaitAudit(const std::string& kind, const std::string& car,
+                                          std::chrono::milliseconds timeout = kLong);
+  std::vector<v1::AuditEvent> Audit() const;
+  std::vector<v1::Event> Events() const;
+  std::string Describe() const;  // the audit rows, one a line, for failure messages
+
+ private:
+  void Run();
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReader<v1::Event>> reader_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<v1::Event> events_;
+  bool ended_ = false;
+  std::thread thread_;
+};
+
+struct CarSpec {
+  std::string car_id;
+  double battery = 0.8;
+};
+
+class LotHarness : public ::testing::Test {
+ protected:
+  struct Options {
+    std::string dropoff = "operator";     // the server's --dropoff
+    double obstruction_timeout_s = 10;     // written into a copy of seed-16
+    std::string shutdown_deadline_ms = "8000";
+    std::string tick_ms = "25";            // 100 ms of simulated time per tick: 4x
+    // The robot's own motor watchdog (simulated ms; 0 off): a crashed car
+    // process must not leave its robot driving into the wall.
+    std::string watchdog_ms = "0";
+  };
+  // `spawn` holds each robot's (x, y, angle); robot i is car-i unless a car
+  // is started under another name.
+  void StartLot(const std::vector<std::array<double, 3>>& spawn, Options options);
+  void StartLot(const std::vector<std::array<double, 3>>& spawn) { StartLot(spawn, Options{}); }
+  void TearDown() override;
+
+  // A valet-car for `robot`; waits until the server has it connected.
+  void StartCar(int robot, const CarSpec& car);
+  ChildProcess* CarProcess(const std::string& car_id) { return cars_[car_id].get(); }
+  void KillCar(const std::string& car_id);  // SIGKILL, as a crash
+
+  // Simulator test extensions.
+  void Place(int robot, double x, double y, double angle_rad);
+  void Obstacle(double x, double y);
+  void ObstacleOff();
+  std::optional<dss::StatsReport> SimStats();
+  std::optional<dss::Poses> LatestPoses();
+
+  // Admin.
+  std::optional<v1::CarInfo> FindCar(const std::string& id);
+  std::map<std::string, v1::CarInfo> Cars();
+  grpc::Status SendCar(const std::string& car, int target, v1::SendCarReply* reply = nullptr);
+  grpc::Status RequestPickup(const std::string& car, v1::RequestPickupReply* reply = nullptr);
+  grpc::Status Shutdown(const std::string& reason);
+  // Polls ListCars until `done` holds for the car.
+  bool CarEventually(const std::string& id, const std::function<bool(const v1::CarInfo&)>& done,
+                     std::chrono::milliseconds timeout = kLong);
+  // The car stands on `vertex` with no grant and holds only it.
+  bool RestsAt(const std::string& id, int vertex);
+  // Waits for valet-server to exit by itself; its exit code.
+  std::optional<int> WaitServerExit(std::chrono::milliseconds timeout = kLong);
+
+  // The last audit row of `kind` in the database (read-only; any time).
+  std::optional<AuditRecord> DbAudit(const std::string& kind);
+
+  std::string Logs() const;  // server log tail and the audit rows
+  const std::string& lot_file() const { return lot_file_; }
+  const std::string& db_file() const { return db_file_; }
+  EventLog& events() { return *events_; }
+
+  TempDir dir_;
+
+ private:
+  void Connect();
+  std::string lot_file_;
+  std::string db_file_;
+  std::unique_ptr<ChildProcess> sim_;
+  std::unique_ptr<ChildProcess> server_;
+  std::map<std::string, std::unique_ptr<ChildProcess>> cars_;
+  std::map<std::string, int> car_robot_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Admin::Stub> admin_;
+  std::unique_ptr<EventLog> events_;
+  uint16_t sim_port_ = 0;
+  std::optional<SimClient> sim_control_;
+  int car_starts_ = 0;
+};
+
+// seed-16 vertex positions (lots/seed-16.graph), for placing robots.
+std::array<double, 3> OnVertex(int vertex, double angle_rad = 0);
+// Off the lot: robot slot `i` along the bottom wall, more than the IR range
+// from every lane.
+std::array<double, 3> OffLot(int i);
+
+}  // namespace valet::testing
+
+#endif  // VALET_TESTS_E2E_LOT_HARNESS_H_

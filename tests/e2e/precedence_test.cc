@@ -1,0 +1,87 @@
+// The paper's precedence scenarios with real cars: whole-path grants keep a
+// circular wait from forming (figure 6), and a car is not granted a target
+// another car stands on until that car has left (figure 9).
+#include <set>
+
+#include "tests/e2e/lot_harness.h"
+
+namespace valet::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+class PrecedenceTest : public LotHarness {};
+
+std::vector<v1::AuditEvent> OfKind(const std::vector<v1::AuditEvent>& rows, const std::string& kind,
+                                   const std::string& car = "") {
+  std::vector<v1::AuditEvent> out;
+  for (const auto& r : rows) {
+    if (r.kind() == kind && (car.empty() || r.car_id() == car)) out.push_back(r);
+  }
+  return out;
+}
+
+// Three cars on the dead ends 5, 3 and 9 whose paths enter the triangle
+// 6-7-10 at a vertex the previous car's path needs next: car-a 5→8 enters at
+// 6 and needs 7, car-b 3→14 enters at 7 and needs 10, car-c 9→2 enters at 10
+// and needs 6. Locking vertex by vertex, each would hold its entry and wait
+// for the next one's: the circular wait of figure 6. Granting whole paths,
+// they go in turn.
+TEST_F(PrecedenceTest, Figure6CircularWaitTripleAllArriveWithWholePathGrants) {
+  StartLot({OnVertex(5, 0), OnVertex(3, 1.571), OnVertex(9, 0)});
+  const std::vector<std::pair<std::string, int>> missions = {
+      {"car-a", 8}, {"car-b", 14}, {"car-c", 2}};
+  const std::map<std::string, int> start = {{"car-a", 5}, {"car-b", 3}, {"car-c", 9}};
+  for (int i = 0; i < 3; ++i) StartCar(i, {missions[i].first});
+  std::vector<std::thread> senders;
+  std::vector<grpc::Status> sent(3);
+  for (int i = 0; i < 3; ++i) {
+    senders.emplace_back([&, i] { sent[i] = SendCar(missions[i].first, missions[i].second); });
+  }
+  for (auto& t : senders) t.join();
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(sent[i].ok()) << sent[i].error_message();
+  for (const auto& [car, target] : missions) {
+    EXPECT_TRUE(RestsAt(car, target)) << car << " did not reach " << target << Logs();
+  }
+  const auto rows = events().Audit();
+  EXPECT_TRUE(OfKind(rows, "deadlock").empty()) << Logs();
+  for (const auto& [car, target] : missions) {
+    const auto grants = OfKind(rows, "grant", car);
+    ASSERT_EQ(grants.size(), 1u) << car << ": one grant for the whole path" << Logs();
+    // "path=5,6,7,11,12": from where it stood to its target, in one grant.
+    const std::string& d = grants[0].detail();
+    EXPECT_EQ(d.rfind("path=" + std::to_string(start.at(car)) + ",", 0), 0u) << d;
+    EXPECT_NE(d.find("," + std::to_string(target)), std::string::npos) << d;
+  }
+}
+
+// car-a on drop-off (1) is sent to 5, where car-b stands: it waits. car-b
+// leaves through 6 although car-a asked for 6 first (car-a waits for car-b
+// itself), and car-a is granted only once car-b has released 5 and 6.
+TEST_F(PrecedenceTest, Figure9TargetOccupiedIsNotGrantedUntilItsCarHasLeft) {
+  StartLot({OnVertex(1, 0.785), OnVertex(5, 0)});
+  StartCar(0, {"car-a"});
+  StartCar(1, {"car-b"});
+  v1::SendCarReply waiting;
+  ASSERT_TRUE(SendCar("car-a", 5, &waiting).ok());
+  EXPECT_TRUE(waiting.waiting()) << "granted onto an occupied target";
+  ASSERT_TRUE(events().WaitAudit("wait", "car-a")) << Logs();
+  // Nothing moves car-a while car-b stands there.
+  EXPECT_FALSE(events().WaitAudit("grant", "car-a", 1500ms)) << Logs();
+  ASSERT_TRUE(SendCar("car-b", 2).ok());
+  EXPECT_TRUE(RestsAt("car-b", 2)) << Logs();
+  EXPECT_TRUE(RestsAt("car-a", 5)) << Logs();
+  const auto rows = events().Audit();
+  const auto granted = OfKind(rows, "grant", "car-a");
+  ASSERT_EQ(granted.size(), 1u) << Logs();
+  for (int v : {5, 6}) {
+    bool released_before = false;
+    for (const auto& r : OfKind(rows, "release", "car-b")) {
+      if (r.vertex_id() == v && r.seq() < granted[0].seq()) released_before = true;
+    }
+    EXPECT_TRUE(released_before) << "car-a granted before car-b released " << v << Logs();
+  }
+}
+
+}  // namespace
+}  // namespace valet::testing
