@@ -222,6 +222,20 @@ void LotHarness::Place(int robot, double x, double y, double angle_rad) {
   }, kLong));
 }
 
+bool LotHarness::RobotAtRest(int robot, int ticks) {
+  auto client = SimClient::Connect(sim_port_);
+  if (!client) return false;
+  std::optional<dss::RobotPose> last;
+  int still = 0;
+  return client->PosesUntil([&](const dss::Poses& p) {
+    const dss::RobotPose* r = p.Find(robot);
+    if (r == nullptr) return false;
+    still = last && std::hypot(r->x - last->x, r->y - last->y) < 1e-6 ? still + 1 : 0;
+    last = *r;
+    return still >= ticks;
+  }, kLong).has_value();
+}
+
 void LotHarness::Obstacle(double x, double y) {
   auto client = SimClient::Connect(sim_port_);
   ASSERT_TRUE(client);

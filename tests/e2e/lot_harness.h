@@ -91,6 +91,8 @@ class LotHarness : public ::testing::Test {
 
   // Simulator test extensions.
   void Place(int robot, double x, double y, double angle_rad);
+  // Waits until `robot` has not moved for `ticks` consecutive poses.
+  bool RobotAtRest(int robot, int ticks = 8);
   void Obstacle(double x, double y);
   void ObstacleOff();
   std::optional<dss::StatsReport> SimStats();

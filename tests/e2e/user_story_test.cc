@@ -64,8 +64,10 @@ TEST_F(UserStoryTest, FiveCarsDropOffChargePickUpAndLeave) {
     ASSERT_TRUE(handover) << "pick-up " << n << " not handed over" << Logs();
     const std::string car = handover->car_id();
     EXPECT_EQ(handover->vertex_id(), 4);
-    // The user drives it away, to the right wall (20 apart, far from lanes).
+    // Once the car stands still at pick-up (it has the hand-over), its user
+    // drives it away, to the right wall (20 apart, far from the lanes).
     const int robot = std::stoi(car.substr(4));
+    ASSERT_TRUE(RobotAtRest(robot)) << car << " did not stop at pick-up";
     Place(robot, 95, 10 + 20 * n, 0);
     ASSERT_TRUE(events().WaitAudit("leave", car)) << car << " did not leave" << Logs();
     EXPECT_EQ(CarProcess(car)->Wait(kLong), 0) << car << " process did not exit 0";
