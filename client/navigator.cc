@@ -26,6 +26,13 @@ Status Navigator::StandOn(VertexId vertex) {
 }
 
 Status Navigator::Follow(std::int64_t grant_id, const std::vector<VertexId>& path) {
+  // Arrived at the old grant's target and still coming to rest there: the
+  // server counted that grant done on the arrival and may send the next one
+  // at once. It starts where the old one ended, so it takes over.
+  if (driving() && arrived_at_next_ && !path.empty() && path.front() == path_.back()) {
+    next_ = path_.size();
+    arrived_at_next_ = false;
+  }
   if (driving()) {
     return Status::FailedPrecondition("navigator: grant " + std::to_string(grant_id_) +
                                       " is still being driven; stop it first");
