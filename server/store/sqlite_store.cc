@@ -331,4 +331,13 @@ Result<std::vector<HoldRecord>> SqliteAuditSource::ReadHolds() {
   }
 }
 
+Status SqliteAuditSource::ReadConsistently(const std::function<Status()>& reads) {
+  VALET_RETURN_IF_ERROR(db_.Exec("BEGIN DEFERRED"));
+  Status read = reads();
+  // A read transaction has nothing to keep: ROLLBACK ends it either way.
+  Status end = db_.Exec("ROLLBACK");
+  if (!read.ok()) return read;
+  return end;
+}
+
 }  // namespace valet

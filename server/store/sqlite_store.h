@@ -54,6 +54,9 @@ class SqliteAuditSource final : public AuditSource {
   Status ReadAudit(const AuditQuery& query,
                    const std::function<bool(const AuditRecord&)>& sink) override;
   Result<std::vector<HoldRecord>> ReadHolds() override;
+  // One read transaction (BEGIN ... ROLLBACK): with WAL, every read in it sees
+  // the snapshot taken at its first read; the writer is not held up.
+  Status ReadConsistently(const std::function<Status()>& reads) override;
 
  private:
   explicit SqliteAuditSource(sqlite::Db db) : db_(std::move(db)) {}

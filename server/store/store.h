@@ -49,6 +49,11 @@ class AuditSource {
                            const std::function<bool(const AuditRecord&)>& sink) = 0;
   // The holds table as committed, for replay checks.
   virtual Result<std::vector<HoldRecord>> ReadHolds() = 0;
+  // Runs `reads` (calls of ReadAudit and ReadHolds) so that all of them see
+  // one committed state, even while a writer commits meanwhile: the audit log
+  // and the holds table of a live database agree only read this way.
+  // Default: runs `reads` as is (a source with no concurrent writer).
+  virtual Status ReadConsistently(const std::function<Status()>& reads) { return reads(); }
 };
 
 }  // namespace valet

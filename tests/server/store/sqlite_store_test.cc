@@ -118,5 +118,37 @@ TEST_F(SqliteStoreTest, AuditSourceFiltersByCarKindAndSeq) {
   EXPECT_EQ(seen, (std::vector<AuditSeq>{5}));
 }
 
+TEST_F(SqliteStoreTest, ReadConsistently_SeesOneCommittedStateWhileTheWriterCommits) {
+  auto source = SqliteAuditSource::Open(dir_.File("ledger.db"));
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  auto count_rows = [&] {
+    int rows = 0;
+    EXPECT_TRUE((*source)->ReadAudit({}, [&](const AuditRecord&) { return ++rows, true; }).ok());
+    return rows;
+  };
+  auto count_holds = [&] {
+    auto holds = (*source)->ReadHolds();
+    EXPECT_TRUE(holds.ok()) << holds.status().ToString();
+    return holds.ok() ? holds->size() : 0u;
+  };
+  Status read = (*source)->ReadConsistently([&] {
+    EXPECT_EQ(count_rows(), 1);
+    Change c;  // the writer commits between the two reads
+    c.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});
+    c.audit.push_back(Row(2, "enter"));
+    EXPECT_TRUE(store_->Commit({&c, 1}).ok());
+    EXPECT_EQ(count_holds(), 1u) << "the holds table as of the first read";
+    EXPECT_EQ(count_rows(), 1);
+    return Status::Ok();
+  });
+  ASSERT_TRUE(read.ok()) << read.ToString();
+  EXPECT_EQ(count_rows(), 2) << "after it, the new commit is seen";
+  EXPECT_EQ(count_holds(), 2u);
+  // A failing body's status comes back and the transaction is still ended.
+  EXPECT_EQ((*source)->ReadConsistently([] { return Status::Unavailable("x"); }).code(),
+            Status::Unavailable("x").code());
+  EXPECT_TRUE((*source)->ReadConsistently([] { return Status::Ok(); }).ok());
+}
+
 }  // namespace
 }  // namespace valet
