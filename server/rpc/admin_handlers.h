@@ -2,7 +2,8 @@
 // what they touch: queries (admin_query_handlers.cc), dispatch and fleet-wide
 // commands (admin_dispatch_handlers.cc), vertex overrides
 // (admin_vertex_handlers.cc), the audit log and live events
-// (admin_audit_handlers.cc). AdminService only forwards to these.
+// (admin_audit_handlers.cc), the audit log's check (admin_verify_handler.cc).
+// AdminService only forwards to these.
 #ifndef VALET_SERVER_RPC_ADMIN_HANDLERS_H_
 #define VALET_SERVER_RPC_ADMIN_HANDLERS_H_
 
@@ -49,6 +50,9 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
 grpc::Status HandleWatchEvents(RpcCore& core, grpc::ServerContext* context,
                                const v1::WatchEventsRequest& request,
                                grpc::ServerWriter<v1::Event>* writer);
+// admin_verify_handler.cc
+grpc::Status HandleVerifyAudit(RpcCore& core, const v1::VerifyAuditRequest& request,
+                               v1::VerifyAuditReply* reply);
 
 }  // namespace valet::rpc
 

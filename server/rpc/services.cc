@@ -106,5 +106,10 @@ grpc::Status AdminService::GetStats(grpc::ServerContext*, const v1::GetStatsRequ
   RpcCore::CallScope call(core_);
   return HandleGetStats(core_, *q, r);
 }
+grpc::Status AdminService::VerifyAudit(grpc::ServerContext*, const v1::VerifyAuditRequest* q,
+                                       v1::VerifyAuditReply* r) {
+  RpcCore::CallScope call(core_);
+  return HandleVerifyAudit(core_, *q, r);
+}
 
 }  // namespace valet::rpc

@@ -55,6 +55,8 @@ class AdminService final : public v1::Admin::Service {
                            grpc::ServerWriter<v1::Event>*) override;
   grpc::Status GetStats(grpc::ServerContext*, const v1::GetStatsRequest*,
                         v1::GetStatsReply*) override;
+  grpc::Status VerifyAudit(grpc::ServerContext*, const v1::VerifyAuditRequest*,
+                           v1::VerifyAuditReply*) override;
 
  private:
   RpcCore& core_;

@@ -26,3 +26,9 @@ valet_add_test(NAME valetctl_integration_test LABEL integration TIMEOUT 300
           valetctl_render_test.cc
   LIBS valetctl_test_support SQLite::SQLite3)
 add_dependencies(valetctl_integration_test valet-server valetctl)
+# render --png is tested for its PNG when valetctl has librsvg, else for the
+# message naming the package.
+get_target_property(valetctl_defs valetctl_lib INTERFACE_COMPILE_DEFINITIONS)
+if(valetctl_defs MATCHES "VALETCTL_HAVE_RSVG")
+  target_compile_definitions(valetctl_integration_test PRIVATE VALETCTL_HAVE_RSVG=1)
+endif()

@@ -1,6 +1,10 @@
 // valetctl audit against a live server and offline on a copy of its
-// database, and audit verify on an intact log and on one altered by hand.
+// database, and audit verify (live through Admin.VerifyAudit, and offline)
+// on an intact log, on one altered by hand, and while cars drive.
 #include <sqlite3.h>
+
+#include <atomic>
+#include <thread>
 
 #include "tests/tools/ctl_fixture.h"
 
@@ -83,7 +87,11 @@ TEST_F(AuditTest, Audit_FiltersByCarVertexKindSeqLimitAndTime) {
   EXPECT_EQ(after[0]["seq"], 4);
   EXPECT_EQ(after[1]["seq"], 5);
 
-  EXPECT_EQ(JsonLines(Ctl({"audit", "--since", "1h", "--format", "json"}).out).size(), all.size());
+  // Every row of the last hour; the log may have grown since `all` was read
+  // (the server audits car events as they come), so compare its prefix.
+  auto hour = JsonLines(Ctl({"audit", "--since", "1h", "--format", "json"}).out);
+  ASSERT_GE(hour.size(), all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(hour[i]["seq"], all[i]["seq"]);
   EXPECT_TRUE(JsonLines(Ctl({"audit", "--until", "1h", "--format", "json"}).out).empty());
   // A time copied from the output works as a filter: [since, until).
   const std::string at = v9[1]["at"];
@@ -164,11 +172,102 @@ TEST_F(AuditTest, AuditVerify_CatchesAHoldsTableThatDisagreesWithTheLog) {
       << r.err;
 }
 
-TEST_F(AuditTest, AuditVerify_WithoutADatabaseSaysItIsOfflineOnly) {
-  auto r = Ctl({"audit", "verify"});
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("audit verify works offline only"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--db FILE"), std::string::npos) << r.err;
+// Traffic on the live server: car-9 shuttles 15 <-> 16 through 11 (reserve,
+// then arrive and release vertex by vertex) until told to stop.
+class Shuttle {
+ public:
+  explicit Shuttle(const std::string& address) {
+    thread_ = std::thread([this, address] {
+      TestCar car(address, "car-9");
+      if (!car.Open(15).ok()) return;
+      std::int32_t at = 15;
+      while (!stop_.load()) {
+        const std::int32_t to = at == 15 ? 16 : 15;
+        v1::ReservePathReply reply;
+        if (!car.Reserve({at, 11, to}, &reply).ok() || !car.Arrive(11).ok() ||
+            !car.Release(at).ok() || !car.Arrive(to).ok() || !car.Release(11).ok()) {
+          failed_ = true;
+          return;
+        }
+        at = to;
+        ++trips_;
+      }
+    });
+  }
+  ~Shuttle() { Stop(); }
+  void Stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  int trips() const { return trips_.load(); }
+  bool failed() const { return failed_.load(); }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> failed_{false};
+  std::atomic<int> trips_{0};
+  std::thread thread_;
+};
+
+TEST_F(AuditTest, AuditVerifyLive_PassesWhileCarsDriveAndAgreesWithOffline) {
+  MakeHistory();
+  Shuttle shuttle(address_);
+  // Each check reads the log and the holds table as one commit while the
+  // shuttle's grants and releases keep committing.
+  std::int64_t last_rows = 0;
+  for (int i = 0; i < 8; ++i) {
+    auto r = Ctl({"audit", "verify", "--format", "json"});
+    ASSERT_CTL_OK(r);
+    const auto v = JsonLines(r.out).at(0);
+    EXPECT_EQ(v["verdict"], "ok") << r.out;
+    EXPECT_EQ(v["hash_chain"], "intact");
+    EXPECT_EQ(v["replay"], "ok");
+    EXPECT_EQ(v["holds_table"], "matches the replay");
+    EXPECT_TRUE(v["first_bad_seq"].is_null());
+    EXPECT_EQ(v["database"], "valet-server at " + address_);
+    EXPECT_GE(v["rows"].get<std::int64_t>(), last_rows);
+    last_rows = v["rows"].get<std::int64_t>();
+  }
+  shuttle.Stop();
+  ASSERT_FALSE(shuttle.failed());
+  EXPECT_GE(shuttle.trips(), 1) << "the checks ran with traffic";
+
+  // Quiet now: live and offline count the same rows and print the same lines.
+  auto live = Ctl({"audit", "verify"});
+  ASSERT_CTL_OK(live);
+  auto offline = CtlBare({"audit", "verify", "--db", db()});
+  ASSERT_CTL_OK(offline);
+  auto without_first = [](const std::string& table) {
+    return table.substr(table.find('\n') + 1);  // the first line names what was checked
+  };
+  EXPECT_EQ(without_first(live.out), without_first(offline.out)) << live.out << offline.out;
+  EXPECT_NE(live.out.find("verdict        ok\n"), std::string::npos) << live.out;
+}
+
+TEST_F(AuditTest, AuditVerifyLive_FailsNamingTheRowAlteredByHand) {
+  MakeHistory();
+  car_.reset();
+  StopServer();
+  Sql("DROP TRIGGER audit_is_append_only_update; "
+      "UPDATE audit SET detail = 'reason=nothing to see' WHERE seq = 4;");
+  StartServer();
+  auto r = Ctl({"audit", "verify", "--format", "json"});
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  const auto v = JsonLines(r.out).at(0);
+  EXPECT_EQ(v["verdict"], "BAD");
+  EXPECT_EQ(v["first_bad_seq"], 4);
+  EXPECT_NE(v["hash_chain"].get<std::string>().find("audit row 4: content does not match its hash"),
+            std::string::npos)
+      << v["hash_chain"];
+  EXPECT_NE(r.err.find("audit log of valet-server at " + address_ +
+                       " is BAD: first bad row is seq 4"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST_F(AuditTest, AuditVerifyLive_AnUnreachableServerExits3) {
+  auto r = CtlBare({"--server", "127.0.0.1:1", "audit", "verify"});
+  EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 // valetctl render: the SVG from a live server, from a database copy, and as
 // the audit log says the lot was at a given time; each parsed back and
-// counted against the lot (16 vertices, 16 edges for seed-16).
+// counted against the lot (16 vertices, 16 edges for seed-16). The PNG: its
+// signature and IHDR size (or, built without librsvg, the message naming it).
 #include <fstream>
 #include <sstream>
 
 #include "tests/tools/ctl_fixture.h"
+#include "tests/tools/png_check.h"
 #include "tests/tools/xml_check.h"
 
 namespace valet::testing {
@@ -97,6 +99,48 @@ TEST_F(RenderTest, OfflineAndAtATime_ReplayTheAuditLog) {
   EXPECT_NE(then.find("vertex 13 (charging) at 20,80: reserved by car-1"), std::string::npos);
   EXPECT_NE(then.find(">car-1 battery ?<"), std::string::npos);
   EXPECT_NE(then.find("audit log replayed through seq"), std::string::npos);
+}
+
+TEST_F(RenderTest, Png_LiveAndOfflineAreThePictureAtTheSizeAsked) {
+  auto car = CarWithGrant("car-1", {5, 6, 10, 13});
+  const std::string png = dir_.File("live.png");
+  auto r = Ctl({"render", "--png", png, "--svg", dir_.File("live.svg"), "--format", "json"});
+#ifndef VALETCTL_HAVE_RSVG
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.err.find("librsvg2-dev"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::ifstream(png).good()) << "nothing written";
+#else
+  ASSERT_CTL_OK(r);
+  const auto summary = JsonLines(r.out).at(0);
+  EXPECT_EQ(summary["png"], png);
+  EXPECT_EQ(summary["vertices"], 16);
+  CheckedSvg(dir_.File("live.svg"));
+  const auto header = ReadPngHeader(png);
+  ASSERT_TRUE(header.ok) << header.error;
+  EXPECT_EQ(header.width, summary["png_width"].get<std::uint32_t>());
+  EXPECT_EQ(header.height, summary["png_height"].get<std::uint32_t>());
+  EXPECT_EQ(std::max(header.width, header.height), 1000u) << "the default size";
+
+  car.reset();
+  StopServer();
+  const std::string small = dir_.File("db.png");
+  auto offline = CtlBare({"render", "--db", db(), "--lot", lot_, "--png", small, "--png-size",
+                          "400", "--format", "json"});
+  ASSERT_CTL_OK(offline);
+  EXPECT_TRUE(JsonLines(offline.out).at(0)["svg"].is_null()) << "no SVG asked, none written";
+  const auto small_header = ReadPngHeader(small);
+  ASSERT_TRUE(small_header.ok) << small_header.error;
+  EXPECT_EQ(std::max(small_header.width, small_header.height), 400u);
+  EXPECT_NEAR(static_cast<double>(small_header.width) / small_header.height,
+              static_cast<double>(header.width) / header.height, 0.01)
+      << "same aspect at both sizes";
+#endif
+}
+
+TEST_F(RenderTest, NeitherSvgNorPng_IsAUsageErrorNamingBoth) {
+  auto r = Ctl({"render"});
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.err.find("--svg FILE, --png FILE"), std::string::npos) << r.err;
 }
 
 TEST_F(RenderTest, Offline_WithTheWrongLotNamesTheVertexAndTheFix) {

@@ -11,10 +11,12 @@
 
 #include "server/lot/lot_file.h"
 #include "tests/support/temp_dir.h"
+#include "tests/tools/png_check.h"
 #include "tests/tools/xml_check.h"
 #include "tools/valetctl/db_snapshot.h"
 #include "tools/valetctl/lot_scene.h"
 #include "tools/valetctl/output.h"
+#include "tools/valetctl/png_render.h"
 #include "tools/valetctl/svg_render.h"
 #include "tools/valetctl/time_text.h"
 
@@ -223,6 +225,52 @@ TEST(SvgRender, TheCheckerRefusesBrokenXml) {
   EXPECT_FALSE(valet::testing::CheckXml("<svg>&bogus;</svg>").ok);
   EXPECT_FALSE(valet::testing::CheckXml("<svg/><svg/>").ok);
   EXPECT_TRUE(valet::testing::CheckXml("<?xml version=\"1.0\"?>\n<svg><g>&amp;</g></svg>\n").ok);
+}
+
+// The <svg> element's width or height attribute, in px.
+double SvgAttribute(const std::string& svg, const std::string& name) {
+  const auto root = svg.find("<svg ");
+  const auto at = svg.find(" " + name + "=\"", root) + name.size() + 3;
+  return std::stod(svg.substr(at, svg.find('"', at) - at));
+}
+
+TEST(PngRender, WritesAPngWhoseLongerSideIsTheSizeAskedWithTheSvgsAspect) {
+  if (!PngAvailable()) GTEST_SKIP() << "valetctl built without librsvg (librsvg2-dev)";
+  valet::testing::TempDir dir;
+  Scene scene = GeometryOf(SeedLot());
+  scene.cars.push_back(SceneCar{"car-1", 1, 0.8, "driving"});
+  const std::string svg = RenderSvg(scene);
+  const std::string file = dir.File("lot.png");
+  auto size = WritePng(svg, file);
+  ASSERT_TRUE(size.ok()) << size.status().ToString();
+
+  const auto png = valet::testing::ReadPngHeader(file);
+  ASSERT_TRUE(png.ok) << png.error;
+  EXPECT_EQ(static_cast<int>(png.width), size->width_px);
+  EXPECT_EQ(static_cast<int>(png.height), size->height_px);
+  EXPECT_EQ(std::max(png.width, png.height), static_cast<std::uint32_t>(kDefaultPngSizePx));
+  const double svg_aspect = SvgAttribute(svg, "width") / SvgAttribute(svg, "height");
+  EXPECT_NEAR(static_cast<double>(png.width) / png.height, svg_aspect, 0.01);
+
+  auto small = WritePng(svg, dir.File("small.png"), 200);
+  ASSERT_TRUE(small.ok()) << small.status().ToString();
+  EXPECT_EQ(std::max(valet::testing::ReadPngHeader(dir.File("small.png")).width,
+                     valet::testing::ReadPngHeader(dir.File("small.png")).height),
+            200u);
+}
+
+TEST(PngRender, RefusesABadSizeBrokenSvgAndAnUnwritableFile) {
+  if (!PngAvailable()) GTEST_SKIP() << "valetctl built without librsvg (librsvg2-dev)";
+  valet::testing::TempDir dir;
+  const std::string svg = RenderSvg(GeometryOf(SeedLot()));
+  EXPECT_EQ(WritePng(svg, dir.File("x.png"), 5).status().code(), Code::kInvalidArgument);
+  auto broken = WritePng("<svg><circle></svg>", dir.File("x.png"));
+  EXPECT_EQ(broken.status().code(), Code::kInvalidArgument);
+  EXPECT_NE(broken.status().message().find("librsvg"), std::string::npos);
+  auto unwritable = WritePng(svg, dir.File("no-such-dir/x.png"));
+  ASSERT_FALSE(unwritable.ok());
+  EXPECT_NE(unwritable.status().message().find("no-such-dir/x.png"), std::string::npos)
+      << unwritable.status().message();
 }
 
 TEST(DbSnapshot, AMissingDatabaseIsNamedWithTheFix) {

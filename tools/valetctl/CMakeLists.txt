@@ -8,6 +8,7 @@ add_library(valetctl_lib STATIC
   dispatch_commands.cc
   lot_scene.cc
   output.cc
+  png_render.cc
   proto_rows.cc
   query_commands.cc
   render_command.cc
@@ -24,3 +25,22 @@ valet_target_defaults(valetctl_lib)
 add_executable(valetctl main.cc)
 target_link_libraries(valetctl PRIVATE valetctl_lib)
 valet_target_defaults(valetctl)
+
+# render --png: librsvg + cairo when Debian's librsvg2-dev (which brings
+# libcairo2-dev) is installed; without it, --png says which package to install.
+# -DVALETCTL_PNG=OFF builds without it even when installed (to test that path).
+option(VALETCTL_PNG "valetctl render --png through librsvg + cairo, when found" ON)
+if(VALETCTL_PNG)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(RSVG IMPORTED_TARGET librsvg-2.0 cairo)
+  endif()
+endif()
+if(RSVG_FOUND)
+  target_link_libraries(valetctl_lib PRIVATE PkgConfig::RSVG)
+  target_compile_definitions(valetctl_lib PUBLIC VALETCTL_HAVE_RSVG=1)
+else()
+  message(STATUS "valetctl render --png is disabled: VALETCTL_PNG=OFF or librsvg-2.0/cairo "
+                 "not found "
+                 "(apt-get install librsvg2-dev)")
+endif()

@@ -1,7 +1,7 @@
 // audit: the audit log, filtered, from the live server (QueryAudit) or from a
 // copy of its database (--db). audit verify: the hash chain and the replay of
 // the log against the holds table (server/ledger/audit_replay.h), naming the
-// first bad row; offline only, the Admin service has no call for it.
+// first bad row: on the live server (Admin.VerifyAudit) or offline (--db).
 #include <algorithm>
 #include <memory>
 #include <optional>
@@ -119,13 +119,42 @@ Outcome Audit(Ctl& ctl, const AuditArgs& a) {
   return a.db.empty() ? AuditOnline(ctl, a, *q) : AuditOffline(ctl, a, *q);
 }
 
-Outcome Verify(Ctl& ctl, const std::string& db) {
-  if (db.empty()) {
-    return Outcome::Usage(
-        "audit verify works offline only: valet.v1.Admin has no call that verifies the log; "
-        "run it on the server's database: valetctl audit verify --db FILE (it reads a copy, "
-        "the server may keep running)");
+// What audit verify found, however it was checked.
+struct VerifyFindings {
+  std::string checked;  // the database file, or "valet-server at ADDR"
+  std::int64_t rows = 0;
+  std::optional<std::string> chain_break;
+  std::vector<std::string> violations;  // "audit row N: what"
+  std::vector<std::string> holds_mismatch;
+  std::optional<AuditSeq> first_bad;
+  bool ok = false;
+};
+
+Outcome Report(Ctl& ctl, const VerifyFindings& f) {
+  PrintObject(ctl.format(), *ctl.out,
+              {{"database"}, {"rows"}, {"hash_chain"}, {"replay"}, {"holds_table"},
+               {"first_bad_seq"}, {"verdict"}},
+              {Cell::Str(f.checked), Cell::Int(f.rows),
+               f.chain_break ? Cell::Str("broken: " + *f.chain_break) : Cell::Str("intact"),
+               f.violations.empty() ? Cell::Str("ok") : Cell::Strings(f.violations),
+               f.holds_mismatch.empty() ? Cell::Str("matches the replay")
+                                        : Cell::Strings(f.holds_mismatch),
+               f.first_bad ? Cell::Int(*f.first_bad) : Cell::Null(),
+               Cell::Str(f.ok ? "ok" : "BAD")});
+  if (f.ok) return Outcome::Ok();
+  std::string why;
+  if (f.first_bad) {
+    why = "first bad row is seq " + std::to_string(*f.first_bad) + " (" +
+          (f.chain_break ? *f.chain_break : f.violations.front()) + ")";
+  } else if (!f.holds_mismatch.empty()) {
+    why = "the holds table disagrees with the log: " + f.holds_mismatch.front();
+  } else {
+    why = "the check failed without naming a row";
   }
+  return Outcome::Refused("audit log of " + f.checked + " is BAD: " + why);
+}
+
+Outcome VerifyOffline(Ctl& ctl, const std::string& db) {
   auto snap = DbSnapshot::Take(db);
   if (!snap.ok()) return Outcome::Usage(snap.status().message());
   auto source = (*snap)->OpenAudit();
@@ -133,42 +162,50 @@ Outcome Verify(Ctl& ctl, const std::string& db) {
   auto verdict = VerifyAudit(**source);
   if (!verdict.ok()) return Outcome::Refused(db + ": " + verdict.status().message());
 
+  VerifyFindings f;
+  f.checked = db;
+  f.rows = verdict->rows;
+  f.chain_break = verdict->chain_break;
+  f.holds_mismatch = verdict->holds_mismatch;
+  f.ok = verdict->ok();
   // The first bad row: the chain break (VerifyAudit gives its text; the
   // chain verifier alone gives its seq) or the first replay violation.
-  std::optional<AuditSeq> first_bad;
   if (verdict->chain_break) {
     auto chain = VerifyAuditChain(**source);
-    if (chain.ok() && *chain) first_bad = (*chain)->seq;
+    if (chain.ok() && *chain) f.first_bad = (*chain)->seq;
   }
   if (!verdict->violations.empty()) {
     const AuditSeq v = verdict->violations.front().seq;
-    first_bad = first_bad ? std::min(*first_bad, v) : v;
+    f.first_bad = f.first_bad ? std::min(*f.first_bad, v) : v;
   }
-  std::vector<std::string> violations;
   for (const auto& v : verdict->violations) {
-    violations.push_back("audit row " + std::to_string(v.seq) + ": " + v.what);
+    f.violations.push_back("audit row " + std::to_string(v.seq) + ": " + v.what);
   }
-  const bool ok = verdict->ok();
-  PrintObject(ctl.format(), *ctl.out,
-              {{"database"}, {"rows"}, {"hash_chain"}, {"replay"}, {"holds_table"},
-               {"first_bad_seq"}, {"verdict"}},
-              {Cell::Str(db), Cell::Int(verdict->rows),
-               verdict->chain_break ? Cell::Str("broken: " + *verdict->chain_break)
-                                    : Cell::Str("intact"),
-               violations.empty() ? Cell::Str("ok") : Cell::Strings(violations),
-               verdict->holds_mismatch.empty() ? Cell::Str("matches the replay")
-                                               : Cell::Strings(verdict->holds_mismatch),
-               first_bad ? Cell::Int(*first_bad) : Cell::Null(),
-               Cell::Str(ok ? "ok" : "BAD")});
-  if (ok) return Outcome::Ok();
-  std::string why;
-  if (first_bad) {
-    why = "first bad row is seq " + std::to_string(*first_bad) + " (" +
-          (verdict->chain_break ? *verdict->chain_break : violations.front()) + ")";
-  } else {
-    why = "the holds table disagrees with the log: " + verdict->holds_mismatch.front();
+  return Report(ctl, f);
+}
+
+Outcome VerifyOnline(Ctl& ctl) {
+  AdminClient client = ctl.Client();
+  grpc::ClientContext context;
+  client.Prepare(context);
+  v1::VerifyAuditReply reply;
+  const grpc::Status status = client.stub().VerifyAudit(&context, {}, &reply);
+  if (!status.ok()) return client.Failed("VerifyAudit", status);
+  VerifyFindings f;
+  f.checked = "valet-server at " + client.address();
+  f.rows = reply.rows();
+  if (!reply.chain_ok()) f.chain_break = reply.chain_break();
+  for (const auto& v : reply.violations()) {
+    f.violations.push_back("audit row " + std::to_string(v.seq()) + ": " + v.what());
   }
-  return Outcome::Refused("audit log of " + db + " is BAD: " + why);
+  f.holds_mismatch.assign(reply.holds_mismatch().begin(), reply.holds_mismatch().end());
+  if (reply.first_bad_seq() != 0) f.first_bad = reply.first_bad_seq();
+  f.ok = reply.ok();
+  return Report(ctl, f);
+}
+
+Outcome Verify(Ctl& ctl, const std::string& db) {
+  return db.empty() ? VerifyOnline(ctl) : VerifyOffline(ctl, db);
 }
 
 }  // namespace
@@ -191,8 +228,11 @@ void AddAuditCommands(CLI::App& app, Ctl& ctl) {
                     "read a copy of this database instead of asking the server");
 
   auto* verify = audit->add_subcommand(
-      "verify", "check the hash chain and replay the log against the holds table (offline, --db)");
-  verify->add_option("--db", args->db, "the server's database (a copy is read)");
+      "verify",
+      "check the hash chain and replay the log against the holds table; live (VerifyAudit) or "
+      "offline (--db)");
+  verify->add_option("--db", args->db,
+                     "check a copy of this database instead of asking the server");
   verify->callback([&ctl, args] { ctl.action = [&ctl, args] { return Verify(ctl, args->db); }; });
   audit->callback([&ctl, args, verify] {
     if (verify->parsed()) return;

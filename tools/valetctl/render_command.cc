@@ -1,5 +1,6 @@
-// render: the lot as an SVG picture, now or (--at) as the audit log says it
-// was, from a live server or offline from a copy of its database (--db).
+// render: the lot as an SVG picture (and, built with librsvg, a PNG of it),
+// now or (--at) as the audit log says it was, from a live server or offline
+// from a copy of its database (--db).
 #include <fstream>
 #include <memory>
 
@@ -8,6 +9,7 @@
 #include "tools/valetctl/commands.h"
 #include "tools/valetctl/db_snapshot.h"
 #include "tools/valetctl/lot_scene.h"
+#include "tools/valetctl/png_render.h"
 #include "tools/valetctl/proto_rows.h"
 #include "tools/valetctl/svg_render.h"
 #include "tools/valetctl/time_text.h"
@@ -20,6 +22,8 @@ constexpr int kAuditPage = 100000;
 
 struct RenderArgs {
   std::string svg;
+  std::string png;
+  int png_px = kDefaultPngSizePx;
   std::string db;
   std::string lot = std::string(VALET_SOURCE_DIR) + "/lots/seed-16.toml";
   std::string at;
@@ -156,6 +160,14 @@ Result<Scene> FromDatabase(Ctl& ctl, const RenderArgs& a, const std::optional<st
 }
 
 Outcome Render(Ctl& ctl, const RenderArgs& a) {
+  if (a.svg.empty() && a.png.empty()) {
+    return Outcome::Usage("render needs a file to write: --svg FILE, --png FILE, or both");
+  }
+  if (!a.png.empty() && !PngAvailable()) {
+    return Outcome::Usage("--png: this valetctl was built without librsvg; install Debian's "
+                          "librsvg2-dev (apt-get install librsvg2-dev) and rebuild, or use "
+                          "--svg FILE");
+  }
   std::optional<std::int64_t> at;
   if (!a.at.empty()) {
     auto t = ParseTimePoint(a.at, NowMs());
@@ -178,15 +190,29 @@ Outcome Render(Ctl& ctl, const RenderArgs& a) {
     scene.source = "database " + a.db;
   }
   const std::string svg = RenderSvg(scene);
-  std::ofstream out(a.svg, std::ios::binary | std::ios::trunc);
-  out << svg;
-  out.close();
-  if (!out) return Outcome::Usage("cannot write " + a.svg + "; is its directory there and writable?");
-  PrintObject(ctl.format(), *ctl.out, {{"svg"}, {"vertices"}, {"edges"}, {"cars"}, {"grants"}, {"when"}},
-              {Cell::Str(a.svg), Cell::Int(static_cast<std::int64_t>(scene.vertices.size())),
-               Cell::Int(static_cast<std::int64_t>(scene.edges.size())),
-               Cell::Int(static_cast<std::int64_t>(scene.cars.size())),
-               Cell::Int(static_cast<std::int64_t>(scene.paths.size())), Cell::Str(scene.when)});
+  if (!a.svg.empty()) {
+    std::ofstream out(a.svg, std::ios::binary | std::ios::trunc);
+    out << svg;
+    out.close();
+    if (!out) {
+      return Outcome::Usage("cannot write " + a.svg + "; is its directory there and writable?");
+    }
+  }
+  std::vector<Column> columns = {{"svg"}, {"vertices"}, {"edges"}, {"cars"}, {"grants"}, {"when"}};
+  std::vector<Cell> cells = {a.svg.empty() ? Cell::Null() : Cell::Str(a.svg),
+                             Cell::Int(static_cast<std::int64_t>(scene.vertices.size())),
+                             Cell::Int(static_cast<std::int64_t>(scene.edges.size())),
+                             Cell::Int(static_cast<std::int64_t>(scene.cars.size())),
+                             Cell::Int(static_cast<std::int64_t>(scene.paths.size())),
+                             Cell::Str(scene.when)};
+  if (!a.png.empty()) {
+    auto png = WritePng(svg, a.png, a.png_px);
+    if (!png.ok()) return Outcome::Usage("--png: " + png.status().message());
+    columns.insert(columns.begin() + 1, {{"png"}, {"png_width"}, {"png_height"}});
+    cells.insert(cells.begin() + 1,
+                 {Cell::Str(a.png), Cell::Int(png->width_px), Cell::Int(png->height_px)});
+  }
+  PrintObject(ctl.format(), *ctl.out, columns, cells);
   return Outcome::Ok();
 }
 
@@ -195,8 +221,14 @@ Outcome Render(Ctl& ctl, const RenderArgs& a) {
 void AddRenderCommand(CLI::App& app, Ctl& ctl) {
   auto args = std::make_shared<RenderArgs>();
   auto* cmd = app.add_subcommand(
-      "render", "draw the lot to scale as SVG: vertex states, roles, cars, grants ahead");
-  cmd->add_option("--svg", args->svg, "the SVG file to write")->required();
+      "render", "draw the lot to scale as SVG or PNG: vertex states, roles, cars, grants ahead");
+  cmd->add_option("--svg", args->svg, "the SVG file to write");
+  cmd->add_option("--png", args->png,
+                  PngAvailable() ? "the PNG file to write (the same picture, via librsvg)"
+                                 : "the PNG file to write (needs a valetctl built with librsvg2-dev)");
+  cmd->add_option("--png-size", args->png_px, "the PNG's longer side in pixels")
+      ->check(CLI::Range(16, 8000))
+      ->capture_default_str();
   cmd->add_option("--db", args->db, "draw from a copy of this database instead of the server");
   cmd->add_option("--lot", args->lot, "the lot file the server ran with (with --db)")
       ->capture_default_str();

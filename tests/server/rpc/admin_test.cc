@@ -1,6 +1,8 @@
 // valet.v1.Admin against a real server: queries, dispatch, overrides, the
 // lot's shutdown, the audit log and live events, each with its errors.
+#include <atomic>
 #include <future>
+#include <thread>
 
 #include "tests/server/rpc/rpc_fixture.h"
 
@@ -411,6 +413,43 @@ TEST_F(AdminTest, GetStats_CountsCarsHoldsGrantsAndCommits) {
   EXPECT_EQ(s.last_audit_seq(), 4);
   EXPECT_GE(s.commits(), 3);
   EXPECT_GT(s.uptime_ms(), 0);
+}
+
+TEST_F(AdminTest, VerifyAudit_ChecksTheLiveLogAsOneCommitWhileTheLedgerWrites) {
+  auto a = Car("car-a", 1);
+  v1::ReservePathReply r;
+  ASSERT_TRUE(a->ReservePath({1, 6, 10, 14}, false, &r).ok());
+  // Block and unblock 9 over and over: each commit writes a holds row and an
+  // audit row together, so a check reading the two apart would see them disagree.
+  std::atomic<bool> stop{false};
+  std::atomic<int> toggles{0};
+  std::thread writer([&] {
+    while (!stop.load()) {
+      if (!Block(9, "race").ok() || !Unblock(9, "race").ok()) return;
+      toggles += 2;
+    }
+  });
+  std::int64_t last_rows = 0;
+  for (int i = 0; i < 20; ++i) {
+    v1::VerifyAuditReply v;
+    ASSERT_TRUE(Call3(&v1::Admin::Stub::VerifyAudit, v1::VerifyAuditRequest{}, &v).ok());
+    EXPECT_TRUE(v.ok()) << v.DebugString();
+    EXPECT_TRUE(v.chain_ok()) << v.chain_break();
+    EXPECT_EQ(v.violations_size(), 0) << v.DebugString();
+    EXPECT_EQ(v.holds_mismatch_size(), 0) << v.DebugString();
+    EXPECT_EQ(v.first_bad_seq(), 0);
+    EXPECT_EQ(v.last_seq(), v.rows()) << "seq runs 1..rows";
+    EXPECT_GE(v.rows(), last_rows);
+    last_rows = v.rows();
+  }
+  stop = true;
+  writer.join();
+  EXPECT_GT(toggles.load(), 0) << "the checks ran while the ledger wrote";
+
+  v1::VerifyAuditReply quiet;
+  ASSERT_TRUE(Call3(&v1::Admin::Stub::VerifyAudit, v1::VerifyAuditRequest{}, &quiet).ok());
+  EXPECT_TRUE(quiet.ok());
+  EXPECT_EQ(quiet.last_seq(), Stats().last_audit_seq());
 }
 
 }  // namespace
