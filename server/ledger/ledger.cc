@@ -23,6 +23,15 @@ std::string Conflict::Describe() const {
          std::string(kind ? HoldKindName(*kind) : "held") + " by " + who;
 }
 
+std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
+  std::string out;
+  for (const Conflict& c : conflicts) {
+    if (!out.empty()) out += "; ";
+    out += c.Describe();
+  }
+  return out;
+}
+
 // A unit of work for the writer. `run` decides and mutates through the Txn
 // and returns its status; `finish` delivers the answer once the outcome of
 // the commit is known (`commit` is OK or the store's error).

@@ -36,6 +36,9 @@ struct Conflict {
   std::string Describe() const;          // "vertex 10 occupied by car-2"
 };
 
+// "vertex 6 reserved by car-a; vertex 10 wanted by earlier request 3 of car-b"
+std::string DescribeConflicts(const std::vector<Conflict>& conflicts);
+
 struct Grant {
   GrantId grant_id = 0;
   std::string car_id;

@@ -83,15 +83,6 @@ std::vector<Conflict> ConflictsFor(const LedgerState& state, const WaitGraph& gr
   return out;
 }
 
-std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
-  std::string out;
-  for (const Conflict& c : conflicts) {
-    if (!out.empty()) out += "; ";
-    out += c.Describe();
-  }
-  return out;
-}
-
 Grant GrantPath(Txn& txn, const std::string& car, Epoch epoch, const std::vector<VertexId>& path,
                 RequestId request) {
   const GrantId id = txn.NextGrantId();

@@ -96,13 +96,5 @@ void ToProto(const AuditRecord& row, v1::AuditEvent* out) {
   out->set_hash(row.hash);
 }
 
-std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
-  std::string out;
-  for (const Conflict& c : conflicts) {
-    if (!out.empty()) out += "; ";
-    out += c.Describe();
-  }
-  return out;
-}
 
 }  // namespace valet::rpc

@@ -31,9 +31,6 @@ void ToProto(const Grant& grant, v1::Grant* out);  // a fresh grant: everything 
 void ToProto(const Conflict& conflict, v1::Conflict* out);
 void ToProto(const AuditRecord& row, v1::AuditEvent* out);
 
-// "vertex 10 occupied by car-2; vertex 11 reserved by car-3"
-std::string DescribeConflicts(const std::vector<Conflict>& conflicts);
-
 }  // namespace valet::rpc
 
 #endif  // VALET_SERVER_RPC_CONVERT_H_
