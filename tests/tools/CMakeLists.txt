@@ -8,17 +8,18 @@ valet_add_test(NAME valetctl_unit_test LABEL unit
   SOURCES valetctl_unit_test.cc
   LIBS valetctl_lib SQLite::SQLite3)
 
-if(NOT TARGET valet-server OR NOT TARGET valetctl)
+if(NOT TARGET valet-server OR NOT TARGET valetctl OR NOT TARGET valet_rpc_test_support)
   return()
 endif()
 
-add_library(valetctl_test_support STATIC process.cc test_car.cc)
+add_library(valetctl_test_support STATIC process.cc)
 target_include_directories(valetctl_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(valetctl_test_support PUBLIC
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
   VALETCTL_BIN="$<TARGET_FILE:valetctl>")
 target_link_libraries(valetctl_test_support
-  PUBLIC valet_proto gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest Threads::Threads)
+  PUBLIC valet_rpc_test_support valet_proto gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest
+         Threads::Threads)
 valet_target_defaults(valetctl_test_support)
 
 valet_add_test(NAME valetctl_integration_test LABEL integration TIMEOUT 300

@@ -1,56 +1,48 @@
-// A car for the valetctl tests, made of the Fleet calls a real car makes:
-// a Drive stream (hello → welcome) whose commands a reader thread collects,
-// and ReservePath / ReportArrival / ReleaseVertex with the car's session.
-// The tests' lot has a long heartbeat timeout, so it needs no heartbeats.
+// A car for the valetctl tests: the RPC tests' CarClient (a Drive stream
+// whose commands a reader thread collects, plus the car's unary Fleet calls),
+// addressed by "host:port" and with the few calls these tests make. The
+// tests' lot has a long heartbeat timeout, so it needs no heartbeats.
 #ifndef VALET_TESTS_TOOLS_TEST_CAR_H_
 #define VALET_TESTS_TOOLS_TEST_CAR_H_
 
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <functional>
-#include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
-#include "valet/v1/fleet.grpc.pb.h"
+#include "tests/server/rpc/car_client.h"
 
 namespace valet::testing {
 
 class TestCar {
  public:
-  TestCar(const std::string& address, std::string car_id);
-  ~TestCar();  // cancels the stream
+  TestCar(const std::string& address, std::string car_id)
+      : car_(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()),
+             std::move(car_id)) {}
 
   // hello at `vertex` → welcome. The stream's status when the server refuses.
-  grpc::Status Open(std::int32_t vertex, double battery = 0.8);
-
-  grpc::Status Reserve(const std::vector<std::int32_t>& path, v1::ReservePathReply* reply);
-  grpc::Status Arrive(std::int32_t vertex);
-  grpc::Status Release(std::int32_t vertex);
+  grpc::Status Open(std::int32_t vertex, double battery = 0.8) {
+    return car_.Open(vertex, battery);
+  }
+  // Fail-fast reservation of an explicit path.
+  grpc::Status Reserve(const std::vector<std::int32_t>& path, v1::ReservePathReply* reply) {
+    return car_.ReservePath(path, /*wait=*/false, reply, std::chrono::seconds(20));
+  }
+  grpc::Status Arrive(std::int32_t vertex) { return car_.Arrive(vertex); }
+  grpc::Status Release(std::int32_t vertex) { return car_.Release(vertex); }
 
   // The first command since the welcome that `want` accepts (removed from
   // the queue), waiting up to `timeout`.
   std::optional<v1::ServerCommand> Await(const std::function<bool(const v1::ServerCommand&)>& want,
-                                         std::chrono::milliseconds timeout = std::chrono::seconds(20));
+                                         std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
+    return car_.Await(want, timeout);
+  }
 
  private:
-  std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::Fleet::Stub> stub_;
-  std::string car_id_;
-  grpc::ClientContext context_;
-  std::unique_ptr<grpc::ClientReaderWriter<v1::CarReport, v1::ServerCommand>> stream_;
-  v1::Welcome welcome_;
-  std::thread reader_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<v1::ServerCommand> commands_;  // guarded by mu_
-  bool ended_ = false;                      // guarded by mu_
+  CarClient car_;
 };
 
 }  // namespace valet::testing
