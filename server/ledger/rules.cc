@@ -12,14 +12,6 @@ namespace {
 
 std::string V(VertexId v) { return std::to_string(v); }
 
-bool ValidCarId(const std::string& id) {
-  if (id.empty() || id.size() > 64) return false;
-  if (!std::isalnum(static_cast<unsigned char>(id[0]))) return false;
-  return std::all_of(id.begin(), id.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
-  });
-}
-
 // The car must exist, be in the lot, be reachable and speak for its current
 // session (the epoch is a fencing token).
 Result<const CarRecord*> CheckCar(const LedgerState& state, const std::string& car_id,
@@ -126,6 +118,14 @@ Status CheckPath(const Lot& lot, const std::vector<VertexId>& path) {
     return Status::InvalidArgument("a path needs at least 2 vertices (where the car stands, "
                                    "then the target); got " + std::to_string(path.size()));
   }
+  // A path visits a vertex at most once, so it is never longer than the lot;
+  // said at once for a huge path instead of after walking it to its repeat.
+  if (path.size() > lot.vertices().size()) {
+    return Status::InvalidArgument("path has " + std::to_string(path.size()) +
+                                   " vertices but lot '" + lot.name() + "' has only " +
+                                   std::to_string(lot.vertices().size()) +
+                                   "; a path visits each vertex at most once");
+  }
   std::unordered_set<VertexId> seen;
   for (std::size_t i = 0; i < path.size(); ++i) {
     VALET_RETURN_IF_ERROR(CheckVertex(lot, path[i]));
@@ -172,11 +172,7 @@ bool IsHoldKind(std::string_view kind) {
 
 Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
                        Granted& granted) {
-  if (!ValidCarId(car_id)) {
-    return Status::InvalidArgument("car id '" + car_id +
-                                   "' is invalid: use 1-64 letters, digits, '-', '_' or '.', "
-                                   "starting with a letter or digit");
-  }
+  VALET_RETURN_IF_ERROR(CheckCarId("car id", car_id));
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
   const LedgerState& s = txn.state();
   const CarRecord* known = s.FindCar(car_id);

@@ -15,7 +15,9 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
                 std::to_string(limits.max_audit_rows) + ", got " + std::to_string(request.limit())};
   }
   if (request.after_seq() < 0) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "after_seq must be >= 0"};
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "after_seq must be >= 0 (0: from the first row), got " +
+                std::to_string(request.after_seq())};
   }
   if (request.has_since_ms() && request.has_until_ms() && request.since_ms() >= request.until_ms()) {
     return {grpc::StatusCode::INVALID_ARGUMENT,
@@ -23,6 +25,24 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
   }
   if (request.has_kind() && request.kind().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "kind is empty; leave it unset for every kind"};
+  }
+  // A filter that can match no row of this lot is a mistake to say, not an
+  // empty answer to give.
+  if (request.has_car_id()) {
+    if (request.car_id().empty()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "car_id is empty; leave it unset for every car"};
+    }
+    if (Status bad = CheckCarId("car_id", request.car_id()); !bad.ok()) return ToGrpc(bad);
+  }
+  if (request.has_vertex_id() && !core.lot().Contains(request.vertex_id())) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "vertex_id " + std::to_string(request.vertex_id()) + " is not in lot '" +
+                core.lot().name() + "'; see ListVertices, or leave it unset for every vertex"};
+  }
+  if ((request.has_since_ms() && request.since_ms() < 0) ||
+      (request.has_until_ms() && request.until_ms() < 0)) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "since_ms and until_ms are ms since the Unix epoch and must be >= 0"};
   }
   AuditQuery query;
   if (request.has_car_id()) query.car_id = request.car_id();
@@ -53,7 +73,14 @@ grpc::Status HandleWatchEvents(RpcCore& core, grpc::ServerContext* context,
                                const v1::WatchEventsRequest& request,
                                grpc::ServerWriter<v1::Event>* writer) {
   std::optional<std::string> car;
-  if (request.has_car_id()) car = request.car_id();
+  if (request.has_car_id()) {
+    // A car not (yet) in the lot may be watched; an id no car can have may not.
+    if (request.car_id().empty()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "car_id is empty; leave it unset for every car"};
+    }
+    if (Status bad = CheckCarId("car_id", request.car_id()); !bad.ok()) return ToGrpc(bad);
+    car = request.car_id();
+  }
   auto sub = core.events().Subscribe(car);
   if (!sub.ok()) return ToGrpc(sub.status());
   // Tell the watcher it is subscribed: events from now on will reach it, so a

@@ -15,6 +15,7 @@ Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_
                                           const std::string& reason, const std::string& kind,
                                           const v1::ServerCommand& cmd, bool paused) {
   VALET_RETURN_IF_ERROR(core.CheckText("reason", reason, true));
+  if (!car_id.empty()) VALET_RETURN_IF_ERROR(CheckCarId("car_id", car_id));
   std::vector<std::string> cars;
   if (car_id.empty()) {
     for (const auto& [id, sink] : core.sessions().Sinks()) cars.push_back(id);
@@ -46,6 +47,9 @@ std::string DecisionName(Phase phase) {
 
 grpc::Status HandleSendCar(RpcCore& core, const v1::SendCarRequest& request,
                            v1::SendCarReply* reply) {
+  // An id no car can have is a malformed request, said before any lookup
+  // (which would echo it whole as an unknown car).
+  if (Status bad = CheckCarId("car_id", request.car_id()); !bad.ok()) return ToGrpc(bad);
   if (Status bad = core.CheckText("reason", request.reason(), false); !bad.ok()) return ToGrpc(bad);
   const std::string why = "operator SendCar to " + std::to_string(request.target_vertex_id()) +
                           (request.reason().empty() ? "" : ": " + request.reason());
@@ -70,6 +74,7 @@ grpc::Status HandleDropOff(RpcCore& core, const v1::DropOffRequest& request,
   if (request.car_id().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "car_id is empty: name the car left at drop-off"};
   }
+  if (Status bad = CheckCarId("car_id", request.car_id()); !bad.ok()) return ToGrpc(bad);
   auto outcome = core.manager().Call<Result<DropOffOutcome>>(
       [car = request.car_id()](ParkingManager& m) { return m.DropOff(car); });
   if (!outcome.ok()) return ToGrpc(outcome.status());
@@ -81,7 +86,10 @@ grpc::Status HandleDropOff(RpcCore& core, const v1::DropOffRequest& request,
 grpc::Status HandleRequestPickup(RpcCore& core, const v1::RequestPickupRequest& request,
                                  v1::RequestPickupReply* reply) {
   std::optional<std::string> car;
-  if (!request.car_id().empty()) car = request.car_id();
+  if (!request.car_id().empty()) {
+    if (Status bad = CheckCarId("car_id", request.car_id()); !bad.ok()) return ToGrpc(bad);
+    car = request.car_id();
+  }
   auto outcome = core.manager().Call<Result<PickupOutcome>>(
       [car](ParkingManager& m) { return m.RequestPickup(car); });
   if (!outcome.ok()) return ToGrpc(outcome.status());

@@ -36,8 +36,9 @@ Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& s
   }
   if (!path.ok()) return path.status();
   if (path->size() < 2) {
-    return Status::InvalidArgument(car + " already stands on target " + std::to_string(target) +
-                                   "; choose another target");
+    // The request is well formed; where the car stands now makes it moot.
+    return Status::FailedPrecondition(car + " already stands on target " +
+                                      std::to_string(target) + "; choose another target");
   }
   return path;
 }

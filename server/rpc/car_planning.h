@@ -22,7 +22,8 @@ Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::strin
 // will not move soon. The target itself is never avoided: an occupied target
 // is requested anyway, and waits (figure-9 precedence). When avoiding leaves
 // no way, the plain shortest path is used, so a waiting request can still
-// queue for it.
+// queue for it. INVALID_ARGUMENT: unknown target, or one without a role;
+// FAILED_PRECONDITION: the car already stands on it, or no path leads there.
 Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& snapshot,
                                          const std::string& car, VertexId from, VertexId target);
 

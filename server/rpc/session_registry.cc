@@ -2,6 +2,8 @@
 
 #include <random>
 
+#include "server/ledger/ledger.h"
+
 namespace valet::rpc {
 
 namespace {
@@ -67,13 +69,13 @@ Result<CarSession> SessionRegistry::Resolve(const std::string& session_id, Epoch
   std::lock_guard lock(mu_);
   auto at = by_session_.find(session_id);
   if (at == by_session_.end()) {
-    return Status::Aborted("unknown session '" + session_id +
-                           "': it was replaced by a newer one or the server restarted; "
+    return Status::Aborted("unknown session " + QuoteForMessage(session_id) +
+                           ": it was replaced by a newer one or the server restarted; "
                            "reopen Fleet.Drive");
   }
   const CarSession& s = cars_.at(at->second);
   if (s.lost) {
-    return Status::Aborted("session '" + session_id + "' of " + s.car_id +
+    return Status::Aborted("session " + QuoteForMessage(session_id) + " of " + s.car_id +
                            " was lost (stream dropped or heartbeat missed); reopen Fleet.Drive");
   }
   if (s.epoch != epoch) {

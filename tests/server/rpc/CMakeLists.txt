@@ -7,7 +7,7 @@ if(NOT TARGET valet-server OR NOT TARGET valet_proto)
 endif()
 
 set(grpc_proto_dir /usr/share/grpc-proto)
-set(rpc_tests fleet_test admin_test race_test lifecycle_test manager_test)
+set(rpc_tests fleet_test admin_test race_test lifecycle_test manager_test bad_input_test)
 if(NOT EXISTS "${grpc_proto_dir}/grpc/reflection/v1alpha/reflection.proto")
   message(WARNING "Debian package grpc-proto is missing: rpc_lifecycle_test (reflection, "
                   "health, restart, SIGTERM) is not built. apt-get install grpc-proto")
@@ -51,3 +51,4 @@ endforeach()
 if(TARGET rpc_lifecycle_test)
   target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
 endif()
+target_link_libraries(rpc_bad_input_test PRIVATE valet_db_dump)
