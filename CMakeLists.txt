@@ -35,7 +35,7 @@ set(VALET_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_compile_definitions(VALET_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Modules are added when present so that each can be built on its own.
-foreach(dir common proto server sim_adapter client tools bench tests)
+foreach(dir common proto server sim_adapter transport client tools bench tests)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -1,9 +1,12 @@
 #include "server/app/options.h"
 
 #include <cstdint>
+#include <iostream>
 #include <string>
 
 #include <CLI/CLI.hpp>
+
+#include "server/rpc/access_policy.h"
 
 namespace valet {
 
@@ -37,6 +40,15 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
                  "server exits anyway, naming them")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}))
       ->capture_default_str();
+  app.add_option("--tls-cert", o.tls_cert,
+                 "PEM certificate (chain) of the server; with --tls-key turns TLS on");
+  app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-ca", o.tls_ca,
+                 "PEM CA: require client certificates signed by it (mTLS); a car's identity "
+                 "is its certificate's common name");
+  app.add_option("--operator-tokens", o.operator_tokens,
+                 "file of accepted Admin tokens, one a line (# comments), mode 0600; "
+                 "Admin calls then need `authorization: Bearer TOKEN`");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -48,6 +60,18 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   parsed.options.db = db;
   parsed.options.drain_timeout = std::chrono::milliseconds(drain_ms);
   parsed.options.shutdown_deadline = std::chrono::milliseconds(shutdown_ms);
+  if (!parsed.exit_code && !o.check_lot) {
+    rpc::SecurityConfig security;
+    security.tls_cert = o.tls_cert;
+    security.tls_key = o.tls_key;
+    security.tls_ca = o.tls_ca;
+    const Status refused =
+        rpc::CheckServingSecurity(o.listen, security, !o.operator_tokens.empty());
+    if (!refused.ok()) {
+      std::cerr << "valet-server: " << refused.message() << "\n";
+      parsed.exit_code = 2;
+    }
+  }
   return parsed;
 }
 

@@ -25,12 +25,18 @@ struct ServerOptions {
   std::string dropoff = "operator";
   // The lot's ordered shutdown waits this long for cars in motion to stop.
   std::chrono::milliseconds shutdown_deadline{30000};
+  // Transport security (docs/operating.md, "Security"); empty = not given.
+  // Without --tls-cert/--tls-key the server is plaintext and loopback only.
+  std::string tls_cert;         // PEM: the server's certificate (chain)
+  std::string tls_key;          // PEM: its private key
+  std::string tls_ca;           // PEM: CA of client certificates; requires them (mTLS)
+  std::string operator_tokens;  // file of accepted Admin bearer tokens, mode 0600
 };
 
 struct ParsedCommandLine {
   ServerOptions options;
-  // Set when parsing already decided the run (--help → 0, a bad flag → 2);
-  // CLI11 has printed what the user needs.
+  // Set when parsing already decided the run (--help → 0, a bad flag or a
+  // refused flag combination → 2); what the user needs is on stderr.
   std::optional<int> exit_code;
 };
 

@@ -60,6 +60,18 @@ int Serve(const ServerOptions& options) {
   config.drain_timeout = options.drain_timeout;
   config.manager.auto_dropoff = options.dropoff == "auto";
   config.manager.shutdown_deadline_ms = options.shutdown_deadline.count();
+  config.security.tls_cert = options.tls_cert;
+  config.security.tls_key = options.tls_key;
+  config.security.tls_ca = options.tls_ca;
+  if (!options.operator_tokens.empty()) {
+    auto tokens = rpc::LoadOperatorTokens(options.operator_tokens);
+    if (!tokens.ok()) {
+      std::cerr << "valet-server: --operator-tokens: " << tokens.status().message() << "\n";
+      return 1;
+    }
+    config.security.operator_tokens_file = options.operator_tokens;
+    config.security.operator_tokens = std::move(tokens).value();
+  }
   // Every thread blocks the stop signals, so this one stays pending until
   // the sigwait below takes it.
   config.on_lot_stopped = [] { kill(getpid(), SIGUSR1); };

@@ -11,7 +11,8 @@ namespace valet {
 // REQUIRES: SIGINT and SIGTERM are blocked in every thread (BlockStopSignals
 // before any thread starts), so Serve can sigwait for them.
 // Returns the process exit code: 0 after a clean drain, 1 when the lot,
-// the database or the address is unusable (the reason is on stderr).
+// the database, the address, a PEM file or the operator token file is
+// unusable (the reason is on stderr).
 int Serve(const ServerOptions& options);
 
 // Blocks SIGINT, SIGTERM and SIGUSR1 (the server's own "lot stopped") in the

@@ -2,6 +2,7 @@
 # heartbeat watchdog, event fan-out, the parking manager's port). The core
 # libraries it wraps (lot, planner, ledger, manager) know nothing of gRPC.
 add_library(valet_rpc STATIC
+  access_policy.cc
   admin_audit_handlers.cc
   admin_dispatch_handlers.cc
   admin_query_handlers.cc
@@ -25,5 +26,5 @@ add_library(valet_rpc STATIC
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_rpc
   PUBLIC valet_proto valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++
-  PRIVATE gRPC::grpc++_reflection spdlog::spdlog)
+  PRIVATE gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)
 valet_target_defaults(valet_rpc)

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "server/rpc/access_policy.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
 
@@ -144,7 +145,8 @@ void Welcome(RpcCore& core, const Session& session, DriveOutbox& out,
 
 }  // namespace
 
-grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream) {
+grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream,
+                         const std::optional<std::string>& certified_car) {
   if (core.draining()) return ToGrpc(core.AcceptingWork());
   v1::CarReport first;
   if (!stream->Read(&first)) {
@@ -157,6 +159,12 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
   }
   const v1::Hello& hello = first.hello();
   if (Status bad = CheckHello(hello); !bad.ok()) return ToGrpc(bad);
+  // Before Attach: a car may open a session only as the car its certificate names.
+  if (Status denied = CheckCarIdentity(certified_car, hello.car_id()); !denied.ok()) {
+    spdlog::warn("event=drive_refused car={} peer={} why=\"{}\"", hello.car_id(), context->peer(),
+                 denied.message());
+    return ToGrpc(denied);
+  }
   auto attached = core.ledger().Attach(hello.car_id(), hello.vertex_id());
   if (!attached.ok()) {
     spdlog::warn("event=drive_refused car={} vertex={} why=\"{}\"", hello.car_id(),

@@ -5,6 +5,9 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <optional>
+#include <string>
+
 #include "server/rpc/drive_outbox.h"
 #include "server/rpc/rpc_core.h"
 #include "valet/v1/fleet.grpc.pb.h"
@@ -12,7 +15,10 @@
 namespace valet::rpc {
 
 // drive_handler.cc
-grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream);
+// `certified_car`: with mTLS, the car the peer's certificate names (see
+// access_policy.h); the hello must be for that car. nullopt: no check.
+grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream,
+                         const std::optional<std::string>& certified_car);
 // reserve_handler.cc
 grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
                                const v1::ReservePathRequest& request,

@@ -1,8 +1,12 @@
-// The generated service bases, each method forwarding to its handler. No
-// logic lives here: see fleet_handlers.h and admin_handlers.h.
+// The generated service bases, each method forwarding to its handler. The
+// one thing decided here is access (access_policy.h), once per method:
+// Fleet calls are checked against the car's certificate, Admin calls
+// against the operator tokens. Everything else is in fleet_handlers.h and
+// admin_handlers.h.
 #ifndef VALET_SERVER_RPC_SERVICES_H_
 #define VALET_SERVER_RPC_SERVICES_H_
 
+#include "server/rpc/access_policy.h"
 #include "server/rpc/rpc_core.h"
 #include "valet/v1/admin.grpc.pb.h"
 #include "valet/v1/fleet.grpc.pb.h"
@@ -11,7 +15,8 @@ namespace valet::rpc {
 
 class FleetService final : public v1::Fleet::Service {
  public:
-  explicit FleetService(RpcCore& core) : core_(core) {}
+  // `access` must outlive the service.
+  FleetService(RpcCore& core, const AccessPolicy& access) : core_(core), access_(access) {}
   grpc::Status Drive(grpc::ServerContext* context,
                      grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>* stream) override;
   grpc::Status ReservePath(grpc::ServerContext* context, const v1::ReservePathRequest* request,
@@ -22,12 +27,19 @@ class FleetService final : public v1::Fleet::Service {
                              v1::ReportArrivalReply* reply) override;
 
  private:
+  // With mTLS: PERMISSION_DENIED unless the session's car is the
+  // certificate's. An unknown or stale session passes, for the handler to
+  // refuse in its own words.
+  grpc::Status AdmitSession(const grpc::ServerContext& context, const std::string& session_id,
+                            std::int64_t epoch) const;
+
   RpcCore& core_;
+  const AccessPolicy& access_;
 };
 
 class AdminService final : public v1::Admin::Service {
  public:
-  explicit AdminService(RpcCore& core) : core_(core) {}
+  AdminService(RpcCore& core, const AccessPolicy& access) : core_(core), access_(access) {}
   grpc::Status GetLot(grpc::ServerContext*, const v1::GetLotRequest*, v1::GetLotReply*) override;
   grpc::Status ListVertices(grpc::ServerContext*, const v1::ListVerticesRequest*,
                             v1::ListVerticesReply*) override;
@@ -60,6 +72,7 @@ class AdminService final : public v1::Admin::Service {
 
  private:
   RpcCore& core_;
+  const AccessPolicy& access_;
 };
 
 }  // namespace valet::rpc

@@ -4,13 +4,57 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <fstream>
+#include <sstream>
+
 #include "server/store/sqlite_store.h"
 
 namespace valet::rpc {
+namespace {
+
+Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot read the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  if (text.str().find("-----BEGIN ") == std::string::npos) {
+    return Status::InvalidArgument(flag + " " + path + ": not a PEM file (no -----BEGIN line)");
+  }
+  return text.str();
+}
+
+// Plaintext without --tls-cert; TLS with it; with --tls-ca the handshake
+// also requires a client certificate signed by that CA (mTLS), so a client
+// without one never reaches a handler.
+Result<std::shared_ptr<grpc::ServerCredentials>> Credentials(const SecurityConfig& s) {
+  if (!s.tls()) return grpc::InsecureServerCredentials();
+  auto cert = ReadPem("--tls-cert", s.tls_cert);
+  if (!cert.ok()) return cert.status();
+  auto key = ReadPem("--tls-key", s.tls_key);
+  if (!key.ok()) return key.status();
+  grpc::SslServerCredentialsOptions options(
+      s.mtls() ? GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY
+               : GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+  options.pem_key_cert_pairs.push_back({*key, *cert});
+  if (s.mtls()) {
+    auto ca = ReadPem("--tls-ca", s.tls_ca);
+    if (!ca.ok()) return ca.status();
+    options.pem_root_certs = *ca;
+  }
+  return grpc::SslServerCredentials(options);
+}
+
+}  // namespace
 
 Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerConfig config) {
   std::unique_ptr<ValetServer> s(new ValetServer());
   s->config_ = std::move(config);
+  const SecurityConfig& security = s->config_.security;
+  VALET_RETURN_IF_ERROR(CheckServingSecurity(s->config_.listen, security,
+                                             !security.operator_tokens.empty()));
+  auto credentials = Credentials(security);
+  if (!credentials.ok()) return credentials.status();
+  s->access_ = AccessPolicy(security);
   auto store = SqliteStore::Open(s->config_.db_path);
   if (!store.ok()) return store.status().WithContext(s->config_.db_path);
   const std::string db = s->config_.db_path;
@@ -38,15 +82,21 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  s->fleet_ = std::make_unique<FleetService>(*s->core_);
-  s->admin_ = std::make_unique<AdminService>(*s->core_);
+  s->fleet_ = std::make_unique<FleetService>(*s->core_, s->access_);
+  s->admin_ = std::make_unique<AdminService>(*s->core_, s->access_);
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(s->config_.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(s->config_.listen, *credentials, &s->port_);
   builder.RegisterService(s->fleet_.get());
   builder.RegisterService(s->admin_.get());
   builder.SetMaxReceiveMessageSize(s->config_.max_message_bytes);
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {
+    if (security.tls()) {
+      return Status::Unavailable(
+          "cannot listen on " + s->config_.listen + " with TLS: the address is in use or not an "
+          "address:port, or --tls-key " + security.tls_key + " is not the private key of "
+          "--tls-cert " + security.tls_cert);
+    }
     return Status::Unavailable("cannot listen on " + s->config_.listen +
                                " (in use, or not an address:port); pick another with --listen");
   }
@@ -63,6 +113,15 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
                s->config_.listen, s->port_, lot.name(), db,
                s->config_.manager.auto_dropoff ? "auto" : "operator",
                s->config_.manager.shutdown_deadline_ms);
+  spdlog::info("{}", DescribeSecurity(s->config_.listen, security));
+  if (security.operator_tokens.empty()) {
+    spdlog::warn("event=admin_open why=\"no --operator-tokens: any client that can connect may "
+                 "call valet.v1.Admin\"");
+  }
+  if (security.tls() && !security.mtls()) {
+    spdlog::warn("event=cars_unauthenticated why=\"no --tls-ca: any client may open a session "
+                 "as any car\"");
+  }
   return s;
 }
 

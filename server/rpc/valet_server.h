@@ -16,6 +16,7 @@
 #include "server/lot/lot.h"
 #include "server/manager/manager_loop.h"
 #include "server/manager/parking_manager.h"
+#include "server/rpc/access_policy.h"
 #include "server/rpc/heartbeat_watchdog.h"
 #include "server/rpc/manager_port.h"
 #include "server/rpc/rpc_core.h"
@@ -24,12 +25,16 @@
 namespace valet::rpc {
 
 struct ServerConfig {
+  // Without TLS only a loopback address is accepted (access_policy.h).
   std::string listen = "127.0.0.1:50051";  // port 0 picks a free one
   std::string db_path = "valet.db";
   std::chrono::milliseconds drain_timeout{5000};  // calls still running after it are cancelled
   int max_message_bytes = 1 << 20;  // larger requests fail with RESOURCE_EXHAUSTED
   RpcLimits limits;
   ManagerOptions manager;  // the parking manager's policy switches
+  // TLS, mTLS car identity, operator tokens. Default: plaintext, loopback
+  // only, Admin open (what tests and scripts/demo run).
+  SecurityConfig security;
   // Called once, from the manager's thread, when the lot's ordered shutdown
   // is complete: the owner should Drain() and end the process (exit 0).
   std::function<void()> on_lot_stopped;
@@ -40,7 +45,9 @@ class ValetServer {
   // Opens (creating or migrating) the database, loads the ledger, forgets
   // waiting requests whose calls died with the previous process, gives every
   // known car one heartbeat timeout to reconnect, and starts serving.
-  // UNAVAILABLE when the address cannot be bound. `lot` must outlive it.
+  // UNAVAILABLE when the address cannot be bound; INVALID_ARGUMENT when the
+  // security settings are refused (CheckServingSecurity) or a PEM file is
+  // unusable. `lot` must outlive it.
   static Result<std::unique_ptr<ValetServer>> Start(const Lot& lot, ServerConfig config);
   ~ValetServer();  // drains if Drain() was not called
 
@@ -60,6 +67,7 @@ class ValetServer {
   std::unique_ptr<Ledger> ledger_;
   std::unique_ptr<ManagerPort> manager_port_;
   std::unique_ptr<ManagerLoop> manager_;
+  AccessPolicy access_;  // read by the services' threads; set before they start
   std::unique_ptr<FleetService> fleet_;
   std::unique_ptr<AdminService> admin_;
   std::unique_ptr<HeartbeatWatchdog> watchdog_;

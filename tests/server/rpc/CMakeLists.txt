@@ -52,3 +52,25 @@ if(TARGET rpc_lifecycle_test)
   target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
 endif()
 target_link_libraries(rpc_bad_input_test PRIVATE valet_db_dump)
+
+# Transport security: the access policy's pure parts (unit), and TLS, mTLS
+# car identity and operator tokens against the real server with
+# certificates made by the openssl CLI at test time (integration).
+valet_add_test(NAME rpc_security_policy_test LABEL unit
+  SOURCES security_policy_test.cc
+  LIBS valet_rpc)
+add_library(valet_cert_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/test_certs.cc)
+target_include_directories(valet_cert_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+valet_target_defaults(valet_cert_test_support)
+if(TARGET valet_transport)
+  valet_add_test(NAME rpc_security_test LABEL integration TIMEOUT 300
+    SOURCES security_test.cc
+    LIBS valet_rpc_test_support valet_cert_test_support valet_transport)
+  add_dependencies(rpc_security_test valet-server)
+  valet_add_test(NAME rpc_security_startup_test LABEL integration TIMEOUT 300
+    SOURCES security_startup_test.cc ${PROJECT_SOURCE_DIR}/tests/support/process.cc
+    LIBS valet_cert_test_support)
+  target_compile_definitions(rpc_security_startup_test PRIVATE
+    VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")
+  add_dependencies(rpc_security_startup_test valet-server)
+endif()

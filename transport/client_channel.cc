@@ -1,0 +1,66 @@
+#include "transport/client_channel.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace valet::transport {
+namespace {
+
+Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot read the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  if (text.str().find("-----BEGIN ") == std::string::npos) {
+    return Status::InvalidArgument(flag + " " + path + ": not a PEM file (no -----BEGIN line)");
+  }
+  return text.str();
+}
+
+}  // namespace
+
+Result<std::shared_ptr<grpc::ChannelCredentials>> MakeChannelCredentials(const ClientTls& tls) {
+  if (!tls.cert.empty() && tls.key.empty()) {
+    return Status::InvalidArgument(
+        "--tls-cert is given without --tls-key: a client certificate "
+        "needs its private key");
+  }
+  if (tls.cert.empty() && !tls.key.empty()) {
+    return Status::InvalidArgument(
+        "--tls-key is given without --tls-cert: a client certificate "
+        "needs both");
+  }
+  if (!tls.enabled()) {
+    if (!tls.server_name.empty()) {
+      return Status::InvalidArgument(
+          "--tls-server-name needs TLS: add --tls-ca PEM (the CA "
+          "that signed the server's certificate)");
+    }
+    return grpc::InsecureChannelCredentials();
+  }
+  grpc::SslCredentialsOptions options;
+  if (!tls.ca.empty()) {
+    auto ca = ReadPem("--tls-ca", tls.ca);
+    if (!ca.ok()) return ca.status();
+    options.pem_root_certs = *ca;
+  }
+  if (!tls.cert.empty()) {
+    auto cert = ReadPem("--tls-cert", tls.cert);
+    if (!cert.ok()) return cert.status();
+    auto key = ReadPem("--tls-key", tls.key);
+    if (!key.ok()) return key.status();
+    options.pem_cert_chain = *cert;
+    options.pem_private_key = *key;
+  }
+  return grpc::SslCredentials(options);
+}
+
+Result<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& address, const ClientTls& tls,
+                                                   grpc::ChannelArguments args) {
+  auto credentials = MakeChannelCredentials(tls);
+  if (!credentials.ok()) return credentials.status();
+  if (!tls.server_name.empty()) args.SetSslTargetNameOverride(tls.server_name);
+  return grpc::CreateCustomChannel(address, *credentials, args);
+}
+
+}  // namespace valet::transport
