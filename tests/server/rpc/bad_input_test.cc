@@ -100,13 +100,18 @@ class BadInputTest : public RpcTest {
 
   // Every car report posted to the parking manager before this call has
   // been handled once it returns: DropOff runs on the manager's thread, in
-  // order, and an unknown car is refused there without a change.
+  // order, and an unknown car is refused there without a change (during an
+  // ordered shutdown the manager refuses it for that, just as well).
   void Barrier() {
     v1::DropOffRequest r;
     r.set_car_id("no-such-car");
     v1::DropOffReply ignored;
     const grpc::Status s = Admin(&v1::Admin::Stub::DropOff, r, &ignored);
-    ASSERT_EQ(s.error_code(), StatusCode::NOT_FOUND) << s.error_message();
+    const bool by_manager =
+        s.error_code() == StatusCode::NOT_FOUND ||
+        (s.error_code() == StatusCode::FAILED_PRECONDITION &&
+         s.error_message().find("no new missions") != std::string::npos);
+    ASSERT_TRUE(by_manager) << s.error_code() << ": " << s.error_message();
   }
 
   template <typename Req, typename Rep>
@@ -206,6 +211,30 @@ class BadInputTest : public RpcTest {
     r.mutable_hello()->set_battery(battery);
     r.mutable_hello()->set_robot_id(robot);
     return r;
+  }
+
+  // Opens the 64 WatchEvents streams the server allows, then a 65th: its status.
+  grpc::Status SixtyFifthWatcher() {
+    struct Watcher {
+      grpc::ClientContext ctx;
+      std::unique_ptr<grpc::ClientReader<v1::Event>> reader;
+    };
+    std::vector<std::unique_ptr<Watcher>> open;
+    for (int i = 0; i < 64; ++i) {
+      auto w = std::make_unique<Watcher>();
+      w->reader = admin_->WatchEvents(&w->ctx, v1::WatchEventsRequest{});
+      w->reader->WaitForInitialMetadata();  // sent once subscribed
+      open.push_back(std::move(w));
+    }
+    const grpc::Status s = Stream(&v1::Admin::Stub::WatchEvents, v1::WatchEventsRequest{});
+    for (auto& w : open) {
+      w->ctx.TryCancel();
+      v1::Event e;
+      while (w->reader->Read(&e)) {
+      }
+      w->reader->Finish();
+    }
+    return s;
   }
 
   DbDump Dump() {
@@ -819,6 +848,8 @@ std::vector<Case> BadInputTest::AdminCases() {
        "car_id is empty; leave it unset for every car"},
       {"Admin.WatchEvents", "car_id", "not a valid id", watch("#x"), IA, "car_id '#x' " + invalid_id},
       {"Admin.WatchEvents", "car_id", "64 KiB", watch(Huge('c')), IA, HugeNamed('c')},
+      {"Admin.WatchEvents", "(the call)", "a 65th stream at once", [this] { return SixtyFifthWatcher(); },
+       StatusCode::RESOURCE_EXHAUSTED, "at most 64 WatchEvents streams at once; close one first"},
   };
 }
 
@@ -848,6 +879,66 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
   EXPECT_EQ(cars["car-c"].state(), v1::CAR_LOST);
   EXPECT_EQ(cars.count("car-n"), 0u);
   std::cerr << "bad-input rows played: " << played_ << "\n";
+}
+
+// The same requests, well formed, once the lot is shut down (Admin.Shutdown):
+// refused as the state forbids (FAILED_PRECONDITION), with nothing written.
+// car-a still drives its grant, so the ordered shutdown waits for it (up to
+// a deadline far beyond this test) and the server stays up meanwhile.
+TEST_F(BadInputTest, AfterShutdownNewWorkIsRefusedAndNothingIsWritten) {
+  StopServer();
+  StartServer(SeedLotWith("heartbeat_timeout_s = 600"), {"--shutdown-deadline-ms", "600000"});
+  fleet_ = v1::Fleet::NewStub(channel_);
+  SetScene();
+  if (HasFatalFailure()) return;
+  v1::ShutdownRequest down;
+  down.set_reason("drill");
+  v1::ShutdownReply told;
+  ASSERT_TRUE(Admin(&v1::Admin::Stub::Shutdown, down, &told).ok());
+  ASSERT_EQ(told.stopping_size(), 1);
+  ASSERT_TRUE(a_->Await([](const v1::ServerCommand& c) { return c.has_stop_at_next_vertex(); }));
+  Barrier();  // the manager's shutdown rows are written
+  const StatusCode FP = StatusCode::FAILED_PRECONDITION;
+  v1::ReservePathRequest reserve;
+  reserve.set_session_id(b_->session());
+  reserve.set_epoch(b_->epoch());
+  reserve.set_target_vertex_id(14);
+  v1::SendCarRequest send;
+  send.set_car_id("car-b");
+  send.set_target_vertex_id(14);
+  v1::DropOffRequest drop;
+  drop.set_car_id("car-a");
+  v1::RequestPickupRequest pickup;
+  pickup.set_car_id("car-b");
+  Play({
+      {"Fleet.ReservePath", "(the call)", "after Admin.Shutdown",
+       [&] { return Fleet(&v1::Fleet::Stub::ReservePath, reserve); }, FP,
+       "the lot is shut down (drill); no new reservations are accepted until the server restarts"},
+      {"Admin.SendCar", "(the call)", "after Admin.Shutdown",
+       [&] {
+         v1::SendCarReply r;
+         return Admin(&v1::Admin::Stub::SendCar, send, &r);
+       },
+       FP, "the lot is shut down (drill)"},
+      {"Admin.DropOff", "(the call)", "after Admin.Shutdown",
+       [&] {
+         v1::DropOffReply r;
+         return Admin(&v1::Admin::Stub::DropOff, drop, &r);
+       },
+       FP, "the lot is shutting down (drill); no new missions"},
+      {"Admin.RequestPickup", "(the call)", "after Admin.Shutdown",
+       [&] {
+         v1::RequestPickupReply r;
+         return Admin(&v1::Admin::Stub::RequestPickup, pickup, &r);
+       },
+       FP, "the lot is shutting down (drill); no new missions"},
+      {"Admin.Shutdown", "(the call)", "a second time",
+       [&] {
+         v1::ShutdownReply r;
+         return Admin(&v1::Admin::Stub::Shutdown, down, &r);
+       },
+       FP, "already shut down"},
+  });
 }
 
 // A comparison that cannot fail proves nothing: the dump must see a change
