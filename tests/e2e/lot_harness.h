@@ -117,6 +117,8 @@ class LotHarness : public ::testing::Test {
 
   std::string Logs() const;  // server log tail and the audit rows
   const std::string& lot_file() const { return lot_file_; }
+  // valet-server's HOST:PORT, for tests that open their own Admin or Fleet clients.
+  const std::string& server_address() const { return server_->address(); }
   const std::string& db_file() const { return db_file_; }
   EventLog& events() { return *events_; }
 

@@ -7,3 +7,11 @@ valet_add_test(NAME crash_storm_test LABEL integration TIMEOUT 900
   LIBS valet_rpc_test_support valet_ledger valet_proto gRPC::grpc++)
 target_include_directories(crash_storm_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(crash_storm_test valet-server)
+
+# A real valet-car frozen with SIGSTOP past the heartbeat (issue 9): real
+# valet-sim, valet-server and valet-car processes through the e2e harness.
+if(TARGET valet_e2e_harness)
+  valet_add_test(NAME car_sigstop_test LABEL integration TIMEOUT 300
+    SOURCES car_sigstop_test.cc
+    LIBS valet_e2e_harness valet_rpc_test_support)
+endif()
