@@ -2,8 +2,9 @@
 # process and through valet-server, the fleet model against the paper's
 # locking) and valet-bench-micro (Google Benchmark). Benchmarks report
 # figures; nothing here fails on timing.
-if(NOT TARGET valet_ledger OR NOT TARGET valet_proto OR NOT TARGET valet-server)
-  message(STATUS "bench: valet_ledger, valet_proto or valet-server missing; valet-bench not built")
+if(NOT TARGET valet_ledger OR NOT TARGET valet_proto OR NOT TARGET valet-server
+   OR NOT TARGET valet-sim OR NOT TARGET valet-car)
+  message(STATUS "bench: valet_ledger, valet_proto, valet-server, valet-sim or valet-car missing; valet-bench not built")
   return()
 endif()
 
@@ -39,14 +40,42 @@ target_link_libraries(valet_bench_fleet PUBLIC valet_bench_support valet_ledger 
   valet_planner Threads::Threads)
 valet_target_defaults(valet_bench_fleet)
 
+# The live benchmarks (soak, control) run real valet-sim, valet-server and
+# valet-car processes. They spawn them with the tests' ChildProcess and talk
+# to the simulator with the tests' SimClient: those sources are compiled here
+# again (bench/ is configured before tests/, whose libraries of them are
+# defined only there) rather than copied.
+add_library(valet_bench_processes STATIC
+  ${PROJECT_SOURCE_DIR}/tests/support/process.cc
+  ${PROJECT_SOURCE_DIR}/tests/sim_adapter/sim_process.cc)
+target_include_directories(valet_bench_processes PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(valet_bench_processes PUBLIC valet_sim_protocol valet_sim_net)
+target_compile_definitions(valet_bench_processes PRIVATE VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>")
+valet_target_defaults(valet_bench_processes)
+
+add_library(valet_bench_live STATIC
+  soak/live_lot.cc
+  soak/log_scan.cc
+  soak/proc_sample.cc
+  soak/run_dir.cc
+  soak/soak_bench.cc
+  soak/traffic.cc
+  control/control_bench.cc)
+target_link_libraries(valet_bench_live PUBLIC valet_bench_support valet_bench_processes valet_proto
+  gRPC::grpc++ nlohmann_json::nlohmann_json Threads::Threads)
+valet_target_defaults(valet_bench_live)
+
 add_executable(valet-bench main.cc)
 target_compile_definitions(valet-bench PRIVATE
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
+  VALET_SIM_BIN="$<TARGET_FILE:valet-sim>"
+  VALET_CAR_BIN="$<TARGET_FILE:valet-car>"
   VALET_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet CLI11::CLI11)
+target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet valet_bench_live CLI11::CLI11)
 valet_target_defaults(valet-bench)
-# Not a build dependency: the gRPC cells spawn valet-server (build it too, or
-# pass --server); the other sections run without it.
+# Not a build dependency: the gRPC cells spawn valet-server, soak and control
+# also valet-sim and valet-car (build them too, or pass --server/--sim/--car);
+# the other sections run without them.
 
 if(TARGET benchmark::benchmark)
   add_executable(valet-bench-micro micro/micro_bench.cc)

@@ -6,8 +6,10 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "bench/control/control_bench.h"
 #include "bench/fleet/fleet_bench.h"
 #include "bench/ledger/ledger_bench.h"
+#include "bench/soak/soak_bench.h"
 #include "bench/support/bundled_lots.h"
 
 namespace {
@@ -42,6 +44,51 @@ void AddFleet(CLI::App& app, valet::bench::FleetBenchOptions& o, std::string& lo
   cmd->add_option("--dir", o.dir, "scratch databases for the Valet ledger");
 }
 
+void AddSoak(CLI::App& app, valet::bench::SoakOptions& o) {
+  auto* cmd = app.add_subcommand("soak", "real processes for a long run: server memory, threads, fds, logs");
+  cmd->add_option("--cars", o.cars, "valet-car processes")->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-minutes", o.sim_minutes, "simulated minutes measured (after warm-up)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--tick-ms", o.tick_ms, "valet-sim --tick-ms: wall ms per 100 ms simulated")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--sample-sim-s", o.sample_sim_s, "simulated seconds between samples")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--warmup-sim-s", o.warmup_sim_s, "simulated seconds of traffic before the start sample")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lot", o.lot, "lot name (lots/NAME.toml) or .toml path");
+  cmd->add_option("--out", o.out, "report file: .json (everything) or .csv (the samples)");
+  cmd->add_option("--dir", o.dir, "the run directory (logs, database; kept) goes under it");
+  cmd->add_option("--seed", o.seed, "spawn spots and mission targets");
+  cmd->add_option("--server", o.server_binary, "the valet-server binary");
+  cmd->add_option("--sim", o.sim_binary, "the valet-sim binary");
+  cmd->add_option("--car", o.car_binary, "the valet-car binary");
+}
+
+void AddControl(CLI::App& app, valet::bench::ControlOptions& o) {
+  auto* cmd = app.add_subcommand("control", "pose-to-command reaction time of valet-car, measured at valet-sim");
+  cmd->add_option("--cars", o.cars, "car counts, one cell each")->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--tick-ms", o.tick_ms, "valet-sim --tick-ms values, one cell each")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-seconds", o.sim_seconds, "simulated seconds measured per cell")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--warmup-sim-s", o.warmup_sim_s, "simulated seconds before samples count")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lot", o.lot, "lot name (lots/NAME.toml) or .toml path");
+  cmd->add_option("--out", o.out, "JSON report file");
+  cmd->add_option("--dir", o.dir, "the run directories (logs, reaction logs; kept) go under it");
+  cmd->add_option("--seed", o.seed, "spawn spots and mission targets");
+  cmd->add_option("--server", o.server_binary, "the valet-server binary");
+  cmd->add_option("--sim", o.sim_binary, "the valet-sim binary");
+  cmd->add_option("--car", o.car_binary, "the valet-car binary");
+}
+
+std::string CommandLine(int argc, char** argv) {
+  std::string out;
+  for (int i = 0; i < argc; ++i) out += (i ? " " : "") + std::string(argv[i]);
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -60,6 +107,20 @@ int main(int argc, char** argv) {
   std::string fleet_lots, fleet_strategies;
   AddFleet(app, fleet, fleet_lots, fleet_strategies);
 
+  valet::bench::SoakOptions soak;
+  soak.dir = std::string(VALET_BENCH_BINARY_DIR) + "/tmp";
+  soak.server_binary = VALET_SERVER_BIN;
+  soak.sim_binary = VALET_SIM_BIN;
+  soak.car_binary = VALET_CAR_BIN;
+  AddSoak(app, soak);
+
+  valet::bench::ControlOptions control;
+  control.dir = soak.dir;
+  control.server_binary = VALET_SERVER_BIN;
+  control.sim_binary = VALET_SIM_BIN;
+  control.car_binary = VALET_CAR_BIN;
+  AddControl(app, control);
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (app.got_subcommand("ledger")) {
@@ -72,6 +133,14 @@ int main(int argc, char** argv) {
       if (!fleet_lots.empty()) fleet.lots = valet::bench::SplitList(fleet_lots);
       if (!fleet_strategies.empty()) fleet.strategies = valet::bench::SplitList(fleet_strategies);
       return valet::bench::RunFleetBench(fleet, std::cout);
+    }
+    if (app.got_subcommand("soak")) {
+      soak.command_line = CommandLine(argc, argv);
+      return valet::bench::RunSoakBench(soak, std::cout);
+    }
+    if (app.got_subcommand("control")) {
+      control.command_line = CommandLine(argc, argv);
+      return valet::bench::RunControlBench(control, std::cout);
     }
   } catch (const std::exception& e) {
     std::cerr << "valet-bench: " << e.what() << "\n";

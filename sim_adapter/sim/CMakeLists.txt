@@ -8,7 +8,7 @@ add_library(valet_sim_spawn STATIC spawn.cc)
 target_link_libraries(valet_sim_spawn PUBLIC valet_lot valet_common)
 valet_target_defaults(valet_sim_spawn)
 
-add_library(valet_sim_server STATIC sim_server.cc)
+add_library(valet_sim_server STATIC sim_server.cc reaction_log.cc)
 target_link_libraries(valet_sim_server PUBLIC valet_sim_world valet_sim_protocol valet_sim_net)
 valet_target_defaults(valet_sim_server)
 

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   std::string lot_file;
   std::string spawn_vertices;
   std::string spawn_file;
+  std::string reaction_log;
   app.add_option("--listen", listen, "HOST:PORT to listen on; port 0 picks a free one")
       ->capture_default_str();
   app.add_option("--robots", robots,
@@ -62,6 +63,8 @@ int main(int argc, char** argv) {
   lot_opt->needs(spawn_opt);
   app.add_option("--spawn-file", spawn_file, "file of `x y angle` lines, one per robot")
       ->excludes(lot_opt);
+  app.add_option("--reaction-log", reaction_log,
+                 "instrument (off by default): write each client's poses-to-set time here");
   CLI11_PARSE(app, argc, argv);
 
   auto endpoint = valet::net::ParseEndpoint(listen);
@@ -101,6 +104,11 @@ int main(int argc, char** argv) {
   valet::sim::SimServerOptions options;
   options.listen = *endpoint;
   options.tick_period = std::chrono::microseconds(static_cast<int64_t>(tick_ms * 1000));
+  if (!reaction_log.empty()) {
+    auto log = valet::sim::ReactionLog::Open(reaction_log);
+    if (!log.ok()) return Fail(log.status().message());
+    options.reaction_log = std::move(log).value();
+  }
   auto server = valet::sim::SimServer::Listen(options, std::move(world).value());
   if (!server.ok()) return Fail(server.status().message());
 
@@ -114,6 +122,7 @@ int main(int argc, char** argv) {
 
   std::cout << "valet-sim listening on " << (*server)->bound().ToString() << std::endl;
   (*server)->Run();
+  if (options.reaction_log) options.reaction_log->Flush();
   std::cout << valet::dss::FormatStats((*server)->Stats()) << std::flush;
   g_server = nullptr;
   return 0;

@@ -149,6 +149,10 @@ void SimServer::Apply(Client& c, const std::string& text) {
         }
       }
       for (const auto& cmd : set.commands) VALET_RETURN_IF_ERROR(server.world_.Command(cmd));
+      if (server.options_.reaction_log && !set.commands.empty()) {
+        server.options_.reaction_log->SetReceived(client.reaction, set.commands.front().id,
+                                                  std::chrono::steady_clock::now());
+      }
       return Status::Ok();
     }
     Status operator()(const dss::PlaceCommand& p) {
@@ -202,7 +206,12 @@ void SimServer::Flush(Client& c) {
 void SimServer::Tick() {
   if (!paused_) world_.Step(options_.tick_s);
   const std::string poses = dss::FormatPoses(world_.Poses());
-  for (auto& c : clients_) Queue(*c, poses);
+  for (auto& c : clients_) {
+    if (options_.reaction_log && !c->closed) {
+      ReactionLog::PosesSent(c->reaction, world_.stats().ticks, std::chrono::steady_clock::now());
+    }
+    Queue(*c, poses);
+  }
 }
 
 }  // namespace valet::sim

@@ -16,6 +16,7 @@
 #include "sim_adapter/message_assembler.h"
 #include "sim_adapter/net.h"
 #include "sim_adapter/protocol.h"
+#include "sim_adapter/sim/reaction_log.h"
 #include "sim_adapter/sim/world.h"
 
 namespace valet::sim {
@@ -26,6 +27,8 @@ struct SimServerOptions {
   std::chrono::microseconds tick_period{100'000};
   // Simulated time per tick: dss's pose period.
   double tick_s = 0.1;
+  // Opt-in instrument (valet-sim --reaction-log): null leaves it off.
+  std::shared_ptr<ReactionLog> reaction_log;
 };
 
 class SimServer {
@@ -47,6 +50,7 @@ class SimServer {
     std::string output;
     bool closed = false;
     bool warned_slow = false;
+    PendingReaction reaction;  // only used with options.reaction_log
   };
 
   SimServer(SimServerOptions options, World world, net::UniqueFd listener, net::Endpoint bound);
