@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <set>
 #include <sstream>
 
@@ -66,6 +67,14 @@ class Frozen {
   pid_t pid_;
   bool stopped_ = false;
 };
+
+// For the report: how long the server and the car took, on this machine.
+void Measured(const char* what, std::chrono::steady_clock::time_point since) {
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::steady_clock::now() - since).count();
+  std::cout << "[ measured ] " << what << ": " << ms << " ms\n";
+  ::testing::Test::RecordProperty(what, static_cast<int>(ms));
+}
 
 std::set<int> Holds(const v1::CarInfo& car) { return {car.holds().begin(), car.holds().end()}; }
 
@@ -164,6 +173,7 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
   ASSERT_TRUE(before);
   ASSERT_EQ(before->state(), v1::CAR_DRIVING) << Logs();
 
+  const auto stopped_at = std::chrono::steady_clock::now();
   Frozen frozen(CarProcess("car-a")->pid());
   ASSERT_TRUE(frozen.stopped()) << "car-a did not stop on SIGSTOP";
   const std::string old_session = before->session_id();
@@ -173,6 +183,7 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
   // Lost on its silence: the heartbeat watchdog quarantines it.
   const auto quarantine = events().WaitAudit("quarantine", "car-a");
   ASSERT_TRUE(quarantine) << "car-a never marked lost\n" << Logs();
+  Measured("SIGSTOP to quarantine", stopped_at);
   ASSERT_TRUE(CarEventually("car-a", [](const v1::CarInfo& c) { return c.state() == v1::CAR_LOST; }))
       << Logs();
   EXPECT_NE(quarantine->detail().find("heartbeat_timeout_s"), std::string::npos)
@@ -245,10 +256,12 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
 
   // SIGCONT: the same process notices its stream is gone, finishes its edge,
   // says hello again and is resynced under a new epoch.
+  const auto thawed_at = std::chrono::steady_clock::now();
   frozen.Thaw();
   const auto resync = events().WaitAudit("resync", "car-a");
   ASSERT_TRUE(resync) << "car-a never resynced after SIGCONT\n" << Logs()
                       << CarProcess("car-a")->Log();
+  Measured("SIGCONT to resync", thawed_at);
   ASSERT_TRUE(CarEventually("car-a", [&](const v1::CarInfo& c) {
     return c.state() != v1::CAR_LOST && !c.session_id().empty() && c.epoch() > old_epoch;
   })) << Logs();
