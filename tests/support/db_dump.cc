@@ -124,37 +124,31 @@ std::optional<DbDump> DumpDatabase(const std::string& path, std::string* error) 
   DbDump dump;
   bool ok = Query(raw, "PRAGMA user_version", error,
                   [&](sqlite3_stmt* s) { dump.user_version = sqlite3_column_int64(s, 0); });
-  struct TableInfo {
-    std::string name;
-    bool without_rowid = false;
-  };
-  std::vector<TableInfo> names;
+  std::vector<std::string> names;
   ok = ok && Query(raw, "SELECT type, name, coalesce(sql, '') FROM sqlite_master ORDER BY type, name",
                    error, [&](sqlite3_stmt* s) {
                      const std::string type = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
                      const std::string name = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
                      const std::string sql = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
                      dump.schema.push_back(type + " " + name + ": " + sql);
-                     if (type != "table") return;
-                     std::string upper = sql;
-                     std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
-                     names.push_back({name, upper.find("WITHOUT ROWID") != std::string::npos});
+                     if (type == "table") names.push_back(name);
                    });
-  for (const TableInfo& t : names) {
+  for (const std::string& name : names) {
     if (!ok) break;
-    std::string order = "rowid";
-    if (t.without_rowid) {
-      std::vector<std::pair<int, std::string>> pk;
-      ok = Query(raw, "PRAGMA table_info(" + QuoteIdent(t.name) + ")", error, [&](sqlite3_stmt* s) {
-        const int k = sqlite3_column_int(s, 5);
-        if (k > 0) pk.emplace_back(k, reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
-      });
-      std::sort(pk.begin(), pk.end());
-      order.clear();
-      for (const auto& [k, col] : pk) order += (order.empty() ? "" : ", ") + QuoteIdent(col);
-    }
-    DbTable& table = dump.tables[t.name];
-    ok = ok && Query(raw, "SELECT * FROM " + QuoteIdent(t.name) + " ORDER BY " + order, error,
+    // By the declared primary key: a row rewritten with the same key and
+    // values (INSERT OR REPLACE) is the same row even though SQLite gave it
+    // a new rowid. Tables without one are ordered by rowid.
+    std::vector<std::pair<int, std::string>> pk;
+    ok = Query(raw, "PRAGMA table_info(" + QuoteIdent(name) + ")", error, [&](sqlite3_stmt* s) {
+      const int k = sqlite3_column_int(s, 5);
+      if (k > 0) pk.emplace_back(k, reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
+    });
+    std::sort(pk.begin(), pk.end());
+    std::string order;
+    for (const auto& [k, col] : pk) order += (order.empty() ? "" : ", ") + QuoteIdent(col);
+    if (order.empty()) order = "rowid";
+    DbTable& table = dump.tables[name];
+    ok = ok && Query(raw, "SELECT * FROM " + QuoteIdent(name) + " ORDER BY " + order, error,
                      [&](sqlite3_stmt* s) {
                        const int n = sqlite3_column_count(s);
                        if (table.columns.empty()) {
@@ -167,7 +161,7 @@ std::optional<DbDump> DumpDatabase(const std::string& path, std::string* error) 
     if (ok && table.columns.empty()) {
       // An empty table still has columns: name them, so a dropped or added
       // column shows even then.
-      ok = Query(raw, "PRAGMA table_info(" + QuoteIdent(t.name) + ")", error, [&](sqlite3_stmt* s) {
+      ok = Query(raw, "PRAGMA table_info(" + QuoteIdent(name) + ")", error, [&](sqlite3_stmt* s) {
         table.columns.push_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 1)));
       });
     }

@@ -1,7 +1,7 @@
 // A full, typed dump of a SQLite database read through a separate read-only
 // connection, for tests that must prove a request changed nothing: every
-// table listed in sqlite_master (rows ordered by rowid, or by primary key for
-// WITHOUT ROWID tables), the schema itself and PRAGMA user_version, all read
+// table listed in sqlite_master (rows ordered by the declared primary key,
+// by rowid when there is none), the schema itself and PRAGMA user_version, all read
 // in one read transaction (so one committed state, even while a WAL writer
 // keeps committing).
 #ifndef VALET_TESTS_SUPPORT_DB_DUMP_H_
