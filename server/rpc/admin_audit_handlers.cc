@@ -1,5 +1,7 @@
 // Admin.QueryAudit (the log, from its own read connection, never the writer)
 // and Admin.WatchEvents (live fan-out from the ledger's listener).
+#include <algorithm>
+
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 
@@ -25,6 +27,19 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
   }
   if (request.has_kind() && request.kind().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "kind is empty; leave it unset for every kind"};
+  }
+  if (request.has_kind()) {
+    // Every kind the log holds is a word of a-z and '_' (the ledger refuses
+    // any other), so another kind can match no row.
+    const std::string& kind = request.kind();
+    const bool word = kind.size() <= 32 && std::all_of(kind.begin(), kind.end(), [](char c) {
+                        return (c >= 'a' && c <= 'z') || c == '_';
+                      });
+    if (!word) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "kind " + QuoteForMessage(kind) +
+                  " can match no row: kinds are 1-32 of a-z and '_' (grant, deny, release, ...)"};
+    }
   }
   // A filter that can match no row of this lot is a mistake to say, not an
   // empty answer to give.

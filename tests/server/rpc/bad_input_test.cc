@@ -831,6 +831,11 @@ std::vector<Case> BadInputTest::AdminCases() {
        "must be >= 0"},
       {"Admin.QueryAudit", "kind", "set but empty", audit([](auto& q) { q.set_kind(""); }), IA,
        "kind is empty; leave it unset for every kind"},
+      {"Admin.QueryAudit", "kind", "not a kind any row can have",
+       audit([](auto& q) { q.set_kind("Grant"); }), IA,
+       "kind 'Grant' can match no row: kinds are 1-32 of a-z and '_'"},
+      {"Admin.QueryAudit", "kind", "64 KiB", audit([](auto& q) { q.set_kind(Huge('k')); }), IA,
+       "kind " + HugeNamed('k') + " can match no row"},
       {"Admin.QueryAudit", "car_id", "set but empty", audit([](auto& q) { q.set_car_id(""); }), IA,
        "car_id is empty; leave it unset for every car"},
       {"Admin.QueryAudit", "car_id", "not a valid id", audit([](auto& q) { q.set_car_id("a b"); }),
@@ -865,13 +870,31 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
   Play(FleetUnaryCases());
   Play(DriveCases());
   Play(AdminCases());
+
+  // A pick-up already requested: car-a on drop-off is not ready (neither
+  // parked nor charged), so a first request queues it (two audit rows, by
+  // design); asking again is refused and writes nothing.
+  v1::RequestPickupRequest pickup;
+  pickup.set_car_id("car-a");
+  v1::RequestPickupReply queued;
+  ASSERT_TRUE(Admin(&v1::Admin::Stub::RequestPickup, pickup, &queued).ok());
+  ASSERT_TRUE(queued.queued());
+  const DbDump queued_start = Dump();
+  ASSERT_EQ(queued_start.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 6);
+  Play({{"Admin.RequestPickup", "car_id", "a car whose pick-up is already queued",
+         [&] {
+           v1::RequestPickupReply again;
+           return Admin(&v1::Admin::Stub::RequestPickup, pickup, &again);
+         },
+         StatusCode::FAILED_PRECONDITION, "a pick-up of car-a is already queued"}});
   Barrier();
 
   // The whole table together: the scene is as it was, but for the two
-  // denied requests' four audit rows.
+  // denied requests' four audit rows
   const DbDump end = Dump();
   EXPECT_EQ(DiffDumps(start, end, {"audit"}), "");
-  EXPECT_EQ(end.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 4);
+  // (and the queued pick-up's two).
+  EXPECT_EQ(end.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 6);
   // The cars are where they were and still connected: no row cost a session.
   auto cars = Cars();
   EXPECT_EQ(cars["car-a"].state(), v1::CAR_DRIVING);
