@@ -26,7 +26,8 @@ target_link_libraries(valet_car
 valet_target_defaults(valet_car)
 
 add_executable(valet-car main.cc)
-target_link_libraries(valet-car PRIVATE valet_car valet_dss_link CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(valet-car PRIVATE valet_car valet_dss_link valet_transport CLI11::CLI11
+  spdlog::spdlog)
 valet_target_defaults(valet-car)
 
 # Control-law trials on the simulator's physics (tests, valet-car-lawbench).

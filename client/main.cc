@@ -16,6 +16,7 @@
 #include "client/session.h"
 #include "sim_adapter/dss_link.h"
 #include "sim_adapter/net.h"
+#include "transport/client_channel.h"
 
 namespace {
 
@@ -33,6 +34,7 @@ struct Flags {
   double charge_rate = 0.02;
   std::string law = "heading";
   std::string log_level = "info";
+  valet::transport::ClientTls tls;  // --tls-*: plaintext when none is given
 };
 
 // How long a wait for the server or the simulator may take before the car
@@ -96,6 +98,12 @@ int Run(const Flags& flags) {
     return 2;
   }
   const std::string car_id = flags.car.empty() ? "car-" + std::to_string(flags.robot) : flags.car;
+  // Before anything starts: a bad TLS flag or file is a usage error.
+  auto channel = valet::transport::OpenChannel(flags.server, flags.tls);
+  if (!channel.ok()) {
+    std::cerr << "valet-car: " << channel.status().message() << "\n";
+    return 2;
+  }
   valet::dss::DssLinkOptions link_options;
   link_options.sim = *endpoint;
   link_options.robot_id = flags.robot;
@@ -104,8 +112,9 @@ int Run(const Flags& flags) {
     std::cerr << "valet-car: " << link.status().message() << "\n";
     return 2;
   }
-  auto channel = grpc::CreateChannel(flags.server, grpc::InsecureChannelCredentials());
-  auto lot = WaitForLot(channel, flags.server);
+  spdlog::info("event=channel car={} server={} transport={}", car_id, flags.server,
+               flags.tls.enabled() ? (flags.tls.cert.empty() ? "tls" : "mtls") : "plaintext");
+  auto lot = WaitForLot(*channel, flags.server);
   std::uint64_t sequence = 0;
   auto first = lot ? WaitForFirstPose(**link, &sequence) : std::nullopt;
   if (!lot || !first) {
@@ -119,7 +128,7 @@ int Run(const Flags& flags) {
   valet::car::SessionOptions session_options;
   session_options.car_id = car_id;
   session_options.robot_id = flags.robot;
-  valet::car::Session session(channel, session_options);
+  valet::car::Session session(*channel, session_options);
   valet::car::CarOptions car_options;
   car_options.car_id = car_id;
   car_options.law = flags.law;
@@ -191,6 +200,14 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", flags.log_level, "log verbosity")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
+  app.add_option("--tls-ca", flags.tls.ca,
+                 "PEM CA that signed valet-server's certificate; turns TLS on");
+  app.add_option("--tls-cert", flags.tls.cert,
+                 "PEM client certificate for a server with --tls-ca (its common name must be "
+                 "this car's id); turns TLS on");
+  app.add_option("--tls-key", flags.tls.key, "PEM private key of --tls-cert");
+  app.add_option("--tls-server-name", flags.tls.server_name,
+                 "name to check in the server's certificate (default: the host of --server)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -19,48 +19,62 @@ Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
 
 }  // namespace
 
-Result<std::shared_ptr<grpc::ChannelCredentials>> MakeChannelCredentials(const ClientTls& tls) {
+Result<ClientTlsPem> LoadClientTls(const ClientTls& tls) {
   if (!tls.cert.empty() && tls.key.empty()) {
     return Status::InvalidArgument(
-        "--tls-cert is given without --tls-key: a client certificate "
-        "needs its private key");
+        "--tls-cert is given without --tls-key: a client certificate needs its private key");
   }
   if (tls.cert.empty() && !tls.key.empty()) {
     return Status::InvalidArgument(
-        "--tls-key is given without --tls-cert: a client certificate "
-        "needs both");
+        "--tls-key is given without --tls-cert: a client certificate needs both");
   }
-  if (!tls.enabled()) {
+  ClientTlsPem pem;
+  pem.enabled = tls.enabled();
+  if (!pem.enabled) {
     if (!tls.server_name.empty()) {
       return Status::InvalidArgument(
-          "--tls-server-name needs TLS: add --tls-ca PEM (the CA "
-          "that signed the server's certificate)");
+          "--tls-server-name needs TLS: add --tls-ca PEM (the CA that signed the server's "
+          "certificate)");
     }
-    return grpc::InsecureChannelCredentials();
+    return pem;
   }
-  grpc::SslCredentialsOptions options;
+  pem.server_name = tls.server_name;
   if (!tls.ca.empty()) {
     auto ca = ReadPem("--tls-ca", tls.ca);
     if (!ca.ok()) return ca.status();
-    options.pem_root_certs = *ca;
+    pem.ca = *ca;
   }
   if (!tls.cert.empty()) {
     auto cert = ReadPem("--tls-cert", tls.cert);
     if (!cert.ok()) return cert.status();
     auto key = ReadPem("--tls-key", tls.key);
     if (!key.ok()) return key.status();
-    options.pem_cert_chain = *cert;
-    options.pem_private_key = *key;
+    pem.cert = *cert;
+    pem.key = *key;
   }
+  return pem;
+}
+
+std::shared_ptr<grpc::ChannelCredentials> MakeChannelCredentials(const ClientTlsPem& pem) {
+  if (!pem.enabled) return grpc::InsecureChannelCredentials();
+  grpc::SslCredentialsOptions options;
+  options.pem_root_certs = pem.ca;  // empty: the system's roots
+  options.pem_cert_chain = pem.cert;
+  options.pem_private_key = pem.key;
   return grpc::SslCredentials(options);
+}
+
+std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address, const ClientTlsPem& pem,
+                                           grpc::ChannelArguments args) {
+  if (!pem.server_name.empty()) args.SetSslTargetNameOverride(pem.server_name);
+  return grpc::CreateCustomChannel(address, MakeChannelCredentials(pem), args);
 }
 
 Result<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& address, const ClientTls& tls,
                                                    grpc::ChannelArguments args) {
-  auto credentials = MakeChannelCredentials(tls);
-  if (!credentials.ok()) return credentials.status();
-  if (!tls.server_name.empty()) args.SetSslTargetNameOverride(tls.server_name);
-  return grpc::CreateCustomChannel(address, *credentials, args);
+  auto pem = LoadClientTls(tls);
+  if (!pem.ok()) return pem.status();
+  return OpenChannel(address, *pem, std::move(args));
 }
 
 }  // namespace valet::transport

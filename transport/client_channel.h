@@ -29,13 +29,27 @@ struct ClientTls {
   bool enabled() const { return !ca.empty() || !cert.empty(); }
 };
 
-// Reads the PEM files. INVALID_ARGUMENT for --tls-cert without --tls-key (or
-// the reverse), --tls-server-name without TLS, or a file that cannot be read
-// or holds no PEM block.
-Result<std::shared_ptr<grpc::ChannelCredentials>> MakeChannelCredentials(const ClientTls& tls);
+// The flags with their files read: what a channel's credentials are made of.
+struct ClientTlsPem {
+  bool enabled = false;       // false: plaintext
+  std::string ca, cert, key;  // PEM text; empty when not given
+  std::string server_name;
+};
 
-// A channel to `address` with those credentials; `args` may carry more
-// channel arguments (the server-name override is added here).
+// Checks the flags and reads the PEM files, touching no gRPC state (so a
+// caller may still block signals before gRPC starts its threads).
+// INVALID_ARGUMENT for --tls-cert without --tls-key (or the reverse),
+// --tls-server-name without TLS, or a file that cannot be read or holds no
+// PEM block; the message names the flag and the file.
+Result<ClientTlsPem> LoadClientTls(const ClientTls& tls);
+
+// Plaintext or TLS credentials, and the channel arguments that go with them
+// (the server-name override), from loaded flags.
+std::shared_ptr<grpc::ChannelCredentials> MakeChannelCredentials(const ClientTlsPem& pem);
+std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address, const ClientTlsPem& pem,
+                                           grpc::ChannelArguments args = {});
+
+// LoadClientTls, then a channel to `address` with those credentials.
 Result<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& address, const ClientTls& tls,
                                                    grpc::ChannelArguments args = {});
 

@@ -23,3 +23,16 @@ if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
     VALET_CAR_BIN="$<TARGET_FILE:valet-car>")
   add_dependencies(client_car_process_test valet-server valet-sim valet-car)
 endif()
+
+# valet-car over mTLS (certificates made by the openssl CLI at test time).
+if(TARGET valet_process_test_support AND TARGET valet_cert_test_support AND TARGET valet_transport)
+  valet_add_test(NAME client_car_tls_test LABEL integration TIMEOUT 300
+    SOURCES car_tls_test.cc
+    LIBS valet_process_test_support valet_sim_test_support valet_cert_test_support valet_transport
+         valet_proto gRPC::grpc++)
+  target_compile_definitions(client_car_tls_test PRIVATE
+    VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"
+    VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
+    VALET_CAR_BIN="$<TARGET_FILE:valet-car>")
+  add_dependencies(client_car_tls_test valet-server valet-sim valet-car)
+endif()

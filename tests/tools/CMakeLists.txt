@@ -33,3 +33,12 @@ get_target_property(valetctl_defs valetctl_lib INTERFACE_COMPILE_DEFINITIONS)
 if(valetctl_defs MATCHES "VALETCTL_HAVE_RSVG")
   target_compile_definitions(valetctl_integration_test PRIVATE VALETCTL_HAVE_RSVG=1)
 endif()
+
+# valetctl with TLS, client certificates and operator tokens (certificates
+# made by the openssl CLI at test time).
+if(TARGET valet_cert_test_support AND TARGET valet_transport)
+  valet_add_test(NAME valetctl_security_test LABEL integration TIMEOUT 300
+    SOURCES valetctl_security_test.cc
+    LIBS valetctl_test_support valet_cert_test_support valet_transport)
+  add_dependencies(valetctl_security_test valet-server valetctl)
+endif()

@@ -20,13 +20,13 @@ TEST(ClientChannel, PlaintextWithoutTlsFlags) {
 TEST(ClientChannel, CertificateAndKeyComeTogether) {
   ClientTls cert_only;
   cert_only.cert = "car.pem";
-  const auto a = MakeChannelCredentials(cert_only);
+  const auto a = LoadClientTls(cert_only);
   ASSERT_FALSE(a.ok());
   EXPECT_NE(a.status().message().find("--tls-cert is given without --tls-key"), std::string::npos)
       << a.status().message();
   ClientTls key_only;
   key_only.key = "car.key";
-  const auto b = MakeChannelCredentials(key_only);
+  const auto b = LoadClientTls(key_only);
   ASSERT_FALSE(b.ok());
   EXPECT_NE(b.status().message().find("--tls-key is given without --tls-cert"), std::string::npos);
 }
@@ -34,7 +34,7 @@ TEST(ClientChannel, CertificateAndKeyComeTogether) {
 TEST(ClientChannel, ServerNameNeedsTls) {
   ClientTls name_only;
   name_only.server_name = "localhost";
-  const auto refused = MakeChannelCredentials(name_only);
+  const auto refused = LoadClientTls(name_only);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("--tls-ca"), std::string::npos);
 }
@@ -43,13 +43,13 @@ TEST(ClientChannel, FilesMustBeReadablePem) {
   testing::TempDir dir;
   ClientTls missing;
   missing.ca = dir.File("absent.pem");
-  const auto a = MakeChannelCredentials(missing);
+  const auto a = LoadClientTls(missing);
   ASSERT_FALSE(a.ok());
   EXPECT_NE(a.status().message().find("--tls-ca " + dir.File("absent.pem")), std::string::npos)
       << a.status().message();
   ClientTls not_pem;
   not_pem.ca = dir.Write("ca.pem", "hello\n").string();
-  const auto b = MakeChannelCredentials(not_pem);
+  const auto b = LoadClientTls(not_pem);
   ASSERT_FALSE(b.ok());
   EXPECT_NE(b.status().message().find("not a PEM file"), std::string::npos);
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 
+#include "transport/operator_token.h"
+
 namespace valet::ctl {
 namespace {
 
@@ -50,16 +52,31 @@ std::string ConnectCause(const std::string& message) {
   return message;
 }
 
+// A handshake that failed, as gRPC words it in an UNAVAILABLE message.
+bool LooksLikeTls(const std::string& message) {
+  const std::string m = Lower(message);
+  return m.find("ssl") != std::string::npos || m.find("tls") != std::string::npos ||
+         m.find("handshake") != std::string::npos || m.find("certificate") != std::string::npos ||
+         m.find("socket closed") != std::string::npos;
+}
+
 }  // namespace
 
-AdminClient::AdminClient(std::string address, std::chrono::milliseconds timeout)
+AdminClient::AdminClient(std::string address, std::chrono::milliseconds timeout,
+                         Connection connection)
     : address_(std::move(address)),
       timeout_(timeout),
-      channel_(grpc::CreateChannel(address_, grpc::InsecureChannelCredentials())),
+      connection_(std::move(connection)),
+      channel_(transport::OpenChannel(address_, connection_.tls)),
       stub_(v1::Admin::NewStub(channel_)) {}
 
 void AdminClient::Prepare(grpc::ClientContext& context) const {
   context.set_deadline(std::chrono::system_clock::now() + timeout_);
+  Authorize(context);
+}
+
+void AdminClient::Authorize(grpc::ClientContext& context) const {
+  if (connection_.token) transport::AddBearer(context, *connection_.token);
 }
 
 Outcome AdminClient::Failed(std::string_view rpc, const grpc::Status& status) {
@@ -68,6 +85,17 @@ Outcome AdminClient::Failed(std::string_view rpc, const grpc::Status& status) {
   const bool connected = channel_->GetState(false) == GRPC_CHANNEL_READY;
   switch (status.error_code()) {
     case grpc::StatusCode::UNAVAILABLE:
+      if (LooksLikeTls(status.error_message())) {
+        const std::string fix =
+            connection_.tls.enabled
+                ? "the TLS handshake failed: check --tls-ca (the CA of the server's "
+                  "certificate), --tls-cert/--tls-key (a client certificate the server's "
+                  "--tls-ca signed) and --tls-server-name"
+                : "if valet-server runs with --tls-cert, pass --tls-ca PEM (and --tls-cert/"
+                  "--tls-key if it requires client certificates)";
+        return Outcome::Unreachable("cannot talk to valet-server at " + address_ + " (" +
+                                    status.error_message() + "); " + fix);
+      }
       if (!connected || Lower(status.error_message()).find("connect") != std::string::npos) {
         return Outcome::Unreachable("cannot reach valet-server at " + address_ + " (" +
                                     ConnectCause(status.error_message()) +
@@ -85,6 +113,13 @@ Outcome AdminClient::Failed(std::string_view rpc, const grpc::Status& status) {
       return Outcome::Refused("valet-server at " + address_ + " did not finish " +
                               std::string(rpc) + " within " + std::to_string(timeout_.count()) +
                               " ms; retry with a longer --timeout");
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return Outcome::Refused(
+          std::string(rpc) + " refused by valet-server (UNAUTHENTICATED): " +
+          status.error_message() +
+          (connection_.token ? "; the token sent came from --token-file or $VALET_OPERATOR_TOKEN"
+                             : "; pass the operator token with --token-file FILE (or set "
+                               "VALET_OPERATOR_TOKEN)"));
     case grpc::StatusCode::UNIMPLEMENTED:
       return Outcome::Refused("valet-server at " + address_ + " does not implement " +
                               std::string(rpc) + ": " + status.error_message());

@@ -7,26 +7,41 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "tools/valetctl/outcome.h"
+#include "transport/client_channel.h"
 #include "valet/v1/admin.grpc.pb.h"
 
 namespace valet::ctl {
 
+// How to reach the server, resolved once from the global flags
+// (--tls-*, --token-file, $VALET_OPERATOR_TOKEN) before a command runs.
+// Plain data: no gRPC object exists before the command (watch blocks
+// signals before gRPC starts its threads).
+struct Connection {
+  transport::ClientTlsPem tls;      // not enabled: plaintext
+  std::optional<std::string> token;  // sent as a bearer token
+};
+
 class AdminClient {
  public:
-  AdminClient(std::string address, std::chrono::milliseconds timeout);
+  AdminClient(std::string address, std::chrono::milliseconds timeout, Connection connection = {});
 
   v1::Admin::Stub& stub() { return *stub_; }
   const std::string& address() const { return address_; }
   // True once the channel has a live connection to the server.
   bool Connected() const { return channel_->GetState(false) == GRPC_CHANNEL_READY; }
 
-  // Gives a unary call or a bounded stream its deadline. Calls fail fast
-  // when nothing listens (no wait-for-ready), so "unreachable" is quick.
+  // Gives a unary call or a bounded stream its deadline, and the operator
+  // token (Authorize). Calls fail fast when nothing listens (no
+  // wait-for-ready), so "unreachable" is quick.
   void Prepare(grpc::ClientContext& context) const;
+  // Adds `authorization: Bearer TOKEN` when a token was given; for calls
+  // without a deadline (watch).
+  void Authorize(grpc::ClientContext& context) const;
 
   // `rpc` failed with `status`: the exit code (3 when the server could not
   // be reached, 1 when it refused) and a message naming cause and fix.
@@ -35,6 +50,7 @@ class AdminClient {
  private:
   std::string address_;
   std::chrono::milliseconds timeout_;
+  Connection connection_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Admin::Stub> stub_;
 };

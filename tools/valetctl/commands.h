@@ -12,6 +12,7 @@
 #include <string>
 
 #include "tools/valetctl/admin_client.h"
+#include "transport/client_channel.h"
 #include "tools/valetctl/outcome.h"
 #include "tools/valetctl/output.h"
 
@@ -21,17 +22,20 @@ struct GlobalOptions {
   std::string server = "127.0.0.1:50051";
   std::string format = "table";
   int timeout_ms = 5000;
+  transport::ClientTls tls;  // --tls-ca, --tls-cert, --tls-key, --tls-server-name
+  std::string token_file;    // --token-file; else $VALET_OPERATOR_TOKEN
 };
 
 struct Ctl {
   GlobalOptions options;
+  Connection connection;            // resolved from options before the action runs
   std::function<Outcome()> action;  // set by the chosen subcommand's callback
   std::ostream* out = nullptr;      // results
   std::ostream* err = nullptr;      // notes for people (never results)
 
   Format format() const { return ParseFormat(options.format).value_or(Format::kTable); }
   AdminClient Client() const {
-    return AdminClient(options.server, std::chrono::milliseconds(options.timeout_ms));
+    return AdminClient(options.server, std::chrono::milliseconds(options.timeout_ms), connection);
   }
 };
 

@@ -33,6 +33,7 @@ Outcome Watch(Ctl& ctl, const WatchArgs& args) {
 
   AdminClient client = ctl.Client();
   grpc::ClientContext context;
+  client.Authorize(context);  // no deadline: a watch runs until stopped
   v1::WatchEventsRequest request;
   if (!args.car.empty()) request.set_car_id(args.car);
   auto reader = client.stub().WatchEvents(&context, request);

@@ -33,12 +33,11 @@ class SecurityStartupTest : public ::testing::Test {
   Exit Run(std::vector<std::string> flags) {
     flags.insert(flags.begin(), {"--db", dir_.File("valet.db"), "--lot", kLot});
     std::string why;
-    auto child = ChildProcess::Start(
-        {.binary = VALET_SERVER_BIN,
-         .args = flags,
-         .log = dir_.File("run.log"),
-         .listening_prefix = ""},
-        &why);
+    auto child = ChildProcess::Start({.binary = VALET_SERVER_BIN,
+                                      .args = flags,
+                                      .log = dir_.File("run.log"),
+                                      .listening_prefix = ""},
+                                     &why);
     EXPECT_TRUE(child) << why;
     if (!child) return {};
     Exit e;
