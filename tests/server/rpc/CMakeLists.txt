@@ -67,6 +67,10 @@ if(TARGET valet_transport)
     SOURCES security_test.cc
     LIBS valet_rpc_test_support valet_cert_test_support valet_transport)
   add_dependencies(rpc_security_test valet-server)
+  if(TARGET valet_grpc_std_protos)  # health stays open under mTLS and tokens
+    target_link_libraries(rpc_security_test PRIVATE valet_grpc_std_protos)
+    target_compile_definitions(rpc_security_test PRIVATE VALET_HAVE_HEALTH_PROTO=1)
+  endif()
   valet_add_test(NAME rpc_security_startup_test LABEL integration TIMEOUT 300
     SOURCES security_startup_test.cc ${PROJECT_SOURCE_DIR}/tests/support/process.cc
     LIBS valet_cert_test_support)

@@ -8,6 +8,9 @@
 
 #include <fstream>
 
+#if VALET_HAVE_HEALTH_PROTO
+#include "grpc/health/v1/health.grpc.pb.h"
+#endif
 #include "tests/server/rpc/rpc_fixture.h"
 #include "tests/support/test_certs.h"
 #include "transport/client_channel.h"
@@ -297,6 +300,20 @@ TEST_F(MtlsTest, AdminNeedsTheOperatorToken) {
   EXPECT_NE(log.str().find("why=unknown_token"), std::string::npos);
   EXPECT_EQ(log.str().find(kToken), std::string::npos) << "the token is in the server's log";
 }
+
+#if VALET_HAVE_HEALTH_PROTO
+TEST_F(MtlsTest, HealthStaysOpenWithoutToken) {
+  auto health = grpc::health::v1::Health::NewStub(As("car-1"));
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service("valet.v1.Admin");
+  grpc::health::v1::HealthCheckResponse reply;
+  const grpc::Status s = health->Check(&ctx, request, &reply);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(reply.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+}
+#endif
 
 // TLS without client certificates, no tokens, on loopback.
 class ServerTlsTest : public SecurityTest {
