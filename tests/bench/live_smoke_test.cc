@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "tests/support/process.h"
@@ -116,7 +117,10 @@ TEST_F(BenchSmoke, ControlCompletesAndItsReportParses) {
     EXPECT_LE(c["p50_ms"].get<double>(), c["p99_ms"].get<double>());
     EXPECT_LE(c["p99_ms"].get<double>(), c["max_ms"].get<double>());
   }
-  EXPECT_NE(ReadAll(dir_ / "stdout.txt").find("| 25 "), std::string::npos) << Output();
+  // The table names both cells: tick 25 ms, 4x, 1 and 3 cars.
+  const std::string table = ReadAll(dir_ / "stdout.txt");
+  EXPECT_TRUE(std::regex_search(table, std::regex(R"(\|\s+25 \|\s+4\.0x \|\s+1 \|)"))) << Output();
+  EXPECT_TRUE(std::regex_search(table, std::regex(R"(\|\s+25 \|\s+4\.0x \|\s+3 \|)"))) << Output();
 }
 
 }  // namespace
