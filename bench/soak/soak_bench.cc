@@ -76,12 +76,12 @@ void Progress(const Row& r, double wall_s) {
             << KiB(r.sample.wal_bytes) << " KiB, missions " << r.missions << std::endl;
 }
 
-void WriteCsv(const std::string& path, const std::vector<Row>& rows) {
+void WriteCsv(const std::string& path, const std::vector<Row>& rows, double start_s) {
   std::ofstream out(path);
   out << "label,sim_s,wall_s,rss_kb,hwm_kb,threads,fds,db_bytes,wal_bytes,missions\n";
   for (const Row& r : rows) {
     const ProcSample& s = r.sample;
-    out << r.label << ',' << s.sim_s << ',' << s.wall_s << ',' << s.rss_kb << ',' << s.hwm_kb << ','
+    out << r.label << ',' << s.sim_s - start_s << ',' << s.wall_s << ',' << s.rss_kb << ',' << s.hwm_kb << ','
         << s.threads << ',' << s.fds << ',' << s.db_bytes << ',' << s.wal_bytes << ',' << r.missions
         << '\n';
   }
@@ -238,7 +238,7 @@ int RunSoakBench(const SoakOptions& options, std::ostream& out) {
 
   if (!options.out.empty()) {
     if (options.out.size() > 4 && options.out.substr(options.out.size() - 4) == ".csv") {
-      WriteCsv(options.out, rows);
+      WriteCsv(options.out, rows, start_s);
     } else {
       json report = {{"bench", "soak"},
                      {"command", options.command_line},
