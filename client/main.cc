@@ -2,6 +2,7 @@
 // (valet-sim or dss) and talks to valet-server over valet.v1.Fleet.
 // The control loop runs once per pose update of its robot, never on a timer.
 #include <grpcpp/grpcpp.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
@@ -213,6 +214,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  // Logs go to stderr, as valet-server's do: a parent that reads only the
+  // first lines of stdout (or none) must never block the car on a full pipe.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("valet-car"));
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   return Run(flags);
 }

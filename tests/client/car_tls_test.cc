@@ -120,16 +120,22 @@ TEST_F(CarTlsTest, ACarOnItsOwnCertificateOpensItsSessionAndDrives) {
                car->holds_size() == 1 && car->holds(0) == 5;
       },
       kLong));
+  EXPECT_NE(
+      car_->Log().find("event=channel car=car-0 server=" + server_->address() + " transport=mtls"),
+      std::string::npos)
+      << car_->Log();
 }
 
 TEST_F(CarTlsTest, ACarOnAnotherCarsCertificateIsRefused) {
   StartCar("car-0", "car-1");
-  // valet-car logs to stdout; the server's refusal is what the test waits for.
+  // The car hears why (its log is stderr), and the server logged the refusal.
   ASSERT_TRUE(Eventually(
-      [&] { return server_->Log().find("event=drive_refused car=car-0") != std::string::npos; },
+      [&] {
+        return car_->Log().find("certificate names car car-1; this call is for car car-0") !=
+               std::string::npos;
+      },
       kLong));
-  EXPECT_NE(server_->Log().find("certificate names car car-1; this call is for car car-0"),
-            std::string::npos);
+  EXPECT_NE(server_->Log().find("event=drive_refused car=car-0"), std::string::npos);
   EXPECT_FALSE(FindCar("car-0").has_value());
   EXPECT_TRUE(car_->Alive());  // it keeps retrying; the certificate is the operator's to fix
 }
