@@ -87,6 +87,13 @@ void ManagerPort::Audit(const std::string& kind, const std::optional<std::string
 
 int ManagerPort::StopNewGrants(const std::string& reason) {
   core_.ShutDownLot(reason);
+  // The ledger stops promoting waiters first, on its writer thread: a waiter
+  // granted between the snapshot below and its withdrawal would hold a path
+  // that no car is ever told to drive, and the shutdown would wait its whole
+  // deadline for that car (seen in valet-bench soak).
+  if (Status closed = core_.ledger().CloseGrants(reason); !closed.ok()) {
+    spdlog::error("event=close_grants_failed why=\"{}\"", closed.message());
+  }
   // Waiting requests are given up: their waiting calls wake and answer
   // FAILED_PRECONDITION; a manager dispatch that waited is simply dropped.
   const LedgerSnapshot snap = core_.ledger().Snapshot();

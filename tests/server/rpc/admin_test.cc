@@ -273,7 +273,14 @@ TEST_F(AdminTest, Shutdown_StopsNewGrantsStopsCarsInMotionThenTellsEveryCarAndEx
         << car->car_id();
   }
   AwaitServerExit();
-  ASSERT_EQ(AuditInDb("shutdown_begin").size(), 1u);
+  const auto begin = AuditInDb("shutdown_begin");
+  ASSERT_EQ(begin.size(), 1u);
+  // The ledger was closed to new grants before any waiter was withdrawn, so
+  // no waiter can be granted a path nobody will drive while the lot stops.
+  const auto closed = AuditInDb("close_grants");
+  ASSERT_EQ(closed.size(), 1u);
+  for (const AuditRecord& w : AuditInDb("withdraw")) EXPECT_LT(closed[0].seq, w.seq);
+  for (const AuditRecord& g : AuditInDb("grant")) EXPECT_LT(g.seq, closed[0].seq);
   // Withdrawn once: by the shutdown, or by the waiting call it woke.
   EXPECT_EQ(AuditInDb("withdraw").size(), 1u);
   const auto done = AuditInDb("shutdown_done");
