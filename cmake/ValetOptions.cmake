@@ -4,6 +4,13 @@ function(valet_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
     -Wimplicit-fallthrough)
+  # GCC 12 at -O3 reports a false -Wrestrict inside libstdc++ for every
+  # `"literal" + std::string` (GCC bugzilla 105651); with -Werror
+  # that breaks Release builds, so the warning is off for GCC 12 only.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+     AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   # Not -Wnull-dereference: at -O2 GCC 12 reports it inside library headers
   # (CLI11, libstdc++) where no null can occur, which -Werror turns into noise.
   if(VALET_WERROR)
