@@ -35,7 +35,12 @@ set(VALET_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_compile_definitions(VALET_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Modules are added when present so that each can be built on its own.
-foreach(dir common proto server sim_adapter transport client tools bench tests)
+# tests/support and tests/sim_adapter come before bench: valet-bench's live
+# runs link their process runner and simulator client (valet_test_process,
+# valet_sim_test_support); tests/ comes after bench, whose targets its
+# bench folder tests.
+foreach(dir common proto server sim_adapter transport client tools
+            tests/support tests/sim_adapter bench tests)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -42,16 +42,10 @@ valet_target_defaults(valet_bench_fleet)
 
 # The live benchmarks (soak, control) run real valet-sim, valet-server and
 # valet-car processes. They spawn them with the tests' ChildProcess and talk
-# to the simulator with the tests' SimClient: those sources are compiled here
-# again (bench/ is configured before tests/, whose libraries of them are
-# defined only there) rather than copied.
-add_library(valet_bench_processes STATIC
-  ${PROJECT_SOURCE_DIR}/tests/support/process.cc
-  ${PROJECT_SOURCE_DIR}/tests/sim_adapter/sim_process.cc)
-target_include_directories(valet_bench_processes PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_bench_processes PUBLIC valet_sim_protocol valet_sim_net)
-target_compile_definitions(valet_bench_processes PRIVATE VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>")
-valet_target_defaults(valet_bench_processes)
+# to the simulator with the tests' SimClient, from the tests' libraries (the
+# top-level CMakeLists.txt adds tests/support and tests/sim_adapter first).
+add_library(valet_bench_processes INTERFACE)
+target_link_libraries(valet_bench_processes INTERFACE valet_test_process valet_sim_test_support)
 
 add_library(valet_bench_live STATIC
   soak/live_lot.cc

@@ -90,12 +90,9 @@ LiveLot::LiveLot(LiveLotOptions options) : options_(std::move(options)) {
   for (std::size_t robot = 0; robot < options_.spawn.size(); ++robot) {
     const std::string id = CarId(static_cast<int>(robot));
     car_logs_.push_back(options_.dir + "/" + id + ".log");
-    // valet-car logs to stdout, which ChildProcess gives a pipe nobody reads
-    // after start: a chatty car would block once it is full. Through the
-    // shell its stdout joins its stderr in the log file.
-    cars_.push_back(Spawn({.binary = "/bin/sh",
-                           .args = {"-c", "exec \"$0\" \"$@\" 1>&2", options_.car_binary,
-                                    "--server", server_->address(), "--sim", sim_->address(),
+    // valet-car logs to stderr, which goes to its log file.
+    cars_.push_back(Spawn({.binary = options_.car_binary,
+                           .args = {"--server", server_->address(), "--sim", sim_->address(),
                                     "--robot", std::to_string(robot), "--car", id,
                                     "--log-level", options_.car_log_level},
                            .log = car_logs_.back(),

@@ -10,13 +10,9 @@ valet_add_test(NAME client_unit_test LABEL unit
 
 # Integration: real processes. Needs the server and the simulator targets.
 if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
-  add_library(valet_process_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/process.cc)
-  target_include_directories(valet_process_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-  valet_target_defaults(valet_process_test_support)
-
   valet_add_test(NAME client_car_process_test LABEL integration TIMEOUT 600
     SOURCES car_process_test.cc
-    LIBS valet_process_test_support valet_sim_test_support valet_proto gRPC::grpc++)
+    LIBS valet_test_process valet_sim_test_support valet_proto gRPC::grpc++)
   target_compile_definitions(client_car_process_test PRIVATE
     VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"
     VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
@@ -25,10 +21,10 @@ if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
 endif()
 
 # valet-car over mTLS (certificates made by the openssl CLI at test time).
-if(TARGET valet_process_test_support AND TARGET valet_cert_test_support AND TARGET valet_transport)
+if(TARGET valet_test_process AND TARGET valet_cert_test_support AND TARGET valet_transport)
   valet_add_test(NAME client_car_tls_test LABEL integration TIMEOUT 300
     SOURCES car_tls_test.cc
-    LIBS valet_process_test_support valet_sim_test_support valet_cert_test_support valet_transport
+    LIBS valet_test_process valet_sim_test_support valet_cert_test_support valet_transport
          valet_proto gRPC::grpc++)
   target_compile_definitions(client_car_tls_test PRIVATE
     VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"

@@ -1,17 +1,12 @@
 #include "tests/sim_adapter/sim_process.h"
 
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
-#include <cstdlib>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <thread>
 
 namespace valet::testing {
@@ -24,20 +19,6 @@ int MillisLeft(Clock::time_point deadline) {
   return static_cast<int>(std::max<std::chrono::milliseconds::rep>(0, left.count()));
 }
 
-// Reads one '\n'-terminated line from `fd` by the deadline.
-std::optional<std::string> ReadLine(int fd, Clock::time_point deadline) {
-  std::string line;
-  while (true) {
-    pollfd p = {fd, POLLIN, 0};
-    if (::poll(&p, 1, MillisLeft(deadline)) <= 0) return std::nullopt;
-    char c;
-    const ssize_t n = ::read(fd, &c, 1);
-    if (n <= 0) return std::nullopt;
-    if (c == '\n') return line;
-    line.push_back(c);
-  }
-}
-
 }  // namespace
 
 std::optional<SimProcess> SimProcess::Start(std::vector<std::string> args) {
@@ -47,83 +28,35 @@ std::optional<SimProcess> SimProcess::Start(std::vector<std::string> args) {
     args.push_back("--listen");
     args.push_back("127.0.0.1:0");
   }
-  char tmpl[] = "/tmp/valet-sim-stderr-XXXXXX";
-  const int err_fd = ::mkstemp(tmpl);
-  int out[2];
-  if (err_fd < 0 || ::pipe2(out, O_CLOEXEC) < 0) return std::nullopt;
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::dup2(out[1], STDOUT_FILENO);
-    ::dup2(err_fd, STDERR_FILENO);
-    std::vector<char*> argv;
-    std::string binary = VALET_SIM_BINARY;
-    argv.push_back(binary.data());
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(binary.c_str(), argv.data());
-    std::_Exit(127);
-  }
-  ::close(out[1]);
-  ::close(err_fd);
-  SimProcess sim;
-  sim.pid_ = pid;
-  sim.stdout_fd_ = out[0];
-  sim.stderr_path_ = tmpl;
-  auto line = ReadLine(sim.stdout_fd_, Clock::now() + kDeadline);
   const std::string prefix = "valet-sim listening on 127.0.0.1:";
-  if (!line || line->rfind(prefix, 0) != 0) {
-    std::cerr << "valet-sim did not start: stdout \"" << line.value_or("<nothing>")
-              << "\", stderr \"" << sim.Stderr() << "\"\n";
+  std::string why;
+  SimProcess sim;
+  sim.child_ = ChildProcess::Start({.binary = VALET_SIM_BINARY,
+                                    .args = std::move(args),
+                                    .listening_prefix = prefix,
+                                    .timeout = kDeadline},
+                                   &why);
+  if (!sim.child_) {
+    std::cerr << "valet-sim did not start: " << why << "\n";
     return std::nullopt;
   }
-  sim.port_ = static_cast<uint16_t>(std::stoi(line->substr(prefix.size())));
+  sim.port_ = static_cast<uint16_t>(std::stoi(sim.child_->address()));
   return sim;
 }
 
-SimProcess::SimProcess(SimProcess&& other) noexcept
-    : pid_(other.pid_),
-      stdout_fd_(other.stdout_fd_),
-      stderr_path_(std::move(other.stderr_path_)),
-      port_(other.port_) {
-  other.pid_ = -1;
-  other.stdout_fd_ = -1;
-  other.stderr_path_.clear();
-}
-
-SimProcess::~SimProcess() {
-  if (pid_ > 0) {
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, nullptr, 0);
-  }
-  if (stdout_fd_ >= 0) ::close(stdout_fd_);
-  if (!stderr_path_.empty()) ::unlink(stderr_path_.c_str());
-}
-
-bool SimProcess::Alive() {
-  if (pid_ <= 0) return false;
-  return ::waitpid(pid_, nullptr, WNOHANG) == 0;
-}
+bool SimProcess::Alive() { return child_ && child_->Alive(); }
 
 int SimProcess::Terminate(std::string* stdout_rest) {
-  if (pid_ <= 0) return -1;
-  ::kill(pid_, SIGTERM);
-  std::string rest;
-  // Read stdout to EOF (the process closes it on exit), then reap.
-  const auto deadline = Clock::now() + kDeadline;
-  while (auto line = ReadLine(stdout_fd_, deadline)) rest += *line + "\n";
-  int status = 0;
-  ::waitpid(pid_, &status, 0);
-  pid_ = -1;
-  if (stdout_rest != nullptr) *stdout_rest = rest;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (!child_) return -1;
+  const std::optional<int> code = child_->Stop(SIGTERM, kDeadline);
+  if (stdout_rest != nullptr) {
+    const std::string out = child_->Stdout();
+    *stdout_rest = out.substr(std::min(out.size(), out.find('\n') + 1));
+  }
+  return code && *code < 128 ? *code : -1;
 }
 
-std::string SimProcess::Stderr() const {
-  std::ifstream in(stderr_path_);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string SimProcess::Stderr() const { return child_ ? child_->Log() : std::string(); }
 
 std::optional<SimClient> SimClient::Connect(uint16_t port) {
   bool in_progress = false;

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "sim_adapter/message_assembler.h"
 #include "sim_adapter/net.h"
 #include "sim_adapter/protocol.h"
+#include "tests/support/process.h"
 
 namespace valet::testing {
 
@@ -27,13 +29,12 @@ class SimProcess {
   // Start do it when no --listen is given) and waits for its listening line.
   // Returns nullopt (and prints why) if it did not come up.
   static std::optional<SimProcess> Start(std::vector<std::string> args);
-  SimProcess(SimProcess&& other) noexcept;
-  SimProcess& operator=(SimProcess&&) = delete;
-  ~SimProcess();  // SIGKILL if still running
+  // Destruction SIGKILLs it if still running.
 
   uint16_t port() const { return port_; }
   bool Alive();
-  // SIGTERM, then waits; returns the exit code (-1 for a signal) and fills
+  // SIGTERM, then waits; returns the exit code (-1 for a signal or no exit
+  // by the deadline) and fills
   // `stdout_rest` with what it printed after the listening line.
   int Terminate(std::string* stdout_rest = nullptr);
   // What it wrote on stderr so far.
@@ -41,9 +42,7 @@ class SimProcess {
 
  private:
   SimProcess() = default;
-  pid_t pid_ = -1;
-  int stdout_fd_ = -1;
-  std::string stderr_path_;
+  std::unique_ptr<ChildProcess> child_;  // stderr kept in memory
   uint16_t port_ = 0;
 };
 

@@ -12,15 +12,13 @@ if(NOT TARGET valet-server OR NOT TARGET valetctl OR NOT TARGET valet_rpc_test_s
   return()
 endif()
 
-add_library(valetctl_test_support STATIC process.cc)
-target_include_directories(valetctl_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(valetctl_test_support PUBLIC
+add_library(valetctl_test_support INTERFACE)
+target_compile_definitions(valetctl_test_support INTERFACE
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
   VALETCTL_BIN="$<TARGET_FILE:valetctl>")
 target_link_libraries(valetctl_test_support
-  PUBLIC valet_rpc_test_support valet_proto gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest
-         Threads::Threads)
-valet_target_defaults(valetctl_test_support)
+  INTERFACE valet_test_process valet_rpc_test_support valet_proto gRPC::grpc++
+            nlohmann_json::nlohmann_json GTest::gtest Threads::Threads)
 
 valet_add_test(NAME valetctl_integration_test LABEL integration TIMEOUT 300
   SOURCES valetctl_query_test.cc valetctl_command_test.cc valetctl_audit_test.cc

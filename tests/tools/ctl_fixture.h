@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -15,17 +16,20 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/support/temp_dir.h"
-#include "tests/tools/process.h"
+#include "tests/support/process.h"
 #include "tests/tools/test_car.h"
 
 namespace valet::testing {
 
 class CtlTest : public ::testing::Test {
  protected:
+  // Only a failing test waits this long.
+  static constexpr std::chrono::seconds kWait{30};
+
   void SetUp() override { StartServer(); }
 
   void TearDown() override {
-    if (server_ && HasFailure()) std::cerr << "---- valet-server stderr\n" << server_->err();
+    if (server_ && HasFailure()) std::cerr << "---- valet-server stderr\n" << server_->Log();
     server_.reset();
   }
 
@@ -37,27 +41,24 @@ class CtlTest : public ::testing::Test {
                           "charging = [13, 16]\nparking = [2, 3, 5, 8, 9, 12, 14, 15]\n"
                           "[policy]\nheartbeat_timeout_s = 3600.0\n")
                .string();
-    std::vector<std::string> argv = {VALET_SERVER_BIN, "--listen", "127.0.0.1:0", "--db", db(),
-                                     "--lot", lot_};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    server_ = std::make_unique<CapturedProcess>(argv);
-    ASSERT_TRUE(server_->started());
-    const std::string prefix = "valet-server listening on ";
-    ASSERT_TRUE(server_->WaitFor([&](const std::string& out, const std::string&) {
-      const auto at = out.find(prefix);
-      return at != std::string::npos && out.find('\n', at) != std::string::npos;
-    })) << "valet-server did not start:\n" << server_->out() << server_->err();
-    const std::string out = server_->out();
-    const auto at = out.find(prefix) + prefix.size();
-    address_ = out.substr(at, out.find('\n', at) - at);
+    std::vector<std::string> args = {"--listen", "127.0.0.1:0", "--db", db(), "--lot", lot_};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::string why;
+    server_ = ChildProcess::Start({.binary = VALET_SERVER_BIN,
+                                   .args = args,
+                                   .listening_prefix = "valet-server listening on ",
+                                   .timeout = kWait},
+                                  &why);
+    ASSERT_TRUE(server_) << why;
+    address_ = server_->address();
   }
 
   // SIGTERM; the server must drain and exit 0.
   void StopServer() {
     ASSERT_TRUE(server_);
-    const auto code = server_->Stop(SIGTERM);
+    const auto code = server_->Stop(SIGTERM, kWait);
     ASSERT_TRUE(code.has_value()) << "valet-server did not exit after SIGTERM";
-    EXPECT_EQ(*code, 0) << server_->err();
+    EXPECT_EQ(*code, 0) << server_->Log();
     server_.reset();
   }
 
@@ -72,6 +73,15 @@ class CtlTest : public ::testing::Test {
     std::vector<std::string> argv = {VALETCTL_BIN};
     argv.insert(argv.end(), args.begin(), args.end());
     return RunProcess(argv);
+  }
+
+  // `argv` kept running (valetctl watch), its stderr in memory.
+  static std::unique_ptr<ChildProcess> Spawn(const std::vector<std::string>& argv) {
+    std::string why;
+    auto child =
+        ChildProcess::Start({.binary = argv.front(), .args = {argv.begin() + 1, argv.end()}}, &why);
+    EXPECT_TRUE(child) << why;
+    return child;
   }
 
   static std::vector<nlohmann::json> JsonLines(const std::string& text) {
@@ -115,7 +125,7 @@ class CtlTest : public ::testing::Test {
 
   TempDir dir_;
   std::string lot_;
-  std::unique_ptr<CapturedProcess> server_;
+  std::unique_ptr<ChildProcess> server_;
   std::string address_;
 };
 

@@ -120,7 +120,7 @@ TEST_F(CommandTest, Shutdown_TellsTheCarsAndTheServerThenExits) {
   EXPECT_TRUE(car->Await([](const v1::ServerCommand& c) { return c.has_shutdown(); }));
   car.reset();  // as a real car does on shutdown: it closes its stream
   // Every car at rest: the server exits 0, and valetctl then says it is gone.
-  const auto code = server_->Stop(0);
+  const auto code = server_->Wait(kWait);
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0);
   auto after = Ctl({"stats"});
@@ -159,14 +159,15 @@ TEST_F(CommandTest, BlockUnblockRelease_OverrideTheLedgerWithAReason) {
 }
 
 TEST_F(CommandTest, Watch_StreamsLiveEventsUntilCtrlC) {
-  CapturedProcess watch({VALETCTL_BIN, "--server", address_, "watch", "--format", "json"});
-  ASSERT_TRUE(watch.WaitForErr("watching events at " + address_)) << watch.err();
+  auto watch = Spawn({VALETCTL_BIN, "--server", address_, "watch", "--format", "json"});
+  ASSERT_TRUE(watch);
+  ASSERT_TRUE(watch->WaitForLog("watching events at " + address_, kWait)) << watch->Log();
   ASSERT_CTL_OK(Ctl({"block", "9", "--reason", "watched"}));
-  ASSERT_TRUE(watch.WaitForOut("\"kind\":\"block\"")) << watch.out() << watch.err();
-  const auto code = watch.Stop(SIGINT);
+  ASSERT_TRUE(watch->WaitForStdout("\"kind\":\"block\"", kWait)) << watch->Stdout() << watch->Log();
+  const auto code = watch->Stop(SIGINT, kWait);
   ASSERT_TRUE(code.has_value());
-  EXPECT_EQ(*code, 0) << watch.err();
-  const auto events = JsonLines(watch.out());
+  EXPECT_EQ(*code, 0) << watch->Log();
+  const auto events = JsonLines(watch->Stdout());
   ASSERT_FALSE(events.empty());
   const auto& block = events.back();
   EXPECT_EQ(block["event"], "audit");
@@ -176,23 +177,23 @@ TEST_F(CommandTest, Watch_StreamsLiveEventsUntilCtrlC) {
 
 TEST_F(CommandTest, Watch_CountStopsAfterThatManyEventsAndFiltersByCar) {
   auto car = Car("car-1", 1);
-  CapturedProcess watch(
-      {VALETCTL_BIN, "--server", address_, "watch", "--car", "car-1", "--count", "1"});
-  ASSERT_TRUE(watch.WaitForErr("watching events")) << watch.err();
+  auto watch = Spawn({VALETCTL_BIN, "--server", address_, "watch", "--car", "car-1", "--count", "1"});
+  ASSERT_TRUE(watch);
+  ASSERT_TRUE(watch->WaitForLog("watching events", kWait)) << watch->Log();
   ASSERT_CTL_OK(Ctl({"block", "9", "--reason", "not about car-1"}));
   ASSERT_CTL_OK(Ctl({"pause", "car-1", "--reason", "watched"}));
-  const auto code = watch.Stop(0);
+  const auto code = watch->Wait(kWait);
   ASSERT_TRUE(code.has_value());
-  EXPECT_EQ(*code, 0) << watch.err();
-  const auto lines = Lines(watch.out());
-  ASSERT_EQ(lines.size(), 2u) << watch.out();
+  EXPECT_EQ(*code, 0) << watch->Log();
+  const auto lines = Lines(watch->Stdout());
+  ASSERT_EQ(lines.size(), 2u) << watch->Stdout();
   EXPECT_EQ(lines[0].rfind("AT  ", 0), 0u) << lines[0];
   EXPECT_NE(lines[0].find("EVENT     SEQ    KIND               CAR       VERTEX    DETAIL"),
             std::string::npos)
       << lines[0];
   EXPECT_NE(lines[1].find("pause"), std::string::npos) << lines[1];
   EXPECT_NE(lines[1].find("car-1"), std::string::npos) << lines[1];
-  EXPECT_EQ(watch.out().find("block"), std::string::npos);
+  EXPECT_EQ(watch->Stdout().find("block"), std::string::npos);
 }
 
 }  // namespace

@@ -69,16 +69,16 @@ TEST_F(CtlSecurityTest, TlsFlagsAndTokenFileListCars) {
 
 TEST_F(CtlSecurityTest, TheTokenMayComeFromTheEnvironmentButTheFileWins) {
   auto car = Car1(1);
-  std::vector<std::string> argv = {"/usr/bin/env", "VALET_OPERATOR_TOKEN=" + kToken, VALETCTL_BIN,
-                                   "--server", address_};
+  const std::vector<std::string> env = {"VALET_OPERATOR_TOKEN=" + kToken};
+  std::vector<std::string> argv = {VALETCTL_BIN, "--server", address_};
   for (const auto& f : Tls()) argv.push_back(f);
   argv.push_back("cars");
-  const ProcessResult from_env = RunProcess(argv);
+  const ProcessResult from_env = RunProcess(argv, kWait, env);
   EXPECT_EQ(from_env.exit_code, 0) << from_env.err;
   EXPECT_NE(from_env.out.find("car-1"), std::string::npos) << from_env.out;
   // A wrong --token-file beats the right variable.
   argv.insert(argv.end() - 1, {"--token-file", Private("wrong.token", "not-the-token-at-all\n")});
-  const ProcessResult file_wins = RunProcess(argv);
+  const ProcessResult file_wins = RunProcess(argv, kWait, env);
   EXPECT_EQ(file_wins.exit_code, 1) << file_wins.err;
 }
 
@@ -103,11 +103,12 @@ TEST_F(CtlSecurityTest, WatchSendsTheTokenToo) {
   const std::vector<std::string> watch_args = {"--token-file", token_file, "watch", "--format",
                                                "json"};
   argv.insert(argv.end(), watch_args.begin(), watch_args.end());
-  CapturedProcess watch(argv);
-  ASSERT_TRUE(watch.WaitForErr("watching events at " + address_)) << watch.err();
+  auto watch = Spawn(argv);
+  ASSERT_TRUE(watch);
+  ASSERT_TRUE(watch->WaitForLog("watching events at " + address_, kWait)) << watch->Log();
   auto car = Car1(1);
-  ASSERT_TRUE(watch.WaitForOut("\"car\":\"car-1\"")) << watch.out() << watch.err();
-  EXPECT_EQ(watch.Stop(SIGINT), std::optional<int>(0)) << watch.err();
+  ASSERT_TRUE(watch->WaitForStdout("\"car\":\"car-1\"", kWait)) << watch->Stdout() << watch->Log();
+  EXPECT_EQ(watch->Stop(SIGINT, kWait), std::optional<int>(0)) << watch->Log();
 
   const ProcessResult refused = Secure({"watch"}, {});
   EXPECT_EQ(refused.exit_code, 1) << refused.err;

@@ -1,14 +1,18 @@
-// valet-server as a child process on an ephemeral port with a database in a
-// temp dir: what the integration tests talk to, exactly as an operator runs it.
+// valet-server as a child process (over the tests' ChildProcess) on an
+// ephemeral port with a database in a temp dir: what the integration tests
+// talk to, exactly as an operator runs it.
 #ifndef VALET_TESTS_SERVER_RPC_SERVER_PROCESS_H_
 #define VALET_TESTS_SERVER_RPC_SERVER_PROCESS_H_
 
 #include <sys/types.h>
 
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "tests/support/process.h"
 
 namespace valet::testing {
 
@@ -22,14 +26,14 @@ class ServerProcess {
   };
 
   explicit ServerProcess(Options options) : options_(std::move(options)) {}
-  ~ServerProcess();  // SIGKILLs a server still running
+  // Destruction SIGKILLs a server still running.
 
   // Spawns it and waits (up to `timeout`) for "valet-server listening on
   // HOST:PORT". False, with why(), if it exits or says nothing in time.
   bool Start(std::chrono::milliseconds timeout = std::chrono::seconds(30));
   const std::string& address() const { return address_; }
   const std::string& why() const { return why_; }
-  pid_t pid() const { return pid_; }
+  pid_t pid() const { return child_ ? child_->pid() : -1; }
 
   // Sends `signal` and waits up to `within` for the exit. The exit code
   // (128 + signal when killed by one), or nullopt when it did not exit in time.
@@ -41,8 +45,7 @@ class ServerProcess {
 
  private:
   Options options_;
-  pid_t pid_ = -1;
-  int stdout_fd_ = -1;
+  std::unique_ptr<ChildProcess> child_;
   std::string address_;
   std::string why_;
 };
