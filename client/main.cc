@@ -143,7 +143,7 @@ int Run(const Flags& flags) {
     return 1;
   }
   bool wheels_known = false;
-  while (!g_stop.load() && !(*car)->finished()) {
+  while (!g_stop.load() && !(*car)->finished() && !session.refused()) {
     auto snapshot = (*link)->WaitForPoses(sequence, std::chrono::milliseconds(100));
     const auto now = std::chrono::steady_clock::now();
     const valet::dss::RobotPose* own =
@@ -167,10 +167,14 @@ int Run(const Flags& flags) {
   const valet::Status zero = (*link)->SendWheels(0, 0);
   // Give the link's thread a pose cycle to write the line out.
   (*link)->WaitForPoses(sequence, std::chrono::milliseconds(200));
+  const std::optional<std::string> refused = session.refused();
   spdlog::info("event=exit car={} wheels_zeroed={} why=\"{}\"", car_id, zero.ok(),
-               g_stop.load() ? "signal" : "told by the server");
+               g_stop.load() ? "signal"
+               : refused     ? "refused by the server: " + *refused
+                             : "told by the server");
   session.Stop();
-  return 0;
+  // 3: the server refused this car for good (client/README.md, Exit codes).
+  return refused && !g_stop.load() ? 3 : 0;
 }
 
 }  // namespace

@@ -144,10 +144,28 @@ void Session::RunStream() {
       hello = *hello_;
     }
     bool welcomed = false;
-    const std::string why = Connect(hello, &welcomed);
+    grpc::Status ended;
+    const std::string why = Connect(hello, &welcomed, &ended);
     {
       std::lock_guard lock(mu_);
       if (stopping_) return;
+    }
+    // Who the car is or what it presents is wrong; every retry would hear
+    // the same (it used to retry every 3 s forever). The operator must fix
+    // the certificate or the car's id.
+    if (ended.error_code() == grpc::StatusCode::PERMISSION_DENIED ||
+        ended.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+      const char* code =
+          ended.error_code() == grpc::StatusCode::PERMISSION_DENIED ? "PERMISSION_DENIED"
+                                                                     : "UNAUTHENTICATED";
+      spdlog::error("event=refused car={} code={} why=\"{}\" retrying cannot help", options_.car_id,
+                    code, ended.error_message());
+      {
+        std::lock_guard lock(mu_);
+        refused_ = std::string(code) + ": " + ended.error_message();
+      }
+      cv_.notify_all();
+      return;
     }
     if (welcomed) {
       spdlog::warn("event=server_lost car={} why=\"{}\"", options_.car_id, why);
@@ -169,7 +187,12 @@ void Session::RunStream() {
   }
 }
 
-std::string Session::Connect(const HelloInfo& hello, bool* welcomed) {
+std::optional<std::string> Session::refused() const {
+  std::lock_guard lock(mu_);
+  return refused_;
+}
+
+std::string Session::Connect(const HelloInfo& hello, bool* welcomed, grpc::Status* ended) {
   grpc::ClientContext context;
   {
     std::lock_guard lock(mu_);
@@ -213,6 +236,7 @@ std::string Session::Connect(const HelloInfo& hello, bool* welcomed) {
   }
   stream->WritesDone();
   const grpc::Status status = stream->Finish();
+  *ended = status;
   {
     std::lock_guard lock(mu_);
     stream_context_ = nullptr;

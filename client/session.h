@@ -9,6 +9,9 @@
 // refusal comes back as a status — and a heartbeat whenever the car has
 // been silent for the welcome's heartbeat interval.
 //
+// A refusal that no retry can change (PERMISSION_DENIED, UNAUTHENTICATED)
+// ends the reconnecting: see refused().
+//
 // Reports made while disconnected are dropped, not kept: the resync at the
 // next hello settles the holds, and the car repeats what still holds
 // (an obstruction, its battery) once welcomed.
@@ -96,6 +99,12 @@ class Session {
   std::vector<SessionEvent> TakeEvents();
   bool connected() const;
 
+  // Set once Drive was refused with PERMISSION_DENIED or UNAUTHENTICATED
+  // (a certificate naming another car, a certificate without a name):
+  // retrying cannot change the answer, so the session stops trying and this
+  // holds the server's message. valet-car then exits 3.
+  std::optional<std::string> refused() const;
+
  private:
   struct Outgoing {
     enum class Kind { kReport, kArrival, kRelease } kind;
@@ -107,8 +116,8 @@ class Session {
   void RunStream();  // connect, read, reconnect
   void RunWriter();  // reports and heartbeats
   void RunReserve(VertexId target);
-  // One stream, hello to end; returns why it ended.
-  std::string Connect(const HelloInfo& hello, bool* welcomed);
+  // One stream, hello to end; returns why it ended and the final status in `ended`.
+  std::string Connect(const HelloInfo& hello, bool* welcomed, grpc::Status* ended);
   void Deliver(SessionEvent event);
   void Write(Outgoing& out);
   void ResetBackoff() { backoff_ = options_.initial_backoff; }
@@ -120,6 +129,7 @@ class Session {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   bool stopping_ = false;                        // guarded by mu_
+  std::optional<std::string> refused_;           // guarded by mu_
   std::optional<HelloInfo> hello_;               // guarded by mu_
   std::deque<SessionEvent> events_;              // guarded by mu_
   std::deque<Outgoing> outbox_;                  // guarded by mu_

@@ -2,7 +2,7 @@
 //
 // The core (lot, planner, ledger, manager) never throws for bad input and
 // never includes gRPC; it returns a Status whose Code maps one-to-one onto a
-// grpc::StatusCode at the RPC edge (server/rpc/status_mapping). Bugs are
+// grpc::StatusCode at the RPC edge (ToGrpc in server/rpc/convert.h). Bugs are
 // assertions, not Statuses.
 #ifndef VALET_COMMON_STATUS_H_
 #define VALET_COMMON_STATUS_H_
@@ -31,6 +31,7 @@ enum class Code {
   kInternal = 13,
   kUnavailable = 14,
   kDataLoss = 15,
+  kUnauthenticated = 16,  // the caller's credentials are missing or not accepted
 };
 
 std::string_view CodeName(Code code);
@@ -54,6 +55,7 @@ class [[nodiscard]] Status {
   static Status OutOfRange(std::string m) { return {Code::kOutOfRange, std::move(m)}; }
   static Status Internal(std::string m) { return {Code::kInternal, std::move(m)}; }
   static Status DataLoss(std::string m) { return {Code::kDataLoss, std::move(m)}; }
+  static Status Unauthenticated(std::string m) { return {Code::kUnauthenticated, std::move(m)}; }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "server/ledger/ledger.h"  // QuoteForMessage
 #include "server/rpc/convert.h"
 
 namespace valet::rpc {
@@ -53,6 +54,17 @@ std::array<std::uint8_t, 32> Sha256(std::string_view text) {
   unsigned int size = 0;
   EVP_Digest(text.data(), text.size(), digest.data(), &size, EVP_sha256(), nullptr);
   return digest;
+}
+
+// The log's word for a refusal (never the token).
+std::string_view VerdictName(OperatorVerdict verdict) {
+  switch (verdict) {
+    case OperatorVerdict::kAdmitted: return "admitted";
+    case OperatorVerdict::kMissing: return "no_token";
+    case OperatorVerdict::kMalformed: return "malformed";
+    case OperatorVerdict::kRejected: return "unknown_token";
+  }
+  return "unknown";
 }
 
 std::string OctalMode(mode_t mode) {
@@ -187,6 +199,27 @@ OperatorVerdict OperatorTokens::Check(const std::vector<std::string_view>& autho
   return matched != 0 ? OperatorVerdict::kAdmitted : OperatorVerdict::kRejected;
 }
 
+Status OperatorRefusal(OperatorVerdict verdict, bool mtls) {
+  switch (verdict) {
+    case OperatorVerdict::kAdmitted:
+      return Status::Ok();
+    case OperatorVerdict::kMissing:
+      return Status::Unauthenticated(
+          "valet.v1.Admin needs an operator token and this call has none: " +
+          std::string(kHowToSend) +
+          (mtls ? "; a car's certificate alone does not authorise Admin calls" : ""));
+    case OperatorVerdict::kMalformed:
+      return Status::Unauthenticated(
+          "the authorization metadata must be exactly one `Bearer TOKEN` value: " +
+          std::string(kHowToSend));
+    case OperatorVerdict::kRejected:
+      break;
+  }
+  return Status::Unauthenticated(
+      "the operator token is not accepted by this valet-server (it is not in the "
+      "server's --operator-tokens file); check valetctl --token-file");
+}
+
 Status CheckCarIdentity(const std::optional<std::string>& certified, std::string_view car_id) {
   if (!certified) return Status::Ok();
   if (certified->empty()) {
@@ -195,8 +228,11 @@ Status CheckCarIdentity(const std::optional<std::string>& certified, std::string
         "certificate with CN=<car id>");
   }
   if (*certified != car_id) {
-    return Status::PermissionDenied("certificate names car " + *certified +
-                                    "; this call is for car " + std::string(car_id));
+    // Quoted, not echoed: a 64 KiB id whole in the message would exceed the
+    // client's metadata limit, and gRPC would reset the connection under
+    // every other stream on it.
+    return Status::PermissionDenied("certificate names car " + QuoteForMessage(*certified) +
+                                    "; this call is for car " + QuoteForMessage(car_id));
   }
   return Status::Ok();
 }
@@ -248,31 +284,9 @@ grpc::Status AccessPolicy::AdmitOperator(const grpc::ServerContext& context,
   for (auto it = from; it != to; ++it) values.emplace_back(it->second.data(), it->second.size());
   const OperatorVerdict verdict = tokens_.Check(values);
   if (verdict == OperatorVerdict::kAdmitted) return grpc::Status::OK;
-  std::string why;
-  std::string message;
-  switch (verdict) {
-    case OperatorVerdict::kMissing:
-      why = "no_token";
-      message = "valet.v1.Admin needs an operator token and this call has none: " +
-                std::string(kHowToSend);
-      if (mtls_) message += "; a car's certificate alone does not authorise Admin calls";
-      break;
-    case OperatorVerdict::kMalformed:
-      why = "malformed";
-      message = "the authorization metadata must be exactly one `Bearer TOKEN` value: " +
-                std::string(kHowToSend);
-      break;
-    case OperatorVerdict::kRejected:
-      why = "unknown_token";
-      message =
-          "the operator token is not accepted by this valet-server (it is not in the "
-          "server's --operator-tokens file); check valetctl --token-file";
-      break;
-    case OperatorVerdict::kAdmitted:
-      break;
-  }
-  spdlog::warn("event=admin_refused rpc={} peer={} why={}", rpc, context.peer(), why);
-  return {grpc::StatusCode::UNAUTHENTICATED, message};
+  spdlog::warn("event=admin_refused rpc={} peer={} why={}", rpc, context.peer(),
+               VerdictName(verdict));
+  return ToGrpc(OperatorRefusal(verdict, mtls_));
 }
 
 }  // namespace valet::rpc

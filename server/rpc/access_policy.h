@@ -92,9 +92,15 @@ class OperatorTokens {
   std::vector<std::array<std::uint8_t, 32>> digests_;
 };
 
+// UNAUTHENTICATED saying what is missing or wrong and how to send a token
+// (never the token), or OK for kAdmitted. `mtls`: add that a car's
+// certificate alone does not authorise Admin calls.
+Status OperatorRefusal(OperatorVerdict verdict, bool mtls);
+
 // With mTLS a car's certificate names it: `car_id` must be that name.
 // `certified`: the certificate's car id; nullopt when mTLS is off (no check).
-// PERMISSION_DENIED "certificate names car X; this call is for car Y".
+// PERMISSION_DENIED "certificate names car 'X'; this call is for car 'Y'",
+// each name as QuoteForMessage gives it (a huge one by its head and length).
 Status CheckCarIdentity(const std::optional<std::string>& certified, std::string_view car_id);
 
 // The one line valet-server logs at start about its security.

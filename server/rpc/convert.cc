@@ -4,6 +4,26 @@
 
 namespace valet::rpc {
 
+// The cast below is the whole mapping: every Code has its grpc::StatusCode's number.
+#define VALET_SAME_CODE(ours, theirs) \
+  static_assert(static_cast<int>(Code::ours) == static_cast<int>(grpc::StatusCode::theirs))
+VALET_SAME_CODE(kOk, OK);
+VALET_SAME_CODE(kCancelled, CANCELLED);
+VALET_SAME_CODE(kInvalidArgument, INVALID_ARGUMENT);
+VALET_SAME_CODE(kDeadlineExceeded, DEADLINE_EXCEEDED);
+VALET_SAME_CODE(kNotFound, NOT_FOUND);
+VALET_SAME_CODE(kAlreadyExists, ALREADY_EXISTS);
+VALET_SAME_CODE(kPermissionDenied, PERMISSION_DENIED);
+VALET_SAME_CODE(kResourceExhausted, RESOURCE_EXHAUSTED);
+VALET_SAME_CODE(kFailedPrecondition, FAILED_PRECONDITION);
+VALET_SAME_CODE(kAborted, ABORTED);
+VALET_SAME_CODE(kOutOfRange, OUT_OF_RANGE);
+VALET_SAME_CODE(kInternal, INTERNAL);
+VALET_SAME_CODE(kUnavailable, UNAVAILABLE);
+VALET_SAME_CODE(kDataLoss, DATA_LOSS);
+VALET_SAME_CODE(kUnauthenticated, UNAUTHENTICATED);
+#undef VALET_SAME_CODE
+
 grpc::Status ToGrpc(const Status& status) {
   if (status.ok()) return grpc::Status::OK;
   return {static_cast<grpc::StatusCode>(static_cast<int>(status.code())), status.message()};

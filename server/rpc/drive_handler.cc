@@ -35,13 +35,33 @@ Status CheckBattery(double battery) {
   return Status::Ok();
 }
 
+// hello.car_id first, before any other field and any lookup: a bad id is
+// refused as the field it is, saying what a valid id looks like (a huge one
+// named by its head and length, never echoed whole).
 Status CheckHello(const v1::Hello& hello) {
-  if (hello.car_id().empty()) return Status::InvalidArgument("hello.car_id is empty");
+  VALET_RETURN_IF_ERROR(CheckCarId("hello.car_id", hello.car_id()));
   if (hello.robot_id() < 0) {
     return Status::InvalidArgument("hello.robot_id must be >= 0 (dss ids start at 0), got " +
                                    std::to_string(hello.robot_id()));
   }
   return CheckBattery(hello.battery());
+}
+
+Status CheckFinite(std::string_view field, double value) {
+  if (std::isfinite(value)) return Status::Ok();
+  return Status::InvalidArgument(std::string(field) + " must be a finite number, got " +
+                                 std::to_string(value));
+}
+
+Status CheckPose(RpcCore& core, const v1::Pose& pose) {
+  VALET_RETURN_IF_ERROR(CheckFinite("pose.x", pose.x()));
+  VALET_RETURN_IF_ERROR(CheckFinite("pose.y", pose.y()));
+  VALET_RETURN_IF_ERROR(CheckFinite("pose.heading_rad", pose.heading_rad()));
+  if (pose.next_vertex_id() != 0 && !core.lot().Contains(pose.next_vertex_id())) {
+    return Status::InvalidArgument("pose.next_vertex_id " + std::to_string(pose.next_vertex_id()) +
+                                   " is not in the lot (0 when standing still)");
+  }
+  return Status::Ok();
 }
 
 Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e) {
@@ -86,6 +106,10 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
       return Status::InvalidArgument("hello is only the first message of a stream; open a new "
                                      "Drive to resync");
     case v1::CarReport::kPose:
+      // Checked, then dropped: the server keeps no pose (the car's vertex
+      // comes from arrivals), but a car sending NaN or a vertex the lot
+      // lacks is broken and should hear so.
+      return CheckPose(core, r.pose());
     case v1::CarReport::kHeartbeat:
       return Status::Ok();  // being alive is the news
     case v1::CarReport::kArrived: {
@@ -150,7 +174,14 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
   if (core.draining()) return ToGrpc(core.AcceptingWork());
   v1::CarReport first;
   if (!stream->Read(&first)) {
-    return {grpc::StatusCode::CANCELLED, "the stream closed before its hello"};
+    // A car that half-closed still reads the status: tell it what it missed.
+    // A cancelled call hears nothing, so CANCELLED is only for the log.
+    if (context->IsCancelled()) {
+      return {grpc::StatusCode::CANCELLED, "the stream was cancelled before its hello"};
+    }
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "the stream closed before its hello; send hello first (car id, robot id, battery, "
+            "vertex)"};
   }
   if (!first.has_hello()) {
     return {grpc::StatusCode::INVALID_ARGUMENT,

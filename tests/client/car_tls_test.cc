@@ -126,18 +126,27 @@ TEST_F(CarTlsTest, ACarOnItsOwnCertificateOpensItsSessionAndDrives) {
       << car_->Log();
 }
 
-TEST_F(CarTlsTest, ACarOnAnotherCarsCertificateIsRefused) {
+// Retrying cannot help (the certificate is the operator's to fix): the car
+// logs the server's refusal, naming both cars, and exits 3 (client/README.md).
+TEST_F(CarTlsTest, ACarOnAnotherCarsCertificateIsRefusedAndExits3) {
   StartCar("car-0", "car-1");
-  // The car hears why (its log is stderr), and the server logged the refusal.
-  ASSERT_TRUE(Eventually(
-      [&] {
-        return car_->Log().find("certificate names car car-1; this call is for car car-0") !=
-               std::string::npos;
-      },
-      kLong));
-  EXPECT_NE(server_->Log().find("event=drive_refused car=car-0"), std::string::npos);
+  const std::optional<int> exited = car_->Wait(kLong);
+  ASSERT_TRUE(exited.has_value()) << "valet-car still runs: it retries a refusal";
+  EXPECT_EQ(*exited, 3);
+  const std::string log = car_->Log();
+  EXPECT_NE(log.find("certificate names car 'car-1'; this call is for car 'car-0'"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("event=refused car=car-0 code=PERMISSION_DENIED"), std::string::npos) << log;
+  // Said hello once: the server refused one Drive, not one every few seconds.
+  const std::string server = server_->Log();
+  std::size_t refusals = 0;
+  for (auto at = server.find("event=drive_refused car=car-0"); at != std::string::npos;
+       at = server.find("event=drive_refused car=car-0", at + 1)) {
+    ++refusals;
+  }
+  EXPECT_EQ(refusals, 1u) << server;
   EXPECT_FALSE(FindCar("car-0").has_value());
-  EXPECT_TRUE(car_->Alive());  // it keeps retrying; the certificate is the operator's to fix
 }
 
 }  // namespace

@@ -481,6 +481,14 @@ std::vector<Case> BadInputTest::DriveCases() {
     r.mutable_exception()->set_detail(std::move(detail));
     return r;
   };
+  auto pose = [](double x, double y, double heading, std::int32_t next) {
+    v1::CarReport r;
+    r.mutable_pose()->set_x(x);
+    r.mutable_pose()->set_y(y);
+    r.mutable_pose()->set_heading_rad(heading);
+    r.mutable_pose()->set_next_vertex_id(next);
+    return r;
+  };
   auto open = [this](v1::CarReport first) { return [this, first] { return OpenWith(first); }; };
   v1::CarReport heartbeat;
   heartbeat.mutable_heartbeat();
@@ -491,19 +499,39 @@ std::vector<Case> BadInputTest::DriveCases() {
 
   return {
       // ---- the stream's first message: hello
+      {D, "first message", "none: the car half-closes at once",
+       [this] {
+         grpc::ClientContext ctx;
+         ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+         auto stream = fleet_->Drive(&ctx);
+         stream->WritesDone();
+         v1::ServerCommand cmd;
+         while (stream->Read(&cmd)) {
+         }
+         return stream->Finish();
+       },
+       StatusCode::INVALID_ARGUMENT, "the stream closed before its hello; send hello first"},
       {D, "first message", "a heartbeat before the hello", open(heartbeat),
        StatusCode::INVALID_ARGUMENT, "the first Drive message must be hello (car id, robot id, "
                                      "battery, vertex); got heartbeat"},
       {D, "first message", "an empty report before the hello", open(empty),
        StatusCode::INVALID_ARGUMENT, "the first Drive message must be hello"},
+      // hello.car_id is checked first, named as the field, before any lookup.
       {D, "hello.car_id", "empty", open(Hello("", 3)), StatusCode::INVALID_ARGUMENT,
-       "hello.car_id is empty"},
+       "hello.car_id is empty: use 1-64 letters, digits, '-', '_' or '.'"},
       {D, "hello.car_id", "not a valid id", open(Hello("#x", 3)), StatusCode::INVALID_ARGUMENT,
-       "car id '#x' is invalid: use 1-64 letters, digits, '-', '_' or '.'"},
+       "hello.car_id '#x' is invalid: use 1-64 letters, digits, '-', '_' or '.'"},
+      {D, "hello.car_id", "a space in it", open(Hello("car 1", 3)), StatusCode::INVALID_ARGUMENT,
+       "hello.car_id 'car 1' is invalid"},
+      {D, "hello.car_id", "invalid, with other bad fields too", open(Hello("#x", 99, kNaN, -1)),
+       StatusCode::INVALID_ARGUMENT, "hello.car_id '#x' is invalid"},
       {D, "hello.car_id", "65 characters", open(Hello(std::string(65, 'c'), 3)),
-       StatusCode::INVALID_ARGUMENT, "(65 characters) is invalid"},
+       StatusCode::INVALID_ARGUMENT, "hello.car_id '" + std::string(64, 'c') +
+                                         "...' (65 characters) is invalid"},
       {D, "hello.car_id", "64 KiB", open(Hello(Huge('c'), 3)), StatusCode::INVALID_ARGUMENT,
-       "car id " + HugeNamed('c') + " is invalid"},
+       "hello.car_id " + HugeNamed('c') + " is invalid"},
+      {D, "hello.car_id", "64 KiB, other bad fields too", open(Hello(Huge('c'), 99, kNaN, -1)),
+       StatusCode::INVALID_ARGUMENT, "hello.car_id " + HugeNamed('c') + " is invalid"},
       {D, "hello.car_id", "over the 1 MiB message limit", open(Hello(OverLimit('c'), 3)),
        StatusCode::RESOURCE_EXHAUSTED, "larger than max"},
       {D, "hello.robot_id", "negative", open(Hello("car-n", 3, 0.5, -1)),
@@ -592,8 +620,31 @@ std::vector<Case> BadInputTest::DriveCases() {
            " that car-a still holds"},
       {D, "stopping_at.vertex_id", "a car without a grant", on(b, stopping(2), "stopping_at"),
        StatusCode::FAILED_PRECONDITION, "car-b has no grant in progress"},
-      // pose: no value of it is refused today (x, y, heading and
-      // next_vertex_id are not checked); see the report of issue 9.
+      {D, "pose.x", "NaN", on(a, pose(kNaN, 1, 0, 0), "pose"), StatusCode::INVALID_ARGUMENT,
+       "pose.x must be a finite number, got nan"},
+      {D, "pose.x", "infinite", on(a, pose(kInf, 1, 0, 0), "pose"), StatusCode::INVALID_ARGUMENT,
+       "pose.x must be a finite number, got inf"},
+      {D, "pose.y", "NaN", on(a, pose(1, kNaN, 0, 6), "pose"), StatusCode::INVALID_ARGUMENT,
+       "pose.y must be a finite number, got nan"},
+      {D, "pose.y", "-infinity", on(a, pose(1, -kInf, 0, 6), "pose"),
+       StatusCode::INVALID_ARGUMENT, "pose.y must be a finite number, got -inf"},
+      {D, "pose.heading_rad", "NaN", on(a, pose(1, 1, kNaN, 6), "pose"),
+       StatusCode::INVALID_ARGUMENT, "pose.heading_rad must be a finite number, got nan"},
+      {D, "pose.heading_rad", "infinite", on(a, pose(1, 1, kInf, 6), "pose"),
+       StatusCode::INVALID_ARGUMENT, "pose.heading_rad must be a finite number, got inf"},
+      {D, "pose.next_vertex_id", "not in the lot", on(a, pose(1, 1, 0, 99), "pose"),
+       StatusCode::INVALID_ARGUMENT, "pose.next_vertex_id 99 is not in the lot"},
+      {D, "pose.next_vertex_id", "negative", on(a, pose(1, 1, 0, -2), "pose"),
+       StatusCode::INVALID_ARGUMENT, "pose.next_vertex_id -2 is not in the lot"},
+      // A well-formed pose is not refused: the next rejection on the stream
+      // is the bad battery sent after it, not the pose.
+      {D, "pose", "well formed, then a bad battery",
+       [this, a, pose, battery] {
+         a->Report(pose(12.5, -3, 1.5, 6));
+         a->Report(pose(12.5, -3, 1.5, 0));
+         return Rejected(*a, battery(2), "battery");
+       },
+       StatusCode::INVALID_ARGUMENT, "battery must be a fraction in 0..1, got 2"},
       // heartbeat: no fields.
   };
 }

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include "server/rpc/access_policy.h"
+#include "server/rpc/convert.h"
 #include "tests/support/temp_dir.h"
 
 namespace valet::rpc {
@@ -134,9 +135,80 @@ TEST(CarIdentity, ACertificateNamesExactlyOneCar) {
   EXPECT_TRUE(CheckCarIdentity(std::string("car-1"), "car-1").ok());
   const Status other = CheckCarIdentity(std::string("car-1"), "car-2");
   EXPECT_EQ(other.code(), Code::kPermissionDenied);
-  EXPECT_EQ(other.message(), "certificate names car car-1; this call is for car car-2");
+  EXPECT_EQ(other.message(), "certificate names car 'car-1'; this call is for car 'car-2'");
   EXPECT_EQ(CheckCarIdentity(std::string("car-1"), "car-10").code(), Code::kPermissionDenied);
   EXPECT_EQ(CheckCarIdentity(std::string(), "car-1").code(), Code::kPermissionDenied);
+}
+
+// Neither name is echoed whole: a 64 KiB car id (or certificate name) in
+// the message would exceed the client's metadata limit and gRPC would reset
+// the connection under every stream on it.
+TEST(CarIdentity, AHugeNameIsQuotedByItsHeadAndLength) {
+  const std::string huge(64 * 1024, 'c');
+  const Status call = CheckCarIdentity(std::string("car-1"), huge);
+  EXPECT_EQ(call.code(), Code::kPermissionDenied);
+  EXPECT_EQ(call.message(), "certificate names car 'car-1'; this call is for car '" +
+                                std::string(64, 'c') + "...' (65536 characters)");
+  const Status cert = CheckCarIdentity(huge, "car-1");
+  EXPECT_EQ(cert.code(), Code::kPermissionDenied);
+  EXPECT_LE(cert.message().size(), 200u);
+  EXPECT_NE(cert.message().find("(65536 characters); this call is for car 'car-1'"),
+            std::string::npos)
+      << cert.message();
+}
+
+// The refusal of an Admin call is a domain Status (UNAUTHENTICATED) that
+// says what is wrong and how to send a token, never the token itself.
+TEST(OperatorRefusal, EveryVerdictButAdmittedIsUnauthenticated) {
+  EXPECT_TRUE(OperatorRefusal(OperatorVerdict::kAdmitted, false).ok());
+  for (const OperatorVerdict v :
+       {OperatorVerdict::kMissing, OperatorVerdict::kMalformed, OperatorVerdict::kRejected}) {
+    const Status s = OperatorRefusal(v, false);
+    EXPECT_EQ(s.code(), Code::kUnauthenticated) << s.ToString();
+    EXPECT_EQ(ToGrpc(s).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(ToGrpc(s).error_message(), s.message());
+  }
+  EXPECT_NE(OperatorRefusal(OperatorVerdict::kMissing, false).message().find(
+                "has none: send metadata `authorization: Bearer TOKEN`"),
+            std::string::npos);
+  EXPECT_NE(OperatorRefusal(OperatorVerdict::kMissing, true).message().find(
+                "a car's certificate alone does not authorise Admin calls"),
+            std::string::npos);
+  EXPECT_NE(OperatorRefusal(OperatorVerdict::kMalformed, false).message().find(
+                "exactly one `Bearer TOKEN` value"),
+            std::string::npos);
+  EXPECT_NE(OperatorRefusal(OperatorVerdict::kRejected, false).message().find(
+                "is not accepted by this valet-server"),
+            std::string::npos);
+}
+
+// Status -> grpc::Status at the edge: every Code to the grpc::StatusCode of
+// the same name, the message passed through.
+TEST(StatusMapping, EveryCodeMapsToTheGrpcCodeOfTheSameName) {
+  const std::vector<std::pair<Code, grpc::StatusCode>> pairs = {
+      {Code::kCancelled, grpc::StatusCode::CANCELLED},
+      {Code::kInvalidArgument, grpc::StatusCode::INVALID_ARGUMENT},
+      {Code::kDeadlineExceeded, grpc::StatusCode::DEADLINE_EXCEEDED},
+      {Code::kNotFound, grpc::StatusCode::NOT_FOUND},
+      {Code::kAlreadyExists, grpc::StatusCode::ALREADY_EXISTS},
+      {Code::kPermissionDenied, grpc::StatusCode::PERMISSION_DENIED},
+      {Code::kResourceExhausted, grpc::StatusCode::RESOURCE_EXHAUSTED},
+      {Code::kFailedPrecondition, grpc::StatusCode::FAILED_PRECONDITION},
+      {Code::kAborted, grpc::StatusCode::ABORTED},
+      {Code::kOutOfRange, grpc::StatusCode::OUT_OF_RANGE},
+      {Code::kInternal, grpc::StatusCode::INTERNAL},
+      {Code::kUnavailable, grpc::StatusCode::UNAVAILABLE},
+      {Code::kDataLoss, grpc::StatusCode::DATA_LOSS},
+      {Code::kUnauthenticated, grpc::StatusCode::UNAUTHENTICATED},
+  };
+  EXPECT_TRUE(ToGrpc(Status::Ok()).ok());
+  for (const auto& [code, grpc_code] : pairs) {
+    const grpc::Status g = ToGrpc(Status(code, "why"));
+    EXPECT_EQ(g.error_code(), grpc_code) << CodeName(code);
+    EXPECT_EQ(g.error_message(), "why") << CodeName(code);
+  }
+  EXPECT_EQ(ToGrpc(Status::Unauthenticated("no token")).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
 }
 
 TEST(SecurityLine, SaysPlaintextLoopbackOrTlsAndTokens) {

@@ -145,13 +145,50 @@ TEST_F(MtlsTest, ACarCannotOpenASessionAsAnotherCar) {
   const std::size_t rows = AuditRows();
   CarClient impostor(As("car-1"), "car-2");
   EXPECT_RPC_ERROR(impostor.Open(1), PERMISSION_DENIED,
-                   "certificate names car car-1; this call is for car car-2");
+                   "certificate names car 'car-1'; this call is for car 'car-2'");
   // The operator's certificate is no car either.
   CarClient op(As("operator"), "car-2");
-  EXPECT_RPC_ERROR(op.Open(1), PERMISSION_DENIED, "certificate names car operator");
+  EXPECT_RPC_ERROR(op.Open(1), PERMISSION_DENIED, "certificate names car 'operator'");
   EXPECT_TRUE(OperatorCars().empty());
   EXPECT_EQ(AuditRows(), rows);
   EXPECT_NE(server_->Log().find("event=drive_refused car=car-2"), std::string::npos);
+}
+
+// A 64 KiB hello.car_id under mTLS: refused with a short message naming
+// the value by its head and length. Echoed whole, the message would exceed
+// the client's metadata limit and gRPC would reset the connection, taking
+// every other car's stream on it along.
+TEST_F(MtlsTest, AHugeCarIdIsRefusedBrieflyAndTheChannelsOtherStreamLives) {
+  const auto channel = As("car-1");
+  CarClient car1(channel, "car-1");
+  ASSERT_TRUE(car1.Open(1).ok());
+  const std::size_t rows = AuditRows();
+  for (const std::string& id : {std::string(64 * 1024, 'c'), "car-1" + std::string(64 * 1024, 'x')}) {
+    CarClient huge(channel, id);
+    const grpc::Status refused = huge.Open(1);
+    EXPECT_TRUE(refused.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+                refused.error_code() == grpc::StatusCode::PERMISSION_DENIED)
+        << refused.error_code() << ": " << refused.error_message().substr(0, 300);
+    EXPECT_LE(refused.error_message().size(), 300u);
+    EXPECT_NE(refused.error_message().find("'" + id.substr(0, 64) + "...' (" +
+                                           std::to_string(id.size()) + " characters)"),
+              std::string::npos)
+        << refused.error_message().substr(0, 300);
+  }
+  // car-1's stream on the same channel still answers: a bad report sent
+  // now comes back rejected on it, and the server still has car-1 connected.
+  v1::CarReport bad;
+  bad.mutable_battery()->set_battery(2);
+  ASSERT_TRUE(car1.Report(bad));
+  const auto rejected = car1.Await([](const v1::ServerCommand& c) { return c.has_rejected(); });
+  ASSERT_TRUE(rejected.has_value()) << "car-1's stream ended";
+  EXPECT_EQ(rejected->rejected().report(), "battery");
+  auto cars = OperatorCars();
+  ASSERT_TRUE(cars.count("car-1"));
+  EXPECT_EQ(cars["car-1"].session_id(), car1.session());
+  EXPECT_NE(cars["car-1"].state(), v1::CAR_LOST);
+  EXPECT_EQ(cars.size(), 1u);
+  EXPECT_EQ(AuditRows(), rows);
 }
 
 TEST_F(MtlsTest, AnOperatorTokenOnAFleetCallGivesNothingExtra) {
@@ -169,7 +206,7 @@ TEST_F(MtlsTest, AnOperatorTokenOnAFleetCallGivesNothingExtra) {
   v1::ServerCommand ignored;
   while (stream->Read(&ignored)) {
   }
-  EXPECT_RPC_ERROR(stream->Finish(), PERMISSION_DENIED, "certificate names car car-1");
+  EXPECT_RPC_ERROR(stream->Finish(), PERMISSION_DENIED, "certificate names car 'car-1'");
   EXPECT_TRUE(OperatorCars().empty());
 }
 
@@ -189,9 +226,9 @@ TEST_F(MtlsTest, ACarCannotTouchAnotherCarsSession) {
   reserve.mutable_path()->add_vertex_ids(5);
   v1::ReservePathReply reply;
   EXPECT_RPC_ERROR(car1.Reserve(reserve, &reply, 10s), PERMISSION_DENIED,
-                   "certificate names car car-1; this call is for car car-2");
+                   "certificate names car 'car-1'; this call is for car 'car-2'");
   EXPECT_RPC_ERROR(car1.Release(1, car2->session(), car2->epoch()), PERMISSION_DENIED,
-                   "this call is for car car-2");
+                   "this call is for car 'car-2'");
   auto fleet = v1::Fleet::NewStub(As("car-1"));
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + 10s);
@@ -201,7 +238,7 @@ TEST_F(MtlsTest, ACarCannotTouchAnotherCarsSession) {
   arrive.set_vertex_id(6);
   v1::ReportArrivalReply arrived;
   EXPECT_RPC_ERROR(fleet->ReportArrival(&ctx, arrive, &arrived), PERMISSION_DENIED,
-                   "this call is for car car-2");
+                   "this call is for car 'car-2'");
 
   // car-2's holds are as they were: 1, 6 and 2, nothing more, nothing released.
   auto cars = OperatorCars();
