@@ -51,14 +51,19 @@ void InstallSignalHandlers() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
-// The lot from the server, retried with backoff until it answers or a signal.
+// The lot from the server, retried with backoff until it answers or a
+// signal. A refusal no retry can change sets *refused instead.
 std::optional<valet::car::LotMap> WaitForLot(const std::shared_ptr<grpc::Channel>& channel,
-                                             const std::string& address) {
+                                             const std::string& address, std::string* refused) {
   std::chrono::milliseconds backoff{100};
   bool said = false;
   while (!g_stop.load()) {
     auto lot = valet::car::FetchLot(channel, kPatience);
     if (lot.ok()) return std::move(lot).value();
+    if (lot.status().code() != valet::Code::kUnavailable) {
+      *refused = lot.status().message();
+      return std::nullopt;
+    }
     if (!said) {
       spdlog::warn("event=waiting_for_server server={} why=\"{}\"", address, lot.status().message());
       said = true;
@@ -115,7 +120,12 @@ int Run(const Flags& flags) {
   }
   spdlog::info("event=channel car={} server={} transport={}", car_id, flags.server,
                flags.tls.enabled() ? (flags.tls.cert.empty() ? "tls" : "mtls") : "plaintext");
-  auto lot = WaitForLot(*channel, flags.server);
+  std::string refused_map;
+  auto lot = WaitForLot(*channel, flags.server, &refused_map);
+  if (!refused_map.empty()) {
+    spdlog::error("event=refused car={} why=\"{}\" retrying cannot help", car_id, refused_map);
+    return 3;
+  }
   std::uint64_t sequence = 0;
   auto first = lot ? WaitForFirstPose(**link, &sequence) : std::nullopt;
   if (!lot || !first) {

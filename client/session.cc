@@ -17,27 +17,30 @@ std::string Describe(const grpc::Status& s) {
 }  // namespace
 
 Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseconds timeout) {
-  auto admin = v1::Admin::NewStub(channel);
-  LotMap lot;
-  {
-    grpc::ClientContext ctx;
-    ctx.set_deadline(system_clock::now() + timeout);
-    v1::GetLotReply reply;
-    grpc::Status s = admin->GetLot(&ctx, v1::GetLotRequest{}, &reply);
-    if (!s.ok()) return Status::Unavailable("Admin.GetLot: " + Describe(s));
-    const v1::Policy& p = reply.policy();
-    lot.policy = LotPolicy{.battery_charged = p.battery_charged(),
-                           .obstruction_timeout_s = p.obstruction_timeout_s(),
-                           .vertex_radius = p.vertex_radius(),
-                           .ir_obstruction_threshold = p.ir_obstruction_threshold(),
-                           .max_wheel_speed = p.max_wheel_speed()};
-  }
+  auto fleet = v1::Fleet::NewStub(channel);
   grpc::ClientContext ctx;
   ctx.set_deadline(system_clock::now() + timeout);
-  v1::ListVerticesReply reply;
-  grpc::Status s = admin->ListVertices(&ctx, v1::ListVerticesRequest{}, &reply);
-  if (!s.ok()) return Status::Unavailable("Admin.ListVertices: " + Describe(s));
-  for (const v1::VertexInfo& v : reply.vertices()) {
+  v1::GetMapReply reply;
+  const grpc::Status s = fleet->GetMap(&ctx, v1::GetMapRequest{}, &reply);
+  if (!s.ok()) {
+    const std::string why = "Fleet.GetMap: " + Describe(s);
+    // Only a server not up yet (or too slow) is worth waiting for; a
+    // refused certificate or a server without GetMap answers the same
+    // to every retry.
+    if (s.error_code() == grpc::StatusCode::UNAVAILABLE ||
+        s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+      return Status::Unavailable(why);
+    }
+    return Status::FailedPrecondition(why);
+  }
+  LotMap lot;
+  const v1::Policy& p = reply.policy();
+  lot.policy = LotPolicy{.battery_charged = p.battery_charged(),
+                         .obstruction_timeout_s = p.obstruction_timeout_s(),
+                         .vertex_radius = p.vertex_radius(),
+                         .ir_obstruction_threshold = p.ir_obstruction_threshold(),
+                         .max_wheel_speed = p.max_wheel_speed()};
+  for (const v1::MapVertex& v : reply.vertices()) {
     lot.vertices[v.vertex_id()] =
         LotVertex{Eigen::Vector2d(v.x(), v.y()), v.role() == v1::ROLE_CHARGING};
   }

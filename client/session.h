@@ -33,7 +33,6 @@
 
 #include "client/lot_map.h"
 #include "common/status.h"
-#include "valet/v1/admin.grpc.pb.h"
 #include "valet/v1/fleet.grpc.pb.h"
 
 namespace valet::car {
@@ -66,9 +65,11 @@ struct SessionOptions {
   std::chrono::milliseconds reserve_timeout{600'000};  // a waiting ReservePath
 };
 
-// The lot as the server has it: Admin.GetLot (policy) and Admin.ListVertices
-// (positions, roles). Fleet's welcome carries the policy but no geometry, and
-// a hello needs the radius before any welcome, so the car asks Admin (read-only).
+// The lot as the server has it (Fleet.GetMap: policy, positions, roles):
+// a hello needs the radius before any welcome. UNAVAILABLE when the server
+// is not up yet or did not answer in `timeout` (worth retrying);
+// FAILED_PRECONDITION for any other refusal, with the server's code and
+// message (a retry would hear the same).
 Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel,
                         std::chrono::milliseconds timeout);
 

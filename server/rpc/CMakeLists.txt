@@ -17,6 +17,7 @@ add_library(valet_rpc STATIC
   grant_board.cc
   heartbeat_watchdog.cc
   manager_port.cc
+  map_handler.cc
   reserve_handler.cc
   rpc_core.cc
   services.cc

@@ -6,9 +6,8 @@
 //     that car. An operator token on a Fleet call counts for nothing.
 //   - operators call valet.v1.Admin. With --operator-tokens every Admin call
 //     needs `authorization: Bearer TOKEN` naming an accepted token; a car's
-//     certificate alone gets UNAUTHENTICATED. The lot's map (GetLot,
-//     ListVertices, read only) stays open to whoever may connect, because a
-//     car reads it before it drives.
+//     certificate alone gets UNAUTHENTICATED. A car reads the lot's map
+//     with Fleet.GetMap, which names no holder.
 // Health and reflection are other services and stay open.
 //
 // The pure parts (token file, bearer header, identity, listen address) are

@@ -33,6 +33,8 @@ grpc::Status HandleReleaseVertex(RpcCore& core, const v1::ReleaseVertexRequest& 
                                  v1::ReleaseVertexReply* reply);
 grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& request,
                                  v1::ReportArrivalReply* reply);
+// map_handler.cc
+grpc::Status HandleGetMap(RpcCore& core, const v1::GetMapRequest& request, v1::GetMapReply* reply);
 
 }  // namespace valet::rpc
 

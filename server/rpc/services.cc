@@ -44,19 +44,28 @@ grpc::Status FleetService::ReportArrival(grpc::ServerContext* context,
   if (!admitted.ok()) return admitted;
   return HandleReportArrival(core_, *request, reply);
 }
+// The map names no car, so any peer that may connect (under mTLS: any
+// certificate of the CA) may read it.
+grpc::Status FleetService::GetMap(grpc::ServerContext*, const v1::GetMapRequest* request,
+                                  v1::GetMapReply* reply) {
+  RpcCore::CallScope call(core_);
+  return HandleGetMap(core_, *request, reply);
+}
 
-// GetLot and ListVertices are the lot's map, read only: every car reads it
-// before it drives (and a car has no operator token), so they are open to
-// whoever may connect. Every other Admin call needs an operator token when
-// the server has any.
-grpc::Status AdminService::GetLot(grpc::ServerContext*, const v1::GetLotRequest* q,
+// Every Admin call needs an operator token when the server has any; a car
+// reads the lot with Fleet.GetMap instead.
+grpc::Status AdminService::GetLot(grpc::ServerContext* c, const v1::GetLotRequest* q,
                                   v1::GetLotReply* r) {
   RpcCore::CallScope call(core_);
+  grpc::Status denied = access_.AdmitOperator(*c, "GetLot");
+  if (!denied.ok()) return denied;
   return HandleGetLot(core_, *q, r);
 }
-grpc::Status AdminService::ListVertices(grpc::ServerContext*, const v1::ListVerticesRequest* q,
+grpc::Status AdminService::ListVertices(grpc::ServerContext* c, const v1::ListVerticesRequest* q,
                                         v1::ListVerticesReply* r) {
   RpcCore::CallScope call(core_);
+  grpc::Status denied = access_.AdmitOperator(*c, "ListVertices");
+  if (!denied.ok()) return denied;
   return HandleListVertices(core_, *q, r);
 }
 grpc::Status AdminService::ListCars(grpc::ServerContext* c, const v1::ListCarsRequest* q,

@@ -25,6 +25,8 @@ class FleetService final : public v1::Fleet::Service {
                              v1::ReleaseVertexReply* reply) override;
   grpc::Status ReportArrival(grpc::ServerContext* context, const v1::ReportArrivalRequest* request,
                              v1::ReportArrivalReply* reply) override;
+  grpc::Status GetMap(grpc::ServerContext* context, const v1::GetMapRequest* request,
+                      v1::GetMapReply* reply) override;
 
  private:
   // With mTLS: PERMISSION_DENIED unless the session's car is the

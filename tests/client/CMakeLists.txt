@@ -8,6 +8,11 @@ valet_add_test(NAME client_unit_test LABEL unit
   SOURCES control_law_test.cc navigator_test.cc obstruction_watch_test.cc battery_test.cc
   LIBS valet_car_law_trial valet_car_navigator valet_car_watch valet_sim_world)
 
+# FetchLot against in-process gRPC servers on loopback.
+valet_add_test(NAME client_fetch_lot_test LABEL integration TIMEOUT 120
+  SOURCES fetch_lot_test.cc
+  LIBS valet_car_session valet_proto gRPC::grpc++)
+
 # Integration: real processes. Needs the server and the simulator targets.
 if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
   valet_add_test(NAME client_car_process_test LABEL integration TIMEOUT 600

@@ -752,7 +752,7 @@ std::vector<Case> BadInputTest::AdminCases() {
                    NF = StatusCode::NOT_FOUND;
   const std::string invalid_id = "is invalid: use 1-64 letters, digits, '-', '_' or '.'";
 
-  // GetLot, ListCars, ListGrants, GetStats and VerifyAudit take no field:
+  // GetLot, ListCars, ListGrants, GetStats and VerifyAudit (and Fleet.GetMap) take no field:
   // there is no bad value to give them, so they have no row.
   return {
       {"Admin.ListVertices", "role", "not in the enum", roles(42), IA,

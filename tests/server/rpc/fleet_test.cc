@@ -3,6 +3,7 @@
 // 6-10 3-7 4-7 7-8 7-10 9-10 10-11 10-13 10-14 11-12 11-15 11-16;
 // intersections 6 7 10 11 have no role.
 #include <future>
+#include <vector>
 
 #include "tests/server/rpc/rpc_fixture.h"
 
@@ -35,6 +36,44 @@ TEST_F(FleetTest, Drive_WelcomesANewCarWithSessionEpochAndPolicy) {
   EXPECT_EQ(v[1].holder(), "car-a");
 }
 
+// What a car reads before its hello: the geometry and policy the operator
+// sees, and nothing about who holds what.
+TEST_F(FleetTest, GetMap_GivesTheLotsGeometryAndPolicyButNoHolder) {
+  auto car = Car("car-a", 1);  // so that vertex 1 has a holder to leave out
+  auto stub = v1::Fleet::NewStub(channel_);
+  grpc::ClientContext ctx;
+  v1::GetMapReply map;
+  ASSERT_TRUE(stub->GetMap(&ctx, {}, &map).ok());
+  EXPECT_EQ(map.lot_name(), "seed-16");
+  EXPECT_DOUBLE_EQ(map.policy().heartbeat_timeout_s(), 3.0);
+  EXPECT_GT(map.policy().vertex_radius(), 0.0);
+  grpc::ClientContext lot_ctx;
+  v1::GetLotReply lot;
+  ASSERT_TRUE(admin_->GetLot(&lot_ctx, {}, &lot).ok());
+  EXPECT_DOUBLE_EQ(map.policy().vertex_radius(), lot.policy().vertex_radius());
+
+  auto listed = Vertices();
+  ASSERT_EQ(map.vertices_size(), 16);
+  std::int32_t previous = 0;
+  for (const v1::MapVertex& v : map.vertices()) {
+    EXPECT_GT(v.vertex_id(), previous) << "not in ascending id order";
+    previous = v.vertex_id();
+    ASSERT_TRUE(listed.count(v.vertex_id())) << v.vertex_id();
+    const v1::VertexInfo& info = listed[v.vertex_id()];
+    EXPECT_EQ(v.role(), info.role()) << v.vertex_id();
+    EXPECT_DOUBLE_EQ(v.x(), info.x()) << v.vertex_id();
+    EXPECT_DOUBLE_EQ(v.y(), info.y()) << v.vertex_id();
+    EXPECT_EQ(std::vector<std::int32_t>(v.neighbours().begin(), v.neighbours().end()),
+              std::vector<std::int32_t>(info.neighbours().begin(), info.neighbours().end()))
+        << v.vertex_id();
+  }
+  // The operator sees vertex 1's holder; a car's map has no field to carry it.
+  EXPECT_EQ(listed[1].holder(), "car-a");
+  for (const char* operator_only : {"holder", "grant_id", "state"}) {
+    EXPECT_EQ(v1::MapVertex::descriptor()->FindFieldByName(operator_only), nullptr) << operator_only;
+  }
+}
+
 TEST_F(FleetTest, Drive_RefusesAFirstMessageThatIsNotHello) {
   auto stub = v1::Fleet::NewStub(channel_);
   grpc::ClientContext ctx;
@@ -54,7 +93,7 @@ TEST_F(FleetTest, Drive_RefusesAVertexAnotherCarStandsOnAndBadHellos) {
   CarClient b(channel_, "car-b");
   EXPECT_RPC_ERROR(b.Open(1), FAILED_PRECONDITION, "vertex 1 is occupied by car-a");
   CarClient bad_id(channel_, "#x");
-  EXPECT_RPC_ERROR(bad_id.Open(2), INVALID_ARGUMENT, "car id '#x' is invalid");
+  EXPECT_RPC_ERROR(bad_id.Open(2), INVALID_ARGUMENT, "hello.car_id '#x' is invalid");
   CarClient bad_battery(channel_, "car-c");
   EXPECT_RPC_ERROR(bad_battery.Open(2, 1.5), INVALID_ARGUMENT, "battery must be a fraction");
   CarClient nowhere(channel_, "car-d");

@@ -116,11 +116,11 @@ TEST_F(MtlsTest, AClientWithoutCertificateIsRefusedInTheHandshakeAndWritesNothin
   const auto anonymous = Channel(nullptr);
   CarClient car(anonymous, "car-1");
   EXPECT_EQ(car.Open(1).error_code(), grpc::StatusCode::UNAVAILABLE);
-  auto admin = v1::Admin::NewStub(anonymous);
+  auto fleet = v1::Fleet::NewStub(anonymous);
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + 10s);
-  v1::GetLotReply lot;
-  EXPECT_EQ(admin->GetLot(&ctx, {}, &lot).error_code(), grpc::StatusCode::UNAVAILABLE);
+  v1::GetMapReply map;
+  EXPECT_EQ(fleet->GetMap(&ctx, {}, &map).error_code(), grpc::StatusCode::UNAVAILABLE);
   EXPECT_EQ(ListCars(anonymous, kToken).error_code(), grpc::StatusCode::UNAVAILABLE);
   EXPECT_TRUE(OperatorCars().empty());
   EXPECT_EQ(AuditRows(), rows);
@@ -246,6 +246,7 @@ TEST_F(MtlsTest, ACarCannotTouchAnotherCarsSession) {
   EXPECT_EQ(cars["car-2"].vertex_id(), 1);
   auto admin = v1::Admin::NewStub(As("operator"));
   grpc::ClientContext vctx;
+  transport::AddBearer(vctx, kToken);
   v1::ListVerticesReply vertices;
   ASSERT_TRUE(admin->ListVertices(&vctx, {}, &vertices).ok());
   for (const auto& v : vertices.vertices()) {
@@ -270,15 +271,33 @@ TEST_F(MtlsTest, ACarWithItsOwnCertificateDrivesEndToEnd) {
   EXPECT_FALSE(cars["car-1"].session_id().empty());
 }
 
-TEST_F(MtlsTest, TheLotMapIsOpenToACarWithoutToken) {
-  auto admin = v1::Admin::NewStub(As("car-1"));
-  grpc::ClientContext lot_ctx;
-  v1::GetLotReply lot;
-  ASSERT_TRUE(admin->GetLot(&lot_ctx, {}, &lot).ok());
-  EXPECT_EQ(lot.vertex_count(), 16);
-  grpc::ClientContext v_ctx;
+// A car reads the lot's map on Fleet; Admin's view of it (which names every
+// vertex's holder) is an operator's, like every other Admin call.
+TEST_F(MtlsTest, ACarReadsTheMapOnFleetButNotTheOperatorsViewOfIt) {
+  auto fleet = v1::Fleet::NewStub(As("car-1"));
+  grpc::ClientContext map_ctx;
+  v1::GetMapReply map;
+  const grpc::Status mapped = fleet->GetMap(&map_ctx, {}, &map);
+  ASSERT_TRUE(mapped.ok()) << mapped.error_message();
+  EXPECT_EQ(map.vertices_size(), 16);
+
+  auto as_car = v1::Admin::NewStub(As("car-1"));
+  {
+    grpc::ClientContext ctx;
+    v1::GetLotReply lot;
+    EXPECT_RPC_ERROR(as_car->GetLot(&ctx, {}, &lot), UNAUTHENTICATED,
+                     "a car's certificate alone does not authorise Admin calls");
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::ListVerticesReply vertices;
+    EXPECT_RPC_ERROR(as_car->ListVertices(&ctx, {}, &vertices), UNAUTHENTICATED,
+                     "a car's certificate alone does not authorise Admin calls");
+  }
+  grpc::ClientContext ctx;
+  transport::AddBearer(ctx, kToken);
   v1::ListVerticesReply vertices;
-  ASSERT_TRUE(admin->ListVertices(&v_ctx, {}, &vertices).ok());
+  ASSERT_TRUE(v1::Admin::NewStub(As("operator"))->ListVertices(&ctx, {}, &vertices).ok());
   EXPECT_EQ(vertices.vertices_size(), 16);
 }
 
@@ -326,6 +345,7 @@ TEST_F(MtlsTest, AdminNeedsTheOperatorToken) {
   // Nothing was blocked; the token never reaches the log.
   auto vertices_admin = v1::Admin::NewStub(As("operator"));
   grpc::ClientContext vctx;
+  transport::AddBearer(vctx, kToken);
   v1::ListVerticesReply vertices;
   ASSERT_TRUE(vertices_admin->ListVertices(&vctx, {}, &vertices).ok());
   for (const auto& v : vertices.vertices()) EXPECT_NE(v.state(), v1::VERTEX_BLOCKED);
