@@ -1,23 +1,8 @@
 #include "transport/client_channel.h"
 
-#include <fstream>
-#include <sstream>
+#include "common/credential_files.h"
 
 namespace valet::transport {
-namespace {
-
-Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot read the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  if (text.str().find("-----BEGIN ") == std::string::npos) {
-    return Status::InvalidArgument(flag + " " + path + ": not a PEM file (no -----BEGIN line)");
-  }
-  return text.str();
-}
-
-}  // namespace
 
 Result<ClientTlsPem> LoadClientTls(const ClientTls& tls) {
   if (!tls.cert.empty() && tls.key.empty()) {
@@ -40,14 +25,14 @@ Result<ClientTlsPem> LoadClientTls(const ClientTls& tls) {
   }
   pem.server_name = tls.server_name;
   if (!tls.ca.empty()) {
-    auto ca = ReadPem("--tls-ca", tls.ca);
+    auto ca = ReadPemFile("--tls-ca", tls.ca);
     if (!ca.ok()) return ca.status();
     pem.ca = *ca;
   }
   if (!tls.cert.empty()) {
-    auto cert = ReadPem("--tls-cert", tls.cert);
+    auto cert = ReadPemFile("--tls-cert", tls.cert);
     if (!cert.ok()) return cert.status();
-    auto key = ReadPem("--tls-key", tls.key);
+    auto key = ReadPemFile("--tls-key", tls.key);
     if (!key.ok()) return key.status();
     pem.cert = *cert;
     pem.key = *key;

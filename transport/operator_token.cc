@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/credential_files.h"
+
 namespace valet::transport {
 namespace {
 
@@ -18,26 +20,13 @@ std::string_view Trim(std::string_view s) {
   return s;
 }
 
-bool Printable(std::string_view token) {
-  for (char c : token) {
-    if (c <= ' ' || c >= 0x7f) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 Result<std::string> ParseOperatorToken(std::string_view text, std::string_view source) {
   std::optional<std::string> token;
-  std::size_t line_no = 0;
-  while (!text.empty()) {
-    ++line_no;
-    const auto end = text.find('\n');
-    const std::string_view line = Trim(text.substr(0, end));
-    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
-    if (line.empty() || line.front() == '#') continue;
+  for (const auto& [line_no, line] : TokenLines(text)) {
     // Never echo the token: the message may end up in a terminal log.
-    if (!Printable(line)) {
+    if (!IsPrintableToken(line)) {
       return Status::InvalidArgument(std::string(source) + ":" + std::to_string(line_no) +
                                      ": the token has spaces or control characters");
     }

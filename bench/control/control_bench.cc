@@ -21,17 +21,8 @@ namespace {
 using namespace std::chrono_literals;
 using json = nlohmann::json;
 
-// Waits until the simulator has simulated `sim_s` seconds; false if it stopped answering.
-bool WaitSim(LiveLot& lot, double sim_s) {
-  int silent = 0;
-  while (true) {
-    auto now = lot.SimSeconds();
-    if (now && *now >= sim_s) return true;
-    silent = now ? 0 : silent + 1;
-    if (silent > 20) return false;
-    std::this_thread::sleep_for(100ms);  // polling simulated time
-  }
-}
+// Until the simulator has simulated `sim_s` seconds; false if it stopped answering.
+bool WaitSim(LiveLot& lot, double sim_s) { return lot.WaitForSimSeconds(sim_s, 100ms); }
 
 struct Cell {
   double tick_ms = 0;

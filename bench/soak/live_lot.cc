@@ -139,6 +139,19 @@ std::optional<double> LiveLot::SimSeconds() {
   return static_cast<double>(stats->ticks) * 0.1;
 }
 
+bool LiveLot::WaitForSimSeconds(double sim_s, std::chrono::milliseconds poll,
+                                const std::function<bool()>& still_ok) {
+  int silent = 0;
+  while (true) {
+    auto now = SimSeconds();
+    if (now && *now >= sim_s) return true;
+    silent = now ? 0 : silent + 1;
+    if (silent > 20) return false;
+    if (still_ok && !still_ok()) return false;
+    std::this_thread::sleep_for(poll);  // polling simulated time
+  }
+}
+
 ExitCodes LiveLot::ShutDown(const std::string& reason, std::chrono::milliseconds deadline) {
   ExitCodes codes;
   v1::ShutdownRequest request;

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -64,6 +65,11 @@ class LiveLot {
   std::optional<dss::StatsReport> SimStats();
   // Simulated seconds so far (ticks × 0.1 s); nullopt when the sim did not answer.
   std::optional<double> SimSeconds();
+  // Polls SimSeconds every `poll` until `sim_s` simulated seconds have
+  // passed. False when the simulator stopped answering (20 polls in a row)
+  // or `still_ok` (called once a poll, e.g. to sample the server) says false.
+  bool WaitForSimSeconds(double sim_s, std::chrono::milliseconds poll,
+                         const std::function<bool()>& still_ok = {});
 
   // Admin.Shutdown (ordered), then waits for valet-server and the cars to
   // exit by themselves, then stops valet-sim with SIGTERM. The exit codes.

@@ -55,15 +55,9 @@ std::optional<v1::GetStatsReply> GetStats(LiveLot& lot) {
 // Waits (polling the simulator's tick count) until `sim_s` simulated seconds.
 // False when the server died or the simulator stopped answering.
 bool WaitSim(LiveLot& lot, double sim_s) {
-  int silent = 0;
-  while (true) {
-    auto now = lot.SimSeconds();
-    if (now && *now >= sim_s) return true;
-    silent = now ? 0 : silent + 1;
-    if (silent > 20) return false;
-    if (!SampleProcess(lot.server_pid(), lot.db_file())) return false;
-    std::this_thread::sleep_for(250ms);  // polling simulated time
-  }
+  return lot.WaitForSimSeconds(sim_s, 250ms, [&lot] {
+    return SampleProcess(lot.server_pid(), lot.db_file()).has_value();
+  });
 }
 
 std::string MiB(int64_t kb) { return Fixed(static_cast<double>(kb) / 1024.0, 1); }

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/credential_files.h"
 #include "server/ledger/ledger.h"  // QuoteForMessage
 #include "server/rpc/convert.h"
 
@@ -123,17 +124,9 @@ Status CheckServingSecurity(std::string_view listen, const SecurityConfig& s, bo
 Result<std::vector<std::string>> ParseOperatorTokens(std::string_view text,
                                                      std::string_view source) {
   std::vector<std::string> tokens;
-  std::size_t line_no = 0;
-  while (!text.empty()) {
-    ++line_no;
-    const auto end = text.find('\n');
-    const std::string_view line = Trim(text.substr(0, end));
-    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
-    if (line.empty() || line.front() == '#') continue;
-    bool printable = true;
-    for (char c : line) printable = printable && c > ' ' && c < 0x7f;
+  for (const auto& [line_no, line] : TokenLines(text)) {
     // The token itself is never echoed: the file may hold real secrets.
-    if (!printable || line.size() < kMinTokenLength) {
+    if (!IsPrintableToken(line) || line.size() < kMinTokenLength) {
       return Status::InvalidArgument(std::string(source) + ":" + std::to_string(line_no) +
                                      ": an operator token must be at "
                                      "least " +

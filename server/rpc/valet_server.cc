@@ -4,40 +4,27 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
-#include <fstream>
-#include <sstream>
-
+#include "common/credential_files.h"
 #include "server/store/sqlite_store.h"
 
 namespace valet::rpc {
 namespace {
-
-Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot read the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  if (text.str().find("-----BEGIN ") == std::string::npos) {
-    return Status::InvalidArgument(flag + " " + path + ": not a PEM file (no -----BEGIN line)");
-  }
-  return text.str();
-}
 
 // Plaintext without --tls-cert; TLS with it; with --tls-ca the handshake
 // also requires a client certificate signed by that CA (mTLS), so a client
 // without one never reaches a handler.
 Result<std::shared_ptr<grpc::ServerCredentials>> Credentials(const SecurityConfig& s) {
   if (!s.tls()) return grpc::InsecureServerCredentials();
-  auto cert = ReadPem("--tls-cert", s.tls_cert);
+  auto cert = ReadPemFile("--tls-cert", s.tls_cert);
   if (!cert.ok()) return cert.status();
-  auto key = ReadPem("--tls-key", s.tls_key);
+  auto key = ReadPemFile("--tls-key", s.tls_key);
   if (!key.ok()) return key.status();
   grpc::SslServerCredentialsOptions options(
       s.mtls() ? GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY
                : GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
   options.pem_key_cert_pairs.push_back({*key, *cert});
   if (s.mtls()) {
-    auto ca = ReadPem("--tls-ca", s.tls_ca);
+    auto ca = ReadPemFile("--tls-ca", s.tls_ca);
     if (!ca.ok()) return ca.status();
     options.pem_root_certs = *ca;
   }
