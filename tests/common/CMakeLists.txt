@@ -1,3 +1,7 @@
 valet_add_test(NAME common_status_test LABEL unit
   SOURCES status_test.cc
   LIBS valet_common)
+
+valet_add_test(NAME common_credential_files_test LABEL unit
+  SOURCES credential_files_test.cc
+  LIBS valet_common)
