@@ -213,14 +213,9 @@ void Car::OnCommand(const v1::ServerCommand& command, SteadyTime now) {
 
 void Car::OnWelcome(const v1::Welcome& w, SteadyTime now) {
   welcomed_ = true;
-  // The welcome's policy is the server's word; it replaces what GetLot said.
-  const v1::Policy& p = w.policy();
-  lot_.policy = LotPolicy{.battery_charged = p.battery_charged(),
-                          .obstruction_timeout_s = p.obstruction_timeout_s(),
-                          .vertex_radius = p.vertex_radius(),
-                          .ir_obstruction_threshold = p.ir_obstruction_threshold(),
-                          .max_wheel_speed = p.max_wheel_speed()};
-  battery_.set_charged_threshold(p.battery_charged());
+  // The welcome's policy is the server's word; it replaces what GetMap said.
+  lot_.policy = PolicyFromProto(w.policy());
+  battery_.set_charged_threshold(lot_.policy.battery_charged);
   // Say again what still holds: the server forgot it with the old stream.
   ReportBattery();
   if (const auto current = watch_.Current(now)) {

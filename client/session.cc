@@ -16,6 +16,14 @@ std::string Describe(const grpc::Status& s) {
 
 }  // namespace
 
+LotPolicy PolicyFromProto(const v1::Policy& p) {
+  return LotPolicy{.battery_charged = p.battery_charged(),
+                   .obstruction_timeout_s = p.obstruction_timeout_s(),
+                   .vertex_radius = p.vertex_radius(),
+                   .ir_obstruction_threshold = p.ir_obstruction_threshold(),
+                   .max_wheel_speed = p.max_wheel_speed()};
+}
+
 Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseconds timeout) {
   auto fleet = v1::Fleet::NewStub(channel);
   grpc::ClientContext ctx;
@@ -34,12 +42,7 @@ Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseco
     return Status::FailedPrecondition(why);
   }
   LotMap lot;
-  const v1::Policy& p = reply.policy();
-  lot.policy = LotPolicy{.battery_charged = p.battery_charged(),
-                         .obstruction_timeout_s = p.obstruction_timeout_s(),
-                         .vertex_radius = p.vertex_radius(),
-                         .ir_obstruction_threshold = p.ir_obstruction_threshold(),
-                         .max_wheel_speed = p.max_wheel_speed()};
+  lot.policy = PolicyFromProto(reply.policy());
   for (const v1::MapVertex& v : reply.vertices()) {
     lot.vertices[v.vertex_id()] =
         LotVertex{Eigen::Vector2d(v.x(), v.y()), v.role() == v1::ROLE_CHARGING};

@@ -65,6 +65,10 @@ struct SessionOptions {
   std::chrono::milliseconds reserve_timeout{600'000};  // a waiting ReservePath
 };
 
+// The numbers of the server's policy that a car uses (GetMap and the welcome
+// carry the same message).
+LotPolicy PolicyFromProto(const v1::Policy& policy);
+
 // The lot as the server has it (Fleet.GetMap: policy, positions, roles):
 // a hello needs the radius before any welcome. UNAVAILABLE when the server
 // is not up yet or did not answer in `timeout` (worth retrying);
