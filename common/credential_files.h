@@ -28,6 +28,10 @@ struct TokenLine {
 };
 std::vector<TokenLine> TokenLines(std::string_view text);
 
+// `s` without leading and trailing spaces, tabs, CRs and LFs (a token typed
+// into a file, a variable or a header).
+std::string_view TrimBlanks(std::string_view s);
+
 // No character is a blank, a control character or beyond ASCII.
 bool IsPrintableToken(std::string_view token);
 

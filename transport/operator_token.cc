@@ -11,16 +11,6 @@
 #include "common/credential_files.h"
 
 namespace valet::transport {
-namespace {
-
-std::string_view Trim(std::string_view s) {
-  const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
-  while (!s.empty() && blank(s.front())) s.remove_prefix(1);
-  while (!s.empty() && blank(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-}  // namespace
 
 Result<std::string> ParseOperatorToken(std::string_view text, std::string_view source) {
   std::optional<std::string> token;
@@ -70,7 +60,7 @@ Result<std::optional<std::string>> ChooseOperatorToken(const std::string& token_
     if (!token.ok()) return token.status();
     return std::optional<std::string>(std::move(token).value());
   }
-  if (env_value == nullptr || Trim(env_value).empty()) return std::optional<std::string>();
+  if (env_value == nullptr || TrimBlanks(env_value).empty()) return std::optional<std::string>();
   auto token = ParseOperatorToken(env_value, kTokenVariable);
   if (!token.ok()) return token.status();
   return std::optional<std::string>(std::move(token).value());

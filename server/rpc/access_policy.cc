@@ -24,13 +24,6 @@ constexpr std::string_view kHowToSend =
     "send metadata `authorization: Bearer TOKEN` (valetctl --token-file FILE or the "
     "VALET_OPERATOR_TOKEN variable; grpcurl -H 'authorization: Bearer TOKEN')";
 
-std::string_view Trim(std::string_view s) {
-  const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
-  while (!s.empty() && blank(s.front())) s.remove_prefix(1);
-  while (!s.empty() && blank(s.back())) s.remove_suffix(1);
-  return s;
-}
-
 // "HOST:PORT", "[V6]:PORT" or "V6:PORT" → HOST; the port is the bind's business.
 std::string_view ListenHost(std::string_view listen) {
   if (!listen.empty() && listen.front() == '[') {
@@ -174,13 +167,13 @@ OperatorTokens::OperatorTokens(const std::vector<std::string>& tokens) {
 OperatorVerdict OperatorTokens::Check(const std::vector<std::string_view>& authorization) const {
   if (authorization.empty()) return OperatorVerdict::kMissing;
   if (authorization.size() > 1) return OperatorVerdict::kMalformed;
-  const std::string_view value = Trim(authorization.front());
+  const std::string_view value = TrimBlanks(authorization.front());
   constexpr std::string_view kScheme = "bearer";
   if (value.size() <= kScheme.size() || !LowerEquals(value.substr(0, kScheme.size()), kScheme) ||
       value[kScheme.size()] != ' ') {
     return OperatorVerdict::kMalformed;
   }
-  const std::string_view token = Trim(value.substr(kScheme.size()));
+  const std::string_view token = TrimBlanks(value.substr(kScheme.size()));
   if (token.empty()) return OperatorVerdict::kMalformed;
   // Equal-size digests compared with every accepted one, no early exit:
   // the time taken says nothing about the token or which one matched.
