@@ -1,5 +1,6 @@
 // Control laws: pure step functions from the robot's pose and a target point
-// to wheel speeds (DESIGN.md, "Control law"). Conventions are Enki's: sim
+// to wheel speeds (client/README.md, "Control laws,
+// measured"). Conventions are Enki's: sim
 // units (cm), y up, heading counter-clockwise from +x. A differential drive
 // turns at ω = (right − left) / wheel_base and moves at v = (left + right) / 2.
 //

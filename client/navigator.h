@@ -2,7 +2,7 @@
 // fed with the robot's position each tick; it says where to steer (or to
 // stand still) and what to report. It knows nothing of gRPC or wheels.
 //
-// The rules it keeps (DESIGN.md invariants 3 and 5):
+// The rules it keeps (docs/design.md invariants 3 and 5):
 // - It steers only toward the next vertex of its grant, so it never drives
 //   onto a vertex it was not granted.
 // - Arrival at a vertex is reported when the robot enters its radius; the

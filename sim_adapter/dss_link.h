@@ -4,7 +4,8 @@
 // backoff when the simulator goes away, parses every `poses` message into the
 // latest snapshot of all robots, and writes the commands queued by Send().
 // A link is bound to one robot and refuses to command any other, because a
-// car commands its own robot only (DESIGN.md, "The dss protocol").
+// car commands its own robot only (sim_adapter/README.md,
+// "Protocol as implemented").
 //
 // The control loop is meant to be driven by pose updates: WaitForPoses()
 // blocks until a newer snapshot arrives, or `on_poses` is called for each.

@@ -1,4 +1,5 @@
-// The dss text protocol (DESIGN.md, "The dss protocol"): message types and
+// The dss text protocol (sim_adapter/README.md, "Protocol as
+// implemented"): message types and
 // their parse/format functions. No networking here; see message_assembler.h
 // for turning a byte stream into messages.
 //

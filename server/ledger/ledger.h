@@ -1,5 +1,5 @@
 // The reservation ledger: who holds which vertex of the lot, granted whole
-// paths at a time, with an audit row for every change (DESIGN.md, invariants
+// paths at a time, with an audit row for every change (docs/design.md, invariants
 // 1–8). This is a library without gRPC; the RPC layer translates.
 //
 // Threading: one writer thread owns the Store and the in-memory state. Every

@@ -1,4 +1,4 @@
-// The parking manager: the paper's user story (DESIGN.md) as mission policy.
+// The parking manager: the paper's user story (docs/design.md) as mission policy.
 // It turns what cars report and what operators ask into missions — drop-off
 // → charging or parking, charged → parking or pick-up, pick-up requests
 // served FIFO, hand-over and leaving — and runs the lot's ordered shutdown

@@ -1,6 +1,7 @@
-// The lot's ordered shutdown (DESIGN.md, the user story): no new grants; cars
-// in motion stop at their next vertex; once every car is at rest — or the
-// deadline passes — every car is told to shut down and the lot is stopped.
+// The lot's ordered shutdown (docs/design.md, "The user story"): no new
+// grants; cars in motion stop at their next vertex; once every car is at
+// rest — or the deadline passes — every car is told to shut down and the lot
+// is stopped.
 // Started by an operator, or by an obstruction that outlasts the lot's
 // obstruction_timeout_s.
 //

@@ -1,4 +1,4 @@
-// The paper's user story (DESIGN.md) with five cars on seed-16: users drive
+// The paper's user story (docs/design.md) with five cars on seed-16: users drive
 // cars onto drop-off one after another, two of them low on battery; the
 // manager sends each to charging or parking; the chargers charge them; the
 // users ask for all five back, so pick-ups queue at the single pick-up

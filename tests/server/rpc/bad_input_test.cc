@@ -5,7 +5,7 @@
 // every row the server's database is dumped whole through a separate
 // read-only connection and compared: a refusal changes nothing.
 //
-// What "nothing" means follows DESIGN.md invariant 6 (every change of state
+// What "nothing" means follows docs/design.md invariant 6 (every change of state
 // is audited, "deny" included): a fail-fast ReservePath that conflicts is a
 // decision of the ledger and appends exactly its "request" and "deny" rows;
 // those rows are asserted one by one (kind, car, detail). Every other
