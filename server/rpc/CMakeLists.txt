@@ -18,6 +18,7 @@ add_library(valet_rpc STATIC
   heartbeat_watchdog.cc
   manager_port.cc
   map_handler.cc
+  reflection_v1.cc
   reserve_handler.cc
   rpc_core.cc
   services.cc
@@ -26,6 +27,6 @@ add_library(valet_rpc STATIC
   vertex_report_handlers.cc)
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_rpc
-  PUBLIC valet_proto valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++
+  PUBLIC valet_proto valet_grpc_std_protos valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++
   PRIVATE gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)
 valet_target_defaults(valet_rpc)

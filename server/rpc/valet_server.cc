@@ -5,6 +5,8 @@
 #include <spdlog/spdlog.h>
 
 #include "common/credential_files.h"
+#include "grpc/health/v1/health.pb.h"
+#include "server/rpc/reflection_v1.h"
 #include "server/store/sqlite_store.h"
 
 namespace valet::rpc {
@@ -68,7 +70,13 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   s->core_->SetOnLotStopped(s->config_.on_lot_stopped);
 
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  // gRPC's default health service is not built from generated code, so its
+  // descriptor reaches the generated pool (where reflection looks) only
+  // through health.pb.cc; naming one of its symbols keeps the linker from
+  // dropping that object.
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();  // v1alpha
+  s->reflection_v1_ = std::make_shared<ReflectionV1Service>();
   s->fleet_ = std::make_unique<FleetService>(*s->core_, s->access_);
   s->admin_ = std::make_unique<AdminService>(*s->core_, s->access_);
   grpc::ServerBuilder builder;
@@ -76,6 +84,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   builder.RegisterService(s->fleet_.get());
   builder.RegisterService(s->admin_.get());
   builder.SetMaxReceiveMessageSize(s->config_.max_message_bytes);
+  builder.SetOption(MakeReflectionV1Option(s->reflection_v1_));
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {
     if (security.tls()) {
@@ -87,6 +96,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
     return Status::Unavailable("cannot listen on " + s->config_.listen +
                                " (in use, or not an address:port); pick another with --listen");
   }
+  VALET_RETURN_IF_ERROR(CheckServicesResolvable(s->reflection_v1_->services()));
   grpc::HealthCheckServiceInterface* health = s->server_->GetHealthCheckService();
 
   health->SetServingStatus(true);

@@ -1,6 +1,6 @@
 // valet-server's serving part: the ledger over its SQLite database, the
-// Fleet and Admin services, server reflection and the standard health
-// service, on one listening address. main() only parses flags, starts this,
+// Fleet and Admin services, server reflection (v1 and v1alpha) and the
+// standard health service, on one listening address. main() only parses flags, starts this,
 // waits for a signal and drains it.
 #ifndef VALET_SERVER_RPC_VALET_SERVER_H_
 #define VALET_SERVER_RPC_VALET_SERVER_H_
@@ -19,6 +19,7 @@
 #include "server/rpc/access_policy.h"
 #include "server/rpc/heartbeat_watchdog.h"
 #include "server/rpc/manager_port.h"
+#include "server/rpc/reflection_v1.h"
 #include "server/rpc/rpc_core.h"
 #include "server/rpc/services.h"
 
@@ -70,6 +71,7 @@ class ValetServer {
   AccessPolicy access_;  // read by the services' threads; set before they start
   std::unique_ptr<FleetService> fleet_;
   std::unique_ptr<AdminService> admin_;
+  std::shared_ptr<ReflectionV1Service> reflection_v1_;  // shared with the builder's plugin
   std::unique_ptr<HeartbeatWatchdog> watchdog_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

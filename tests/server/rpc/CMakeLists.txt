@@ -1,38 +1,29 @@
 # Integration tests: a real valet-server process on an ephemeral port with a
-# temp database, driven by gRPC clients. The reflection and health clients
-# are generated from Debian's grpc-proto package (the same .proto files the
-# server's reflection and health services implement).
+# temp database, driven by gRPC clients. Health and reflection v1 clients come
+# from valet_grpc_std_protos (proto/CMakeLists.txt), the copy the server
+# links; the v1alpha reflection client is generated here from Debian's
+# grpc-proto, for the tests only (the server's v1alpha is libgrpc++_reflection's).
 if(NOT TARGET valet-server OR NOT TARGET valet_proto)
   return()
 endif()
 
 set(grpc_proto_dir /usr/share/grpc-proto)
 set(rpc_tests fleet_test admin_test race_test lifecycle_test manager_test bad_input_test)
-if(NOT EXISTS "${grpc_proto_dir}/grpc/reflection/v1alpha/reflection.proto")
-  message(WARNING "Debian package grpc-proto is missing: rpc_lifecycle_test (reflection, "
-                  "health, restart, SIGTERM) is not built. apt-get install grpc-proto")
-  list(REMOVE_ITEM rpc_tests lifecycle_test)
-endif()
-set(std_protos grpc/reflection/v1alpha/reflection grpc/health/v1/health)
-set(std_generated)
-foreach(name ${std_protos})
-  set(base "${CMAKE_CURRENT_BINARY_DIR}/${name}")
-  list(APPEND std_generated "${base}.pb.cc" "${base}.grpc.pb.cc")
-  add_custom_command(
-    OUTPUT "${base}.pb.cc" "${base}.pb.h" "${base}.grpc.pb.cc" "${base}.grpc.pb.h"
-    COMMAND protobuf::protoc --proto_path=${grpc_proto_dir}
-            --cpp_out=${CMAKE_CURRENT_BINARY_DIR} --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
-            --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
-            "${grpc_proto_dir}/${name}.proto"
-    DEPENDS "${grpc_proto_dir}/${name}.proto"
-    COMMENT "protoc ${name}.proto (client for the tests)")
-endforeach()
-
-if("lifecycle_test" IN_LIST rpc_tests)
-  add_library(valet_grpc_std_protos STATIC ${std_generated})
-  target_include_directories(valet_grpc_std_protos PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-  target_link_libraries(valet_grpc_std_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
-endif()
+set(v1alpha grpc/reflection/v1alpha/reflection)
+set(v1alpha_base "${CMAKE_CURRENT_BINARY_DIR}/${v1alpha}")
+add_custom_command(
+  OUTPUT "${v1alpha_base}.pb.cc" "${v1alpha_base}.pb.h" "${v1alpha_base}.grpc.pb.cc"
+         "${v1alpha_base}.grpc.pb.h"
+  COMMAND protobuf::protoc --proto_path=${grpc_proto_dir}
+          --cpp_out=${CMAKE_CURRENT_BINARY_DIR} --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
+          --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+          "${grpc_proto_dir}/${v1alpha}.proto"
+  DEPENDS "${grpc_proto_dir}/${v1alpha}.proto"
+  COMMENT "protoc ${v1alpha}.proto (client for the tests)")
+add_library(valet_reflection_v1alpha_client STATIC
+  "${v1alpha_base}.pb.cc" "${v1alpha_base}.grpc.pb.cc")
+target_include_directories(valet_reflection_v1alpha_client PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(valet_reflection_v1alpha_client PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc)
 target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
@@ -48,9 +39,8 @@ foreach(t ${rpc_tests})
     LIBS valet_rpc_test_support)
   add_dependencies(rpc_${t} valet-server)
 endforeach()
-if(TARGET rpc_lifecycle_test)
-  target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos)
-endif()
+target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos
+  valet_reflection_v1alpha_client)
 target_link_libraries(rpc_bad_input_test PRIVATE valet_db_dump)
 
 # Transport security: the access policy's pure parts (unit), and TLS, mTLS
@@ -67,10 +57,7 @@ if(TARGET valet_transport)
     SOURCES security_test.cc
     LIBS valet_rpc_test_support valet_cert_test_support valet_transport)
   add_dependencies(rpc_security_test valet-server)
-  if(TARGET valet_grpc_std_protos)  # health stays open under mTLS and tokens
-    target_link_libraries(rpc_security_test PRIVATE valet_grpc_std_protos)
-    target_compile_definitions(rpc_security_test PRIVATE VALET_HAVE_HEALTH_PROTO=1)
-  endif()
+  target_link_libraries(rpc_security_test PRIVATE valet_grpc_std_protos)  # health under mTLS
   valet_add_test(NAME rpc_security_startup_test LABEL integration TIMEOUT 300
     SOURCES security_startup_test.cc ${PROJECT_SOURCE_DIR}/tests/support/process.cc
     LIBS valet_cert_test_support)

@@ -3,41 +3,85 @@
 #include <future>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "tests/server/rpc/reflection_client.h"
 #include "tests/server/rpc/rpc_fixture.h"
 
 namespace valet::testing {
 namespace {
 
-namespace reflection = grpc::reflection::v1alpha;
 namespace health = grpc::health::v1;
 
 class LifecycleTest : public RpcTest {};
 
-TEST_F(LifecycleTest, Reflection_ListsFleetAdminHealthAndReflection) {
-  StartServer();
-  auto stub = reflection::ServerReflection::NewStub(channel_);
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + 10s);
-  auto stream = stub->ServerReflectionInfo(&ctx);
-  reflection::ServerReflectionRequest req;
-  req.set_list_services("");
-  ASSERT_TRUE(stream->Write(req));
-  reflection::ServerReflectionResponse resp;
-  ASSERT_TRUE(stream->Read(&resp));
-  std::set<std::string> names;
-  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
-  EXPECT_EQ(names.count("valet.v1.Admin"), 1u);
-  EXPECT_EQ(names.count("valet.v1.Fleet"), 1u);
-  EXPECT_EQ(names.count("grpc.health.v1.Health"), 1u);
-  EXPECT_EQ(names.count("grpc.reflection.v1alpha.ServerReflection"), 1u);
-  // grpcurl also needs each service's descriptor, with its imports.
-  req.set_file_containing_symbol("valet.v1.Admin");
-  ASSERT_TRUE(stream->Write(req));
-  ASSERT_TRUE(stream->Read(&resp));
-  EXPECT_GE(resp.file_descriptor_response().file_descriptor_proto_size(), 1);
-  stream->WritesDone();
-  EXPECT_TRUE(stream->Finish().ok());
+// The two reflection versions a client may ask (grpcurl asks v1 first).
+struct ReflectionV1 {
+  using Service = grpc::reflection::v1::ServerReflection;
+  using Request = grpc::reflection::v1::ServerReflectionRequest;
+  using Response = grpc::reflection::v1::ServerReflectionResponse;
+};
+struct ReflectionV1alpha {
+  using Service = grpc::reflection::v1alpha::ServerReflection;
+  using Request = grpc::reflection::v1alpha::ServerReflectionRequest;
+  using Response = grpc::reflection::v1alpha::ServerReflectionResponse;
+};
+
+template <class Api>
+class ReflectionTest : public RpcTest {};
+using ReflectionVersions = ::testing::Types<ReflectionV1, ReflectionV1alpha>;
+TYPED_TEST_SUITE(ReflectionTest, ReflectionVersions);
+
+TYPED_TEST(ReflectionTest, ListsFleetAdminHealthAndBothReflections) {
+  this->StartServer();
+  ReflectionClient<TypeParam> reflection(this->channel_);
+  auto listed = reflection.ListServices();
+  ASSERT_TRUE(listed.ok()) << listed.status().ToString();
+  const std::set<std::string> names(listed->begin(), listed->end());
+  EXPECT_EQ(names, (std::set<std::string>{"valet.v1.Admin", "valet.v1.Fleet",
+                                          "grpc.health.v1.Health",
+                                          "grpc.reflection.v1.ServerReflection",
+                                          "grpc.reflection.v1alpha.ServerReflection"}));
+}
+
+// What grpcurl needs to call anything listed: the service's file with its
+// imports, and from it every method's request and response type. The
+// health service failed this before its descriptors were linked in.
+TYPED_TEST(ReflectionTest, EveryListedServiceAndItsMethodTypesResolve) {
+  this->StartServer();
+  ReflectionClient<TypeParam> reflection(this->channel_);
+  auto listed = reflection.ListServices();
+  ASSERT_TRUE(listed.ok()) << listed.status().ToString();
+  ASSERT_GE(listed->size(), 5u);
+  int methods = 0;
+  for (const std::string& name : *listed) {
+    SCOPED_TRACE(name);
+    const Status file = reflection.FileContainingSymbol(name);
+    ASSERT_TRUE(file.ok()) << file.ToString();
+    const google::protobuf::ServiceDescriptor* service = reflection.pool().FindServiceByName(name);
+    ASSERT_NE(service, nullptr) << "the files sent for " << name << " do not build";
+    EXPECT_GT(service->method_count(), 0);
+    for (int i = 0; i < service->method_count(); ++i) {
+      const google::protobuf::MethodDescriptor* m = service->method(i);
+      ++methods;
+      for (const std::string& symbol :
+           {m->full_name(), m->input_type()->full_name(), m->output_type()->full_name()}) {
+        const Status found = reflection.FileContainingSymbol(symbol);
+        EXPECT_TRUE(found.ok()) << symbol << ": " << found.ToString();
+      }
+      EXPECT_NE(reflection.pool().FindMessageTypeByName(m->input_type()->full_name()), nullptr);
+      EXPECT_NE(reflection.pool().FindMessageTypeByName(m->output_type()->full_name()), nullptr);
+    }
+  }
+  EXPECT_GE(methods, 25);  // Fleet 5, Admin 17, Health 2, reflection 1 + 1
+}
+
+TYPED_TEST(ReflectionTest, UnknownSymbolIsNotFoundAndTheStreamGoesOn) {
+  this->StartServer();
+  ReflectionClient<TypeParam> reflection(this->channel_);
+  const Status missing = reflection.FileContainingSymbol("valet.v1.NoSuchService");
+  EXPECT_EQ(missing.code(), Code::kNotFound) << missing.ToString();
+  EXPECT_TRUE(reflection.FileContainingSymbol("valet.v1.Fleet").ok());
 }
 
 TEST_F(LifecycleTest, Health_IsServingThenNotServingOnSigterm) {
@@ -51,16 +95,34 @@ TEST_F(LifecycleTest, Health_IsServingThenNotServingOnSigterm) {
     ASSERT_TRUE(stub->Check(&ctx, req, &resp).ok());
     EXPECT_EQ(resp.status(), health::HealthCheckResponse::SERVING);
   }
-  grpc::ClientContext ctx;
-  auto watch = stub->Watch(&ctx, health::HealthCheckRequest{});
+  {
+    grpc::ClientContext ctx;
+    health::HealthCheckRequest req;
+    req.set_service("valet.v1.NoSuchService");
+    health::HealthCheckResponse resp;
+    EXPECT_EQ(stub->Check(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  // The whole server and each service go NOT_SERVING when the drain begins.
+  grpc::ClientContext all_ctx;
+  auto all = stub->Watch(&all_ctx, health::HealthCheckRequest{});
+  grpc::ClientContext fleet_ctx;
+  health::HealthCheckRequest fleet_req;
+  fleet_req.set_service("valet.v1.Fleet");
+  auto fleet = stub->Watch(&fleet_ctx, fleet_req);
   health::HealthCheckResponse resp;
-  ASSERT_TRUE(watch->Read(&resp));
+  ASSERT_TRUE(all->Read(&resp));
+  EXPECT_EQ(resp.status(), health::HealthCheckResponse::SERVING);
+  ASSERT_TRUE(fleet->Read(&resp));
   EXPECT_EQ(resp.status(), health::HealthCheckResponse::SERVING);
   kill(server_->pid(), SIGTERM);
-  ASSERT_TRUE(watch->Read(&resp));
+  ASSERT_TRUE(all->Read(&resp));
   EXPECT_EQ(resp.status(), health::HealthCheckResponse::NOT_SERVING);
-  ctx.TryCancel();
-  watch->Finish();
+  ASSERT_TRUE(fleet->Read(&resp));
+  EXPECT_EQ(resp.status(), health::HealthCheckResponse::NOT_SERVING);
+  all_ctx.TryCancel();
+  fleet_ctx.TryCancel();
+  all->Finish();
+  fleet->Finish();
   StopServer();
 }
 

@@ -8,9 +8,7 @@
 
 #include <fstream>
 
-#if VALET_HAVE_HEALTH_PROTO
 #include "grpc/health/v1/health.grpc.pb.h"
-#endif
 #include "tests/server/rpc/rpc_fixture.h"
 #include "tests/support/test_certs.h"
 #include "transport/client_channel.h"
@@ -358,7 +356,6 @@ TEST_F(MtlsTest, AdminNeedsTheOperatorToken) {
   EXPECT_EQ(log.str().find(kToken), std::string::npos) << "the token is in the server's log";
 }
 
-#if VALET_HAVE_HEALTH_PROTO
 TEST_F(MtlsTest, HealthStaysOpenWithoutToken) {
   auto health = grpc::health::v1::Health::NewStub(As("car-1"));
   grpc::ClientContext ctx;
@@ -370,7 +367,6 @@ TEST_F(MtlsTest, HealthStaysOpenWithoutToken) {
   ASSERT_TRUE(s.ok()) << s.error_message();
   EXPECT_EQ(reply.status(), grpc::health::v1::HealthCheckResponse::SERVING);
 }
-#endif
 
 // TLS without client certificates, no tokens, on loopback.
 class ServerTlsTest : public SecurityTest {
