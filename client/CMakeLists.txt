@@ -5,7 +5,7 @@ add_library(valet_car_control STATIC control_law.cc)
 target_link_libraries(valet_car_control PUBLIC valet_common Eigen3::Eigen)
 valet_target_defaults(valet_car_control)
 
-add_library(valet_car_navigator STATIC navigator.cc)
+add_library(valet_car_navigator STATIC navigator.cc corridor.cc)
 target_link_libraries(valet_car_navigator PUBLIC valet_car_control)
 valet_target_defaults(valet_car_navigator)
 

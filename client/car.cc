@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstdio>
 
 namespace valet::car {
 namespace {
@@ -26,12 +27,16 @@ ObstructionConfig ObstructionConfigFor(const LotPolicy& policy) {
 }  // namespace
 
 Result<std::unique_ptr<Car>> Car::Create(CarOptions options, LotMap lot, Session* session,
-                                         const dss::RobotPose& first_pose, SteadyTime now) {
+                                         const dss::RobotPose& first_pose, SteadyTime now,
+                                         std::uint64_t sequence) {
   const double max_wheel = lot.policy.max_wheel_speed;
   auto law = MakeControlLaw(options.law, options.cruise_speed_per_s, max_wheel);
   if (!law.ok()) return law.status();
   auto watch = ObstructionWatch::Create(ObstructionConfigFor(lot.policy));
   if (!watch.ok()) return watch.status();
+  auto corridor = CorridorWatch::Create(
+      {.tick_s = options.sim_tick_s, .hold_fraction = kReleaseMarginFraction});
+  if (!corridor.ok()) return corridor.status();
   auto battery = Battery::Create({.level = options.battery,
                                   .charge_per_s = options.charge_per_s,
                                   .charged_threshold = lot.policy.battery_charged});
@@ -46,9 +51,12 @@ Result<std::unique_ptr<Car>> Car::Create(CarOptions options, LotMap lot, Session
   }
   std::unique_ptr<Car> car(new Car(std::move(options), std::move(lot), session,
                                    std::move(law).value(), std::move(watch).value(),
-                                   std::move(battery).value()));
+                                   std::move(corridor).value(), std::move(battery).value()));
   VALET_RETURN_IF_ERROR(car->navigator_.StandOn(*standing));
+  // The first pose is the start of the jump check.
+  (void)car->corridor_.Check(car->lot_, at, sequence, *standing, std::nullopt);
   car->last_position_ = at;
+  car->position_ = at;
   car->last_tick_ = now;
   spdlog::info("event=standing car={} vertex={} battery={:.2f} law={}", car->options_.car_id,
                *standing, car->battery_.level(), car->law_->name());
@@ -57,18 +65,24 @@ Result<std::unique_ptr<Car>> Car::Create(CarOptions options, LotMap lot, Session
 }
 
 Car::Car(CarOptions options, LotMap lot, Session* session, std::unique_ptr<ControlLaw> law,
-         ObstructionWatch watch, Battery battery)
+         ObstructionWatch watch, CorridorWatch corridor, Battery battery)
     : options_(std::move(options)),
       lot_(std::move(lot)),
       session_(session),
       law_(std::move(law)),
       navigator_(&lot_),
       watch_(watch),
+      corridor_(corridor),
       battery_(battery) {}
 
-WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now) {
+WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now, std::uint64_t sequence) {
   const Eigen::Vector2d position(pose.x, pose.y);
+  position_ = position;
   if (sim_lost_) {
+    // Back, but the belief from before the loss is not trusted blindly: the
+    // corridor check below compares this pose with the last one before the
+    // loss (a restarted simulator respawns robots elsewhere) before the
+    // navigator may act on it.
     sim_lost_ = false;
     spdlog::info("event=simulator_back car={}", options_.car_id);
     ReportException(true, v1::CRITICAL, v1::SIMULATOR_LINK_LOST, "poses arrive again");
@@ -76,30 +90,36 @@ WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now) {
   ApplySessionEvents(now);
   StepBattery(position, now);
 
-  const NavTick nav = navigator_.Tick(position);
-  HandleNavEvents(nav);
+  // Before the navigator: a pose off the corridor must not count as an
+  // arrival or a departure (the ledger would follow a position the car
+  // cannot vouch for).
+  const bool off_path = WatchCorridor(position, sequence);
+  NavTick nav;
+  if (!off_path) {
+    nav = navigator_.Tick(position);
+    HandleNavEvents(nav);
+  }
   WatchHandOver(position);
   bool obstructed = false;
-  WatchObstruction(pose, navigator_.driving(), now, &obstructed);
+  WatchObstruction(pose, navigator_.driving() && !off_path, now, &obstructed);
 
-  if (const auto standing = navigator_.standing()) {
-    session_->SetHello(HelloInfo{*standing, battery_.level()});
-  } else {
-    session_->SetHello(std::nullopt);
-  }
-  if (navigator_.driving() && now - last_pose_report_ >= options_.pose_report_every) {
+  UpdateHello();
+  if ((navigator_.driving() || off_path) &&
+      now - last_pose_report_ >= options_.pose_report_every) {
     last_pose_report_ = now;
     v1::CarReport report;
     v1::Pose* p = report.mutable_pose();
     p->set_x(pose.x);
     p->set_y(pose.y);
     p->set_heading_rad(pose.angle_rad);
-    p->set_next_vertex_id(navigator_.next_vertex().value_or(0));
+    p->set_next_vertex_id(off_path ? 0 : navigator_.next_vertex().value_or(0));
     session_->Send(std::move(report));
   }
 
   if (finished_) {
     LogState("finished");
+  } else if (off_path) {
+    LogState("off_path");
   } else if (!navigator_.driving()) {
     LogState("standing");
   } else if (navigator_.paused()) {
@@ -111,7 +131,7 @@ WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now) {
   } else {
     LogState("driving");
   }
-  if (!nav.steer || obstructed || battery_.empty() || finished_) return {};
+  if (off_path || !nav.steer || obstructed || battery_.empty() || finished_) return {};
   return law_->Step(position, pose.angle_rad, *nav.steer);
 }
 
@@ -133,6 +153,7 @@ void Car::ApplySessionEvents(SteadyTime now) {
         break;
       case SessionEvent::Kind::kDisconnected:
         welcomed_ = false;
+        if (off_path_) break;  // stopped already; nothing to finish
         // Finish the edge it is on and stop at its end: the server may not
         // see our reports, and it resyncs us from where we stand.
         if (const auto stop = navigator_.StopAtNextVertex()) {
@@ -168,6 +189,7 @@ void Car::OnCommand(const v1::ServerCommand& command, SteadyTime now) {
       spdlog::info("event=resume car={} reason=\"{}\"", options_.car_id, command.resume().reason());
       return;
     case v1::ServerCommand::kStopAtNextVertex:
+      if (off_path_) return;  // stopped already, and its grant is the server's to settle
       if (const auto stop = navigator_.StopAtNextVertex()) {
         mission_target_ = *stop;
         spdlog::info("event=stopping_at car={} vertex={} reason=\"{}\"", options_.car_id, *stop,
@@ -201,6 +223,9 @@ void Car::OnCommand(const v1::ServerCommand& command, SteadyTime now) {
       StartCharging();
       return;
     }
+    case v1::ServerCommand::kResync:
+      OnResync(command.resync());
+      return;
     case v1::ServerCommand::kRejected:
       spdlog::warn("event=report_rejected car={} report={} code={} why=\"{}\"", options_.car_id,
                    command.rejected().report(), command.rejected().code(),
@@ -224,6 +249,11 @@ void Car::OnWelcome(const v1::Welcome& w, SteadyTime now) {
   if (sim_lost_) {
     ReportException(false, v1::CRITICAL, v1::SIMULATOR_LINK_LOST, "no pose from the simulator");
   }
+  if (off_path_) {
+    // Still off the path: a resumed grant is not driven, only a resync ends it.
+    ReportOffPath(off_path_->Describe(lot_));
+    return;
+  }
   if (w.resumed() && w.has_grant() && w.grant().path_size() > 0) {
     Drive(w.grant(), "resumed after reconnect");
     return;
@@ -239,6 +269,13 @@ void Car::OnWelcome(const v1::Welcome& w, SteadyTime now) {
 
 void Car::Drive(const v1::Grant& grant, const std::string& why) {
   if (finished_) return;
+  if (off_path_) {
+    spdlog::error("event=grant_refused car={} grant={} why=\"off the path; resync first\"",
+                  options_.car_id, grant.grant_id());
+    ReportOffPath("grant " + std::to_string(grant.grant_id()) +
+                  " refused: off the path, resync first; " + off_path_->Describe(lot_));
+    return;
+  }
   const std::vector<VertexId> path(grant.path().begin(), grant.path().end());
   if (Status s = navigator_.Follow(grant.grant_id(), path); !s.ok()) {
     spdlog::error("event=grant_refused car={} grant={} why=\"{}\"", options_.car_id,
@@ -298,6 +335,10 @@ void Car::WatchObstruction(const dss::RobotPose& pose, bool driving, SteadyTime 
 
 void Car::StartCharging() {
   charge_pending_ = false;
+  if (off_path_) {
+    ReportException(false, v1::WARNING, v1::OTHER, "told to charge but off the path");
+    return;
+  }
   const auto standing = navigator_.standing();
   const LotVertex* here = standing ? lot_.Find(*standing) : nullptr;
   if (here == nullptr || !here->charging) {
@@ -310,6 +351,106 @@ void Car::StartCharging() {
   battery_.StartCharging();
   spdlog::info("event=charging car={} vertex={} battery={:.2f}", options_.car_id, *standing,
                battery_.level());
+}
+
+bool Car::WatchCorridor(const Eigen::Vector2d& position, std::uint64_t sequence) {
+  // Handed over or finished, the car no longer drives: the user moves it.
+  // Still checked for the jump bound, so a later resync starts afresh.
+  const bool watching = !handed_over_at_ && !finished_ && !off_path_;
+  std::optional<OffPath> off = corridor_.Check(lot_, position, sequence, navigator_.last_vertex(),
+                                               navigator_.next_vertex());
+  if (!watching) return off_path_.has_value();
+  if (!off) return false;
+  GoOffPath(std::move(*off), "");
+  return true;
+}
+
+void Car::GoOffPath(OffPath off, const std::string& why) {
+  off_path_ = std::move(off);
+  const std::string detail = why + off_path_->Describe(lot_);
+  spdlog::error("event=off_path car={} cause={} x={:.2f} y={:.2f} from={} to={} why=\"{}\"",
+                options_.car_id,
+                off_path_->cause == OffPath::Cause::kPoseJump ? "pose_jump" : "corridor",
+                off_path_->at.x(), off_path_->at.y(), off_path_->from, off_path_->to.value_or(0),
+                detail);
+  ReportOffPath(detail);
+}
+
+void Car::ReportOffPath(const std::string& detail) {
+  v1::CarReport report;
+  v1::ExceptionReport* e = report.mutable_exception();
+  e->set_cleared(false);
+  e->set_level(v1::CRITICAL);
+  e->set_kind(v1::OFF_PATH);
+  // Where the robot is, not where the car believed it was.
+  e->set_vertex_id(lot_.StandingOn(position_).value_or(0));
+  e->set_detail(detail.substr(0, 200));
+  v1::Pose* p = e->mutable_pose();
+  p->set_x(position_.x());
+  p->set_y(position_.y());
+  for (VertexId v : NearestVertices(lot_, position_)) e->add_nearest_vertex_ids(v);
+  session_->Send(std::move(report));
+}
+
+void Car::OnResync(const v1::Resync& resync) {
+  const VertexId v = resync.vertex_id();
+  const LotVertex* vertex = lot_.Find(v);
+  std::string refusal;
+  if (vertex == nullptr) {
+    refusal = "vertex " + std::to_string(v) + " is not in the lot";
+  } else if (sim_lost_) {
+    refusal = "no pose from the simulator";
+  } else if (const double d = (vertex->position - position_).norm(); d > lot_.policy.vertex_radius) {
+    char text[96];
+    std::snprintf(text, sizeof text, "the robot is %.1f from vertex %d (radius %.1f)", d, v,
+                  lot_.policy.vertex_radius);
+    refusal = text;
+  }
+  if (!refusal.empty()) {
+    // The server has us where we are not: that is being off the path too.
+    spdlog::error("event=resync_refused car={} vertex={} why=\"{}\"", options_.car_id, v, refusal);
+    const std::string why = "resync to " + std::to_string(v) + " refused: " + refusal + "; ";
+    if (off_path_) {
+      ReportOffPath(why + off_path_->Describe(lot_));
+      return;
+    }
+    OffPath off;
+    off.at = position_;
+    off.from = navigator_.last_vertex();
+    off.to = navigator_.next_vertex();
+    off.nearest = NearestVertices(lot_, position_);
+    GoOffPath(std::move(off), why);
+    return;
+  }
+  // The server's word on where we stand, and we do stand there: no grant,
+  // no mission, the navigator starts afresh from this vertex.
+  (void)navigator_.StandOn(v);
+  mission_target_.reset();
+  charge_pending_ = false;
+  spdlog::info("event=resynced car={} vertex={} reason=\"{}\"", options_.car_id, v,
+               resync.reason());
+  if (off_path_) {
+    off_path_.reset();
+    ReportException(true, v1::CRITICAL, v1::OFF_PATH,
+                    "resynced on vertex " + std::to_string(v) + ": " + resync.reason());
+  }
+  UpdateHello();
+}
+
+void Car::UpdateHello() {
+  if (off_path_) {
+    // A reconnect says where the robot is, not what the car believed: as a
+    // freshly started car would (the server resyncs it from there).
+    const std::optional<VertexId> on = lot_.StandingOn(position_);
+    session_->SetHello(on ? std::optional<HelloInfo>(HelloInfo{*on, battery_.level()})
+                          : std::nullopt);
+    return;
+  }
+  if (const auto standing = navigator_.standing()) {
+    session_->SetHello(HelloInfo{*standing, battery_.level()});
+  } else {
+    session_->SetHello(std::nullopt);
+  }
 }
 
 void Car::WatchHandOver(const Eigen::Vector2d& position) {

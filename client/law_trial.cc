@@ -5,20 +5,13 @@
 #include <cmath>
 #include <limits>
 
+#include "client/corridor.h"
 #include "sim_adapter/sim/world.h"
 
 namespace valet::car {
 namespace {
 
 constexpr double kTickS = 0.1;  // dss sends poses every 100 ms
-
-double DistanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                         const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
 
 }  // namespace
 
@@ -31,12 +24,18 @@ TrialResult RunTrial(const ControlLaw& law, const LotMap& lot, const std::vector
   assert(world.ok());
   Navigator nav(&lot);
   if (!nav.StandOn(path.front()).ok() || !nav.Follow(1, path).ok()) return result;
+  auto corridor = CorridorWatch::Create({.tick_s = kTickS, .hold_fraction = kReleaseMarginFraction});
+  assert(corridor.ok());
+  std::uint64_t sequence = 0;
   double cross_sum = 0;
   int samples = 0;
   std::vector<VertexId> released;
   for (double t = 0; t <= time_limit_s; t += kTickS) {
     const sim::Pose2 pose = world->robot(0).pose;
     const Eigen::Vector2d at(pose.position.x, pose.position.y);
+    if (corridor->Check(lot, at, ++sequence, nav.last_vertex(), nav.next_vertex())) {
+      ++result.off_path_ticks;
+    }
     const NavTick tick = nav.Tick(at);
     for (const NavEvent& e : tick.events) {
       result.events.push_back(e);

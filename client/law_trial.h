@@ -21,6 +21,9 @@ struct TrialResult {
   double final_error = 0;        // distance from the last vertex at rest
   double reverse_distance = 0;   // sim units driven backwards (blind: the IR sensors face forward)
   int reentries = 0;             // ticks spent inside a vertex's radius after releasing it
+  // Ticks on which the car's corridor watch (corridor.h, as valet-car
+  // configures it) would have stopped the car with OFF_PATH: must stay 0.
+  int off_path_ticks = 0;
   std::vector<NavEvent> events;  // in order
 };
 

@@ -19,6 +19,7 @@ struct LotPolicy {
   double vertex_radius = 4;              // sim units
   double ir_obstruction_threshold = 4;   // IR reading below this is an obstruction
   double max_wheel_speed = 20;           // sim units per second
+  double max_deviation = 4;              // sim units from the lane before OFF_PATH
 };
 
 struct LotVertex {

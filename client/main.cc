@@ -34,6 +34,7 @@ struct Flags {
   double speed = 10;
   double charge_rate = 0.02;
   std::string law = "heading";
+  double sim_tick_ms = 100;
   std::string log_level = "info";
   valet::transport::ClientTls tls;  // --tls-*: plaintext when none is given
 };
@@ -146,8 +147,9 @@ int Run(const Flags& flags) {
   car_options.cruise_speed_per_s = flags.speed;
   car_options.battery = flags.battery;
   car_options.charge_per_s = flags.charge_rate;
+  car_options.sim_tick_s = flags.sim_tick_ms / 1000.0;
   auto car = valet::car::Car::Create(car_options, std::move(lot).value(), &session, *first,
-                                     std::chrono::steady_clock::now());
+                                     std::chrono::steady_clock::now(), sequence);
   if (!car.ok()) {
     spdlog::error("event=cannot_start car={} why=\"{}\"", car_id, car.status().message());
     return 1;
@@ -164,7 +166,7 @@ int Run(const Flags& flags) {
       wheels_known = false;  // a reconnected simulator must hear from us again
       continue;
     }
-    const valet::car::WheelSpeeds wheels = (*car)->Tick(*own, now);
+    const valet::car::WheelSpeeds wheels = (*car)->Tick(*own, now, sequence);
     // Every tick: a dropped line must not leave the robot on an old command.
     if (valet::Status sent = (*link)->SendWheels(wheels.left_per_s, wheels.right_per_s); !sent.ok()) {
       if (wheels_known) spdlog::warn("event=wheels_not_sent why=\"{}\"", sent.message());
@@ -211,6 +213,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--control-law", flags.law, "heading (speed by cos delta, turns in place) or paper")
       ->check(CLI::IsMember({"heading", "paper"}))
+      ->capture_default_str();
+  app.add_option("--sim-tick-ms", flags.sim_tick_ms,
+                 "simulated ms between two poses messages (dss and valet-sim: 100, whatever "
+                 "their wall-clock rate); bounds how far a pose may move in one tick")
+      ->check(CLI::Range(1.0, 10000.0))
       ->capture_default_str();
   app.add_option("--log-level", flags.log_level, "log verbosity")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))

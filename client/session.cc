@@ -21,7 +21,10 @@ LotPolicy PolicyFromProto(const v1::Policy& p) {
                    .obstruction_timeout_s = p.obstruction_timeout_s(),
                    .vertex_radius = p.vertex_radius(),
                    .ir_obstruction_threshold = p.ir_obstruction_threshold(),
-                   .max_wheel_speed = p.max_wheel_speed()};
+                   .max_wheel_speed = p.max_wheel_speed(),
+                   // 0: a server older than the field; its lots use the radius.
+                   .max_deviation = p.max_deviation() > 0 ? p.max_deviation()
+                                                          : p.vertex_radius()};
 }
 
 Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseconds timeout) {

@@ -175,6 +175,21 @@ void AuditReplay::Feed(const AuditRecord& row) {
         h.since_seq = row.seq;
       }
     }
+  } else if (row.kind == "occupy") {
+    // The ledger follows an off-path car (rules C1, C2): a free vertex, or
+    // one the car already holds, becomes occupied by it.
+    if (!need_vertex()) return;
+    auto it = holds_.find(*vertex);
+    if (it == holds_.end()) {
+      Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+    } else if (it->second.holder != car) {
+      Violation(row, car + " occupies " + std::to_string(*vertex) + " while " +
+                         Describe(it->second));
+    } else {
+      it->second.kind = HoldKind::kOccupied;
+      it->second.grant_id = std::nullopt;
+      it->second.since_seq = row.seq;
+    }
   } else if (row.kind == "resync") {
     if (!need_vertex()) return;
     for (auto& [v, h] : holds_) {

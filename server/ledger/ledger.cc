@@ -384,6 +384,13 @@ Status Ledger::Quarantine(const std::string& car_id, std::string reason) {
       [&](Txn& txn, GrantedList& g) { return rules::Quarantine(txn, car_id, reason, g); });
 }
 
+Result<PoseOutcome> Ledger::FollowPose(const std::string& car_id, Epoch epoch,
+                                       const std::vector<VertexId>& at, std::string reason) {
+  return Call<PoseOutcome>([&](Txn& txn, GrantedList& g) {
+    return rules::FollowPose(lot_, txn, car_id, epoch, at, reason, g);
+  });
+}
+
 Status Ledger::Leave(const std::string& car_id, Epoch epoch, std::string reason) {
   return CallStatus(
       [&](Txn& txn, GrantedList& g) { return rules::Leave(txn, car_id, epoch, reason, g); });

@@ -93,6 +93,15 @@ struct LedgerOptions {
   LedgerListener listener;
 };
 
+// What FollowPose did: the vertices taken as occupied by the car, and the
+// ones at its pose that another car (or an operator) holds.
+struct PoseOutcome {
+  std::vector<VertexId> taken;        // newly occupied by the car (audited "occupy")
+  std::vector<VertexId> kept;         // already the car's, now occupied
+  std::vector<VertexId> released;     // reserved ahead of it, given up
+  std::vector<Conflict> contested;    // held by someone else: both must stop
+};
+
 // A consistent copy of the ledger's state, for queries.
 struct LedgerSnapshot {
   std::vector<HoldRecord> holds;           // by vertex id
@@ -143,6 +152,12 @@ class Ledger {
   // The car's stream is lost: everything it holds stays blocked, quarantined,
   // until it resyncs (Attach) or an operator force-releases.
   Status Quarantine(const std::string& car_id, std::string reason);
+  // The car reports it is not where its grant says (OFF_PATH): the ledger
+  // follows the robot, not the plan (rules.h, C1-C3). `at` are the vertices
+  // whose radius or lane corridor contains its reported pose
+  // (server/lot/corridor.h VerticesAt).
+  Result<PoseOutcome> FollowPose(const std::string& car_id, Epoch epoch,
+                                 const std::vector<VertexId>& at, std::string reason);
   // The car leaves the lot (handed over to its user): all its holds end.
   Status Leave(const std::string& car_id, Epoch epoch, std::string reason);
 

@@ -166,7 +166,7 @@ bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
       "stop", "quarantine", "leave", "block", "unblock", "force_release", "deadlock",
-      "close_grants"};
+      "close_grants", "occupy"};
   return kKinds.count(kind) > 0;
 }
 
@@ -428,6 +428,64 @@ Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason
   txn.PutCar(std::move(lost));
   PromoteWaiting(txn, granted);
   return Status::Ok();
+}
+
+Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
+                               const std::vector<VertexId>& at, const std::string& reason,
+                               Granted& granted) {
+  const LedgerState& s = txn.state();
+  auto car = CheckCar(s, car_id, epoch);
+  if (!car.ok()) return car.status();
+  for (VertexId v : at) VALET_RETURN_IF_ERROR(CheckVertex(lot, v));
+  const std::set<VertexId> here(at.begin(), at.end());
+  PoseOutcome out;
+  // C3 first: the grant ahead goes, so what is left is what the robot may be on.
+  std::set<VertexId> occupy = here;
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id)) {
+    const GrantRecord grant = *g;
+    std::optional<VertexId> next;  // the first vertex of the path still reserved
+    for (VertexId v : grant.path) {
+      const HoldRecord* h = s.FindHold(v);
+      if (h != nullptr && h->holder == car_id && h->kind == HoldKind::kReserved) {
+        next = v;
+        break;
+      }
+    }
+    if (next) occupy.insert(*next);
+    const std::set<VertexId> held = s.HoldsOf(car_id);  // a copy: releasing changes it
+    for (VertexId v : held) {
+      const HoldRecord* h = s.FindHold(v);
+      if (h->kind == HoldKind::kReserved && occupy.count(v) == 0) {
+        ReleaseHold(txn, v, "reason=off_path");
+        out.released.push_back(v);
+      }
+    }
+    EndGrant(txn, grant, GrantState::kRevoked);
+  }
+  // C1, C2.
+  for (VertexId v : occupy) {
+    const HoldRecord* h = txn.state().FindHold(v);
+    if (h != nullptr && h->holder != car_id) {
+      out.contested.push_back(Conflict{v, h->holder, h->kind, std::nullopt});
+      continue;
+    }
+    const AuditSeq seq = txn.Audit({.kind = "occupy", .car_id = car_id, .vertex_id = v,
+                                    .grant_id = std::nullopt, .request_id = std::nullopt,
+                                    .detail = "reason=" + reason});
+    if (h == nullptr) {
+      txn.InsertHold(HoldRecord{v, car_id, HoldKind::kOccupied, std::nullopt, seq});
+      out.taken.push_back(v);
+    } else {
+      HoldRecord updated = *h;
+      updated.kind = HoldKind::kOccupied;
+      updated.grant_id = std::nullopt;
+      updated.since_seq = seq;
+      txn.UpdateHold(std::move(updated));
+      out.kept.push_back(v);
+    }
+  }
+  PromoteWaiting(txn, granted);
+  return out;
 }
 
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,

@@ -1,4 +1,5 @@
 add_library(valet_lot STATIC
+  corridor.cc
   generator.cc
   graph_file.cc
   lot.cc

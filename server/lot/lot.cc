@@ -61,6 +61,7 @@ std::optional<Role> ParseRole(std::string_view name) {
 
 Result<Lot> Lot::Build(std::string name, std::vector<Vertex> vertices, Policy policy) {
   const std::string where = "lot '" + name + "': ";
+  FillPolicyDefaults(policy);
   if (Status s = ValidatePolicy(policy); !s.ok()) return s.WithContext(where + "policy");
   if (vertices.empty()) return Status::InvalidArgument(where + "a lot needs at least one vertex");
 

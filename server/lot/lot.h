@@ -44,6 +44,11 @@ struct Policy {                           // lot-file [policy] table
   double vertex_radius = 4.0;             // sim units; a car occupies a vertex while within it
   double ir_obstruction_threshold = 4.0;  // IR reading below this = obstruction
   double max_wheel_speed = 20.0;          // units/s
+  // sim units: how far a driving car's centre may stray from its lane (the
+  // segment of the edge it drives) before it stops with OFF_PATH. 0 here
+  // means "not set": Lot::Build makes it the vertex radius, so a lot
+  // always has the number in force.
+  double max_deviation = 0.0;
   bool one_way_lanes = false;             // allow one-sided adjacency in the graph
 };
 

@@ -156,6 +156,7 @@ class LotFileReader {
       if (k == "battery_low") battery_low_at = key.source();
     }
     // Each number is in range by now; what is left is how they relate.
+    FillPolicyDefaults(policy);
     if (Status s = ValidatePolicy(policy); !s.ok()) return Error(battery_low_at, "[policy] " + s.message());
     return policy;
   }

@@ -20,6 +20,9 @@ constexpr PolicyNumber kRules[] = {
     {"vertex_radius", &Policy::vertex_radius, 0.0, kUnbounded, true},
     {"ir_obstruction_threshold", &Policy::ir_obstruction_threshold, 0.0, kMaxIrReading, true},
     {"max_wheel_speed", &Policy::max_wheel_speed, 0.0, kUnbounded, true},
+    // Not set (0) is the vertex radius, filled in by Lot::Build before this
+    // check; written down it must be a real width.
+    {"max_deviation", &Policy::max_deviation, 0.0, kUnbounded, true},
 };
 
 std::string DescribeRange(const PolicyNumber& rule) {
@@ -53,7 +56,14 @@ Status CheckPolicyNumber(const PolicyNumber& rule, double value) {
   return Status::InvalidArgument(s.str());
 }
 
-Status ValidatePolicy(const Policy& policy) {
+void FillPolicyDefaults(Policy& policy) {
+  if (policy.max_deviation == 0) policy.max_deviation = policy.vertex_radius;
+}
+
+Status ValidatePolicy(const Policy& given) {
+  // Checked as it will be in force: an unset max_deviation is not an error.
+  Policy policy = given;
+  FillPolicyDefaults(policy);
   for (const PolicyNumber& rule : kRules) {
     VALET_RETURN_IF_ERROR(CheckPolicyNumber(rule, policy.*rule.field));
   }

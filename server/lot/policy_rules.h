@@ -27,6 +27,12 @@ const PolicyNumber* FindPolicyNumber(std::string_view key);  // nullptr when not
 // INVALID_ARGUMENT "battery_low must be in 0..1, found 1.5" when out of range or not finite.
 Status CheckPolicyNumber(const PolicyNumber& rule, double value);
 
+// Numbers whose default follows another: max_deviation not set (0) becomes
+// the vertex radius — a car may stray from its lane as far as it may from
+// a vertex it stands on. Lot::Build and the lot-file loader call it;
+// ValidatePolicy checks a policy as it will be after it.
+void FillPolicyDefaults(Policy& policy);
+
 // Every number in range, and battery_low < battery_charged.
 Status ValidatePolicy(const Policy& policy);
 

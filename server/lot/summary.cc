@@ -78,6 +78,7 @@ std::string SummarizeLot(const Lot& lot) {
       << "                 vertex_radius=" << policy.vertex_radius
       << " ir_obstruction_threshold=" << policy.ir_obstruction_threshold
       << " max_wheel_speed=" << policy.max_wheel_speed
+      << " max_deviation=" << policy.max_deviation
       << " one_way_lanes=" << (policy.one_way_lanes ? "true" : "false") << "\n";
 
   for (std::size_t w = 0; w < warnings.size() && w < kMaxListedRuns; ++w) {

@@ -69,6 +69,7 @@ void ToProto(const Policy& p, v1::Policy* out) {
   out->set_vertex_radius(p.vertex_radius);
   out->set_ir_obstruction_threshold(p.ir_obstruction_threshold);
   out->set_max_wheel_speed(p.max_wheel_speed);
+  out->set_max_deviation(p.max_deviation);
   out->set_one_way_lanes(p.one_way_lanes);
 }
 

@@ -4,7 +4,9 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdio>
 
+#include "server/lot/corridor.h"
 #include "server/rpc/access_policy.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
@@ -80,9 +82,36 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
     }
     vertex = e.vertex_id();
   }
+  if (e.has_pose()) {
+    VALET_RETURN_IF_ERROR(CheckFinite("exception.pose.x", e.pose().x()));
+    VALET_RETURN_IF_ERROR(CheckFinite("exception.pose.y", e.pose().y()));
+    VALET_RETURN_IF_ERROR(CheckFinite("exception.pose.heading_rad", e.pose().heading_rad()));
+  }
+  if (e.nearest_vertex_ids_size() > 3) {
+    return Status::InvalidArgument("exception.nearest_vertex_ids holds at most 3 vertices, got " +
+                                   std::to_string(e.nearest_vertex_ids_size()));
+  }
+  for (int v : e.nearest_vertex_ids()) {
+    if (!core.lot().Contains(v)) {
+      return Status::InvalidArgument("exception.nearest_vertex_ids: " + std::to_string(v) +
+                                     " is not in the lot");
+    }
+  }
+  std::string where;
+  if (e.has_pose()) {
+    char text[64];
+    std::snprintf(text, sizeof text, " x=%.2f y=%.2f", e.pose().x(), e.pose().y());
+    where = text;
+  }
+  if (e.nearest_vertex_ids_size() > 0) {
+    where += " nearest=";
+    for (int i = 0; i < e.nearest_vertex_ids_size(); ++i) {
+      where += (i ? "," : "") + std::to_string(e.nearest_vertex_ids(i));
+    }
+  }
   const std::string detail = std::string("state=") + (e.cleared() ? "cleared" : "start") +
                              " level=" + v1::ExceptionLevel_Name(e.level()) +
-                             " kind=" + v1::ExceptionKind_Name(e.kind()) +
+                             " kind=" + v1::ExceptionKind_Name(e.kind()) + where +
                              (e.detail().empty() ? "" : " detail=" + e.detail());
   VALET_RETURN_IF_ERROR(core.ledger().Record("exception", s.car_id, vertex, detail));
   const bool serious = e.level() == v1::CRITICAL || e.level() == v1::FATAL;
@@ -91,10 +120,45 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
     if (serious) cs.faulted = !e.cleared();
   });
   core.PublishCarEvent(s.car_id, "exception", detail);
+  if (e.kind() == v1::OFF_PATH && !e.cleared() && e.has_pose()) {
+    VALET_RETURN_IF_ERROR(FollowOffPathCar(core, s, e));
+  }
   if (e.kind() == v1::OBSTRUCTION) {
     core.ToManager([car = s.car_id, at = e.vertex_id(), cleared = e.cleared()](ParkingManager& m) {
       m.OnObstruction(car, at, cleared);
     });
+  }
+  return Status::Ok();
+}
+
+// OFF_PATH: the ledger follows the robot, not the plan (rules.h, C1-C3).
+// A vertex another car holds where this robot stands: both are paused, and
+// the operator reads an "off_path_conflict" row and car event.
+Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e) {
+  const std::vector<VertexId> at = VerticesAt(core.lot(), Point{e.pose().x(), e.pose().y()});
+  auto outcome = core.ledger().FollowPose(s.car_id, s.epoch, at, "off_path");
+  if (!outcome.ok()) return outcome.status();
+  const auto ids = [](const std::vector<VertexId>& vs) {
+    std::string text;
+    for (VertexId v : vs) text += (text.empty() ? "" : ",") + std::to_string(v);
+    return text.empty() ? std::string("-") : text;
+  };
+  spdlog::warn("event=off_path car={} at={} taken={} released={} contested={}", s.car_id, ids(at),
+               ids(outcome->taken), ids(outcome->released), outcome->contested.size());
+  for (const Conflict& c : outcome->contested) {
+    const std::string detail = "vertex=" + std::to_string(c.vertex) + " holder=" + c.holder +
+                               " why=\"" + s.car_id + "'s robot stands on a vertex " + c.holder +
+                               " holds; both stopped\"";
+    VALET_RETURN_IF_ERROR(core.ledger().Record("off_path_conflict", s.car_id, c.vertex, detail));
+    core.PublishCarEvent(s.car_id, "off_path_conflict", detail);
+    v1::ServerCommand pause;
+    pause.mutable_pause()->set_reason("off-path car " + s.car_id + " stands on vertex " +
+                                      std::to_string(c.vertex));
+    for (const std::string& car : {s.car_id, c.holder}) {
+      if (car == kOperatorHolder) continue;
+      core.sessions().Update(car, [](CarSession& cs) { cs.paused = true; });
+      core.sessions().Push(car, pause);
+    }
   }
   return Status::Ok();
 }

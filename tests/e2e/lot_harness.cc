@@ -131,22 +131,10 @@ void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Optio
   dir_.Write("seed-16.graph", ReadAll(kSourceGraph));
   lot_file_ = dir_.Write("seed-16.toml", lot).string();
   db_file_ = dir_.File("ledger.db");
-  std::string spawn_text;
-  for (const auto& [x, y, a] : spawn) {
-    spawn_text += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(a) + "\n";
-  }
-  const std::string spawn_file = dir_.Write("spawn.txt", spawn_text).string();
-
+  options_ = options;
+  StartSim(spawn, "127.0.0.1:0");
+  if (!sim_) return;
   std::string why;
-  sim_ = ChildProcess::Start({.binary = VALET_SIM_BINARY,
-                              .args = {"--listen", "127.0.0.1:0", "--spawn-file", spawn_file,
-                                       "--tick-ms", options.tick_ms, "--watchdog-ms",
-                                       options.watchdog_ms},
-                              .log = dir_.File("sim.log"),
-                              .listening_prefix = "valet-sim listening on "},
-                             &why);
-  ASSERT_TRUE(sim_) << why;
-  sim_port_ = static_cast<uint16_t>(std::stoi(sim_->address().substr(sim_->address().find(':') + 1)));
   server_ = ChildProcess::Start(
       {.binary = VALET_SERVER_BIN,
        .args = {"--listen", "127.0.0.1:0", "--db", db_file_, "--lot", lot_file_, "--dropoff",
@@ -159,6 +147,34 @@ void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Optio
   channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
   admin_ = v1::Admin::NewStub(channel_);
   events_ = std::make_unique<EventLog>(admin_.get());
+}
+
+void LotHarness::StartSim(const std::vector<std::array<double, 3>>& spawn,
+                          const std::string& listen) {
+  std::string spawn_text;
+  for (const auto& [x, y, a] : spawn) {
+    spawn_text += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(a) + "\n";
+  }
+  const std::string n = std::to_string(++sim_starts_);
+  const std::string spawn_file = dir_.Write("spawn." + n + ".txt", spawn_text).string();
+  std::string why;
+  sim_ = ChildProcess::Start({.binary = VALET_SIM_BINARY,
+                              .args = {"--listen", listen, "--spawn-file", spawn_file,
+                                       "--tick-ms", options_.tick_ms, "--watchdog-ms",
+                                       options_.watchdog_ms},
+                              .log = dir_.File(sim_starts_ == 1 ? "sim.log" : "sim." + n + ".log"),
+                              .listening_prefix = "valet-sim listening on "},
+                             &why);
+  ASSERT_TRUE(sim_) << why;
+  sim_port_ = static_cast<uint16_t>(std::stoi(sim_->address().substr(sim_->address().find(':') + 1)));
+}
+
+void LotHarness::RestartSim(const std::vector<std::array<double, 3>>& spawn) {
+  ASSERT_TRUE(sim_);
+  const std::string address = sim_->address();
+  EXPECT_EQ(sim_->Stop(SIGKILL, kLong), 128 + SIGKILL);
+  sim_.reset();
+  StartSim(spawn, address);
 }
 
 void LotHarness::StartCar(int robot, const CarSpec& car) {

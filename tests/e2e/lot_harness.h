@@ -97,6 +97,9 @@ class LotHarness : public ::testing::Test {
   void ObstacleOff();
   std::optional<dss::StatsReport> SimStats();
   std::optional<dss::Poses> LatestPoses();
+  // Kills valet-sim (SIGKILL, as a crash) and starts a new one on the same
+  // port with robots spawned at `spawn`: the cars' links reconnect to it.
+  void RestartSim(const std::vector<std::array<double, 3>>& spawn);
 
   // Admin.
   std::optional<v1::CarInfo> FindCar(const std::string& id);
@@ -121,11 +124,16 @@ class LotHarness : public ::testing::Test {
   const std::string& server_address() const { return server_->address(); }
   const std::string& db_file() const { return db_file_; }
   EventLog& events() { return *events_; }
+  // valet-sim's port, for tests that watch its poses themselves.
+  uint16_t sim_port() const { return sim_port_; }
 
   TempDir dir_;
 
  private:
   void Connect();
+  void StartSim(const std::vector<std::array<double, 3>>& spawn, const std::string& listen);
+  Options options_;
+  int sim_starts_ = 0;
   std::string lot_file_;
   std::string db_file_;
   std::unique_ptr<ChildProcess> sim_;

@@ -58,7 +58,7 @@ std::vector<Column> LotColumns() {
   return {{"name"}, {"vertices"}, {"edges"}, {"dropoff"}, {"pickup"}, {"charging"},
           {"parking"}, {"battery_low"}, {"battery_charged"}, {"obstruction_timeout_s"},
           {"heartbeat_timeout_s"}, {"vertex_radius"}, {"ir_obstruction_threshold"},
-          {"max_wheel_speed"}, {"one_way_lanes"}};
+          {"max_wheel_speed"}, {"max_deviation"}, {"one_way_lanes"}};
 }
 
 Record LotRecord(const v1::GetLotReply& lot) {
@@ -69,7 +69,8 @@ Record LotRecord(const v1::GetLotReply& lot) {
           Cell::Num(p.battery_low(), 2), Cell::Num(p.battery_charged(), 2),
           Cell::Num(p.obstruction_timeout_s(), 1), Cell::Num(p.heartbeat_timeout_s(), 1),
           Cell::Num(p.vertex_radius(), 1), Cell::Num(p.ir_obstruction_threshold(), 1),
-          Cell::Num(p.max_wheel_speed(), 1), Cell::Bool(p.one_way_lanes())};
+          Cell::Num(p.max_wheel_speed(), 1), Cell::Num(p.max_deviation(), 1),
+          Cell::Bool(p.one_way_lanes())};
 }
 
 std::vector<Column> VertexColumns() {

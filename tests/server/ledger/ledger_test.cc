@@ -391,6 +391,41 @@ TEST_F(LedgerTest, StateSurvivesARestart) {
   EXPECT_TRUE(board().WaitFor(waiting.request_id, milliseconds(5000)));
 }
 
+// Rules C1-C3: the ledger follows an off-path car to where its robot is.
+TEST_F(LedgerTest, FollowPose_TakesFreeVerticesKeepsOccupiedReleasesAhead) {
+  const Epoch a = Enter("car-a", 2);
+  const Epoch b = Enter("car-b", 11);
+  ASSERT_EQ(Reserve("car-a", a, {2, 6, 10, 14}).kind, ReserveOutcome::Kind::kGranted);
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  // Its robot is reported where 7 (free) and 11 (car-b's) are.
+  auto out = ledger().FollowPose("car-a", a, {7, 11}, "off_path");
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  EXPECT_EQ(out->taken, std::vector<VertexId>{7});
+  EXPECT_EQ(out->kept, std::vector<VertexId>{10});     // the vertex it drove to
+  EXPECT_EQ(out->released, std::vector<VertexId>{14});  // beyond it, never reached
+  ASSERT_EQ(out->contested.size(), 1u);
+  EXPECT_EQ(out->contested[0].vertex, 11);
+  EXPECT_EQ(out->contested[0].holder, "car-b");
+  // 2, 6 and 10 stay: the pose may be the wrong one, and then the robot is
+  // there or on the lane 6-10.
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{
+                                  {2, HoldKind::kOccupied}, {6, HoldKind::kOccupied},
+                                  {7, HoldKind::kOccupied}, {10, HoldKind::kOccupied}}));
+  EXPECT_EQ(Holders().at(11), "car-b");
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+  // Nobody else is granted where car-a's robot stands.
+  const Epoch c = Enter("car-c", 3);
+  EXPECT_EQ(Reserve("car-c", c, {3, 7, 8}).kind, ReserveOutcome::Kind::kDenied);
+}
+
+TEST_F(LedgerTest, FollowPose_RefusesAStaleEpochAndUnknownVertices) {
+  const Epoch a = Enter("car-a", 2);
+  EXPECT_EQ(ledger().FollowPose("car-a", a + 1, {6}, "off_path").status().code(), Code::kAborted);
+  EXPECT_EQ(ledger().FollowPose("car-a", a, {99}, "off_path").status().code(),
+            Code::kInvalidArgument);
+  EXPECT_EQ(Holders(), (std::map<VertexId, std::string>{{2, "car-a"}}));
+}
+
 TEST_F(LedgerTest, TamperedAuditRowIsNamedByVerification) {
   const Epoch a = Enter("car-a", 1);
   Reserve("car-a", a, {1, 6, 5});

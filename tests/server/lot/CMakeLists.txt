@@ -1,6 +1,6 @@
 valet_add_test(NAME lot_test LABEL unit
   SOURCES generator_test.cc graph_file_test.cc lot_file_test.cc lot_test.cc lot_writer_test.cc
-          policy_rules_test.cc summary_test.cc
+          policy_rules_test.cc summary_test.cc corridor_test.cc
   LIBS valet_lot GTest::gmock)
 
 # valet-server as a process: exit codes and what an operator sees.

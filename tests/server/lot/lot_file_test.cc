@@ -51,6 +51,7 @@ TEST(LoadLotFile, BundledSeed16HasTheChosenRoles) {
   EXPECT_EQ(lot->WithRole(Role::kNone), (std::vector<VertexId>{6, 7, 10, 11}));
   EXPECT_EQ(lot->policy().battery_low, 0.3);
   EXPECT_EQ(lot->policy().max_wheel_speed, 20.0);
+  EXPECT_EQ(lot->policy().max_deviation, 4.0);  // not in the file: the vertex radius
   EXPECT_FALSE(lot->policy().one_way_lanes);
 }
 
@@ -59,6 +60,7 @@ TEST_F(LotFileTest, NameDefaultsToStemAndPolicyToDefaults) {
   ASSERT_TRUE(lot.ok()) << lot.status().ToString();
   EXPECT_EQ(lot->name(), "t");
   EXPECT_EQ(lot->policy().vertex_radius, 2.0);
+  EXPECT_EQ(lot->policy().max_deviation, 2.0);  // follows the radius
   EXPECT_EQ(lot->policy().obstruction_timeout_s, Policy{}.obstruction_timeout_s);
   EXPECT_TRUE(lot->WithRole(Role::kParking).empty());
 }
@@ -119,6 +121,16 @@ TEST_F(LotFileTest, RejectsPolicyNumberOutOfRange) {
             File() + ":6: [policy] obstruction_timeout_s must be greater than 0, found -10");
   EXPECT_EQ(ErrorOf(std::string(kHeader) + "[policy]\nvertex_radius = inf\n"),
             File() + ":5: [policy] vertex_radius must be greater than 0, found inf");
+  // Written down, a deviation must be a real width: 0 is not "the default".
+  EXPECT_EQ(ErrorOf(std::string(kHeader) + "[policy]\nmax_deviation = 0\n"),
+            File() + ":5: [policy] max_deviation must be greater than 0, found 0");
+}
+
+TEST_F(LotFileTest, ReadsMaxDeviation) {
+  Result<Lot> lot = Load(std::string(kHeader) + "[policy]\nvertex_radius = 5\nmax_deviation = 2.5\n");
+  ASSERT_TRUE(lot.ok()) << lot.status().ToString();
+  EXPECT_EQ(lot->policy().vertex_radius, 5.0);
+  EXPECT_EQ(lot->policy().max_deviation, 2.5);
 }
 
 TEST_F(LotFileTest, RejectsBatteryLowNotBelowCharged) {

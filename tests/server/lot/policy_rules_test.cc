@@ -17,7 +17,7 @@ TEST(ValidatePolicy, AcceptsDefaults) { EXPECT_TRUE(ValidatePolicy(Policy{}).ok(
 
 TEST(ValidatePolicy, CoversEveryNumericField) {
   // A field missing from the rules would be loaded by nobody and checked by nobody.
-  EXPECT_EQ(PolicyNumbers().size(), 7u);
+  EXPECT_EQ(PolicyNumbers().size(), 8u);
   for (const PolicyNumber& rule : PolicyNumbers()) EXPECT_EQ(FindPolicyNumber(rule.key), &rule);
   EXPECT_EQ(FindPolicyNumber("one_way_lanes"), nullptr);
 }
@@ -46,6 +46,25 @@ TEST(ValidatePolicy, RejectsNonPositiveDurationsAndSpeeds) {
   policy = {};
   policy.max_wheel_speed = -20;
   EXPECT_EQ(PolicyError(policy), "max_wheel_speed must be greater than 0, found -20");
+}
+
+TEST(ValidatePolicy, MaxDeviationDefaultsToTheVertexRadius) {
+  Policy policy;
+  policy.vertex_radius = 6;
+  FillPolicyDefaults(policy);
+  EXPECT_EQ(policy.max_deviation, 6.0);
+  policy.max_deviation = 2.5;  // set: kept
+  FillPolicyDefaults(policy);
+  EXPECT_EQ(policy.max_deviation, 2.5);
+  EXPECT_TRUE(ValidatePolicy(policy).ok());
+}
+
+TEST(ValidatePolicy, RejectsNegativeMaxDeviation) {
+  Policy policy;
+  policy.max_deviation = -1;
+  EXPECT_EQ(PolicyError(policy), "max_deviation must be greater than 0, found -1");
+  policy.max_deviation = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(PolicyError(policy), "max_deviation must be greater than 0, found inf");
 }
 
 TEST(ValidatePolicy, RejectsIrThresholdBeyondSensorRange) {
