@@ -81,6 +81,12 @@ std::string FormatLotToml(const Lot& lot, std::string_view graph_file_name) {
   }
   out += "\n[policy]\n";
   for (const PolicyNumber& rule : PolicyNumbers()) {
+    // Left out while it is its default (the vertex radius): the file then
+    // says "follows the radius", as a person writing it would.
+    if (rule.field == &Policy::max_deviation &&
+        lot.policy().max_deviation == lot.policy().vertex_radius) {
+      continue;
+    }
     out += rule.key;
     out += " = ";
     AppendNumber(out, lot.policy().*rule.field);

@@ -66,6 +66,8 @@ Status CheckPose(RpcCore& core, const v1::Pose& pose) {
   return Status::Ok();
 }
 
+Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e);
+
 Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e) {
   if (e.level() == v1::EXCEPTION_LEVEL_UNSPECIFIED || !v1::ExceptionLevel_IsValid(e.level())) {
     return Status::InvalidArgument("exception.level must be WARNING, URGENT, CRITICAL or FATAL");

@@ -226,7 +226,7 @@ void LotHarness::TearDown() {
   for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << "holds vs replay: " << d;
 }
 
-void LotHarness::Place(int robot, double x, double y, double angle_rad) {
+void LotHarness::Place(int robot, double x, double y, double angle_rad, double within) {
   auto client = SimClient::Connect(sim_port_);
   ASSERT_TRUE(client);
   ASSERT_TRUE(client->Send("place " + std::to_string(robot) + " " + std::to_string(x) + " " +
@@ -234,7 +234,7 @@ void LotHarness::Place(int robot, double x, double y, double angle_rad) {
   // The command is applied before the next tick's poses go out.
   ASSERT_TRUE(client->PosesUntil([&](const dss::Poses& p) {
     const dss::RobotPose* r = p.Find(robot);
-    return r != nullptr && std::hypot(r->x - x, r->y - y) < 0.5;
+    return r != nullptr && std::hypot(r->x - x, r->y - y) < within;
   }, kLong));
 }
 

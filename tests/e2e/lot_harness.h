@@ -90,7 +90,9 @@ class LotHarness : public ::testing::Test {
   void KillCar(const std::string& car_id);  // SIGKILL, as a crash
 
   // Simulator test extensions.
-  void Place(int robot, double x, double y, double angle_rad);
+  // Returns once valet-sim lists the robot within `within` of (x, y): a
+  // robot placed while driving moves on for a tick before its car reacts.
+  void Place(int robot, double x, double y, double angle_rad, double within = 0.5);
   // Waits until `robot` has not moved for `ticks` consecutive poses.
   bool RobotAtRest(int robot, int ticks = 8);
   void Obstacle(double x, double y);

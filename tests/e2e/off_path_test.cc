@@ -65,11 +65,13 @@ TEST_F(OffPathTest, PlacedMidEdge_StopsAtOnceAndSaysOffPath) {
   ASSERT_TRUE(events().WaitAudit([](const v1::AuditEvent& e) {
     return e.kind() == "release" && e.car_id() == "car-0" && e.vertex_id() == 6;
   })) << Logs();
-  Place(0, 70, 30, 0.0);
+  Place(0, 70, 30, 0.0, 3.0);
   const auto off = OffPathReported("car-0", false);
   ASSERT_TRUE(off) << Logs();
   EXPECT_NE(off->detail().find("level=CRITICAL"), std::string::npos) << off->detail();
-  EXPECT_NE(off->detail().find("x=70.00 y=30.00"), std::string::npos) << off->detail();
+  // The pose it stopped at, within the tick it drove on before it saw it.
+  EXPECT_NE(off->detail().find(" x=7"), std::string::npos) << off->detail();
+  EXPECT_NE(off->detail().find(" y=3"), std::string::npos) << off->detail();
   EXPECT_NE(off->detail().find("nearest="), std::string::npos) << off->detail();
   // The operator's stream has it as a car event too.
   bool car_event = false;

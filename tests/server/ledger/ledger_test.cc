@@ -394,7 +394,7 @@ TEST_F(LedgerTest, StateSurvivesARestart) {
 // Rules C1-C3: the ledger follows an off-path car to where its robot is.
 TEST_F(LedgerTest, FollowPose_TakesFreeVerticesKeepsOccupiedReleasesAhead) {
   const Epoch a = Enter("car-a", 2);
-  const Epoch b = Enter("car-b", 11);
+  Enter("car-b", 11);
   ASSERT_EQ(Reserve("car-a", a, {2, 6, 10, 14}).kind, ReserveOutcome::Kind::kGranted);
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   // Its robot is reported where 7 (free) and 11 (car-b's) are.
