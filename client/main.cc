@@ -179,14 +179,14 @@ int Run(const Flags& flags) {
   const valet::Status zero = (*link)->SendWheels(0, 0);
   // Give the link's thread a pose cycle to write the line out.
   (*link)->WaitForPoses(sequence, std::chrono::milliseconds(200));
-  const std::optional<std::string> refused = session.refused();
+  const std::optional<valet::car::Refusal> refused = session.refused();
   spdlog::info("event=exit car={} wheels_zeroed={} why=\"{}\"", car_id, zero.ok(),
                g_stop.load() ? "signal"
-               : refused     ? "refused by the server: " + *refused
+               : refused     ? "refused by the server: " + refused->code + ": " + refused->message
                              : "told by the server");
   session.Stop();
-  // 3: the server refused this car for good (client/README.md, Exit codes).
-  return refused && !g_stop.load() ? 3 : 0;
+  // 3, 4, 5: the server refused this process for good (client/README.md, Exit codes).
+  return refused && !g_stop.load() ? refused->exit_code : 0;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <random>
 
 namespace valet::car {
 namespace {
@@ -14,7 +15,36 @@ std::string Describe(const grpc::Status& s) {
   return std::to_string(static_cast<int>(s.error_code())) + " " + s.error_message();
 }
 
+std::string NewInstanceId() {
+  std::random_device entropy;
+  std::mt19937_64 rng((static_cast<std::uint64_t>(entropy()) << 32) ^ entropy() ^
+                      static_cast<std::uint64_t>(
+                          std::chrono::steady_clock::now().time_since_epoch().count()));
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string id;
+  for (int word = 0; word < 2; ++word) {
+    std::uint64_t bits = rng();
+    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 0xf];
+  }
+  return id;
+}
+
 }  // namespace
+
+std::optional<Refusal> RefusalOf(const grpc::Status& status) {
+  switch (status.error_code()) {
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return Refusal{3, "PERMISSION_DENIED", status.error_message()};
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return Refusal{3, "UNAUTHENTICATED", status.error_message()};
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return Refusal{4, "ALREADY_EXISTS", status.error_message()};
+    case grpc::StatusCode::ABORTED:
+      return Refusal{5, "ABORTED", status.error_message()};
+    default:
+      return std::nullopt;
+  }
+}
 
 LotPolicy PolicyFromProto(const v1::Policy& p) {
   return LotPolicy{.battery_charged = p.battery_charged(),
@@ -57,6 +87,7 @@ Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseco
 Session::Session(std::shared_ptr<grpc::Channel> channel, SessionOptions options)
     : channel_(std::move(channel)),
       options_(std::move(options)),
+      instance_id_(NewInstanceId()),
       fleet_(v1::Fleet::NewStub(channel_)),
       backoff_(options_.initial_backoff) {
   stream_thread_ = std::thread([this] { RunStream(); });
@@ -159,19 +190,16 @@ void Session::RunStream() {
       std::lock_guard lock(mu_);
       if (stopping_) return;
     }
-    // Who the car is or what it presents is wrong; every retry would hear
-    // the same (it used to retry every 3 s forever). The operator must fix
-    // the certificate or the car's id.
-    if (ended.error_code() == grpc::StatusCode::PERMISSION_DENIED ||
-        ended.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
-      const char* code =
-          ended.error_code() == grpc::StatusCode::PERMISSION_DENIED ? "PERMISSION_DENIED"
-                                                                     : "UNAUTHENTICATED";
-      spdlog::error("event=refused car={} code={} why=\"{}\" retrying cannot help", options_.car_id,
-                    code, ended.error_message());
+    // Who the car is or what it presents is wrong, another process drives
+    // this car, or this process was replaced: every retry would hear the
+    // same (a refused certificate used to retry every 3 s forever; two
+    // processes of one car replaced each other every 100 ms).
+    if (const std::optional<Refusal> refusal = welcomed ? std::nullopt : RefusalOf(ended)) {
+      spdlog::error("event=refused car={} code={} exit={} why=\"{}\" retrying cannot help",
+                    options_.car_id, refusal->code, refusal->exit_code, refusal->message);
       {
         std::lock_guard lock(mu_);
-        refused_ = std::string(code) + ": " + ended.error_message();
+        refused_ = refusal;
       }
       cv_.notify_all();
       return;
@@ -196,7 +224,7 @@ void Session::RunStream() {
   }
 }
 
-std::optional<std::string> Session::refused() const {
+std::optional<Refusal> Session::refused() const {
   std::lock_guard lock(mu_);
   return refused_;
 }
@@ -215,6 +243,7 @@ std::string Session::Connect(const HelloInfo& hello, bool* welcomed, grpc::Statu
   h->set_robot_id(options_.robot_id);
   h->set_battery(hello.battery);
   h->set_vertex_id(hello.vertex);
+  h->set_instance_id(instance_id_);
   v1::ServerCommand command;
   const bool greeted = stream->Write(first) && stream->Read(&command);
   if (greeted && command.has_welcome()) {

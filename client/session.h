@@ -9,8 +9,9 @@
 // refusal comes back as a status — and a heartbeat whenever the car has
 // been silent for the welcome's heartbeat interval.
 //
-// A refusal that no retry can change (PERMISSION_DENIED, UNAUTHENTICATED)
-// ends the reconnecting: see refused().
+// A refusal that no retry can change ends the reconnecting: see refused().
+// Every hello carries the process's instance id, so the server tells this
+// process's own reconnects from another process claiming the car.
 //
 // Reports made while disconnected are dropped, not kept: the resync at the
 // next hello settles the holds, and the car repeats what still holds
@@ -77,6 +78,22 @@ LotPolicy PolicyFromProto(const v1::Policy& policy);
 Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel,
                         std::chrono::milliseconds timeout);
 
+// Why the server will not let this process drive the car, for good.
+struct Refusal {
+  // valet-car's exit code (client/README.md, Exit codes): 3 PERMISSION_DENIED
+  // or UNAUTHENTICATED (who the car is or what it presents is wrong); 4
+  // ALREADY_EXISTS (another live process drives this car); 5 ABORTED at
+  // hello (a newer session of this car replaced this process, or an
+  // operator took the car over).
+  int exit_code = 3;
+  std::string code;     // "PERMISSION_DENIED", "ALREADY_EXISTS", ...
+  std::string message;  // the server's
+};
+
+// The Refusal a Drive that ended with `status` before any welcome means, or
+// nullopt when a retry may help (the server is down, the vertex is taken).
+std::optional<Refusal> RefusalOf(const grpc::Status& status);
+
 class Session {
  public:
   // Starts the threads; nothing is sent before SetHello names a vertex.
@@ -104,11 +121,13 @@ class Session {
   std::vector<SessionEvent> TakeEvents();
   bool connected() const;
 
-  // Set once Drive was refused with PERMISSION_DENIED or UNAUTHENTICATED
-  // (a certificate naming another car, a certificate without a name):
-  // retrying cannot change the answer, so the session stops trying and this
-  // holds the server's message. valet-car then exits 3.
-  std::optional<std::string> refused() const;
+  // Set once a hello was refused for good (RefusalOf): a certificate naming
+  // another car, another live process driving this car, or this process
+  // replaced. Retrying cannot change the answer, so the session stops
+  // trying; valet-car stops its wheels and exits with refused()->exit_code.
+  std::optional<Refusal> refused() const;
+  // This process's id in every hello (random, 128 bits, hex).
+  const std::string& instance_id() const { return instance_id_; }
 
  private:
   struct Outgoing {
@@ -129,12 +148,13 @@ class Session {
 
   const std::shared_ptr<grpc::Channel> channel_;
   const SessionOptions options_;
+  const std::string instance_id_;
   const std::unique_ptr<v1::Fleet::Stub> fleet_;
 
   mutable std::mutex mu_;
   std::condition_variable cv_;
   bool stopping_ = false;                        // guarded by mu_
-  std::optional<std::string> refused_;           // guarded by mu_
+  std::optional<Refusal> refused_;               // guarded by mu_
   std::optional<HelloInfo> hello_;               // guarded by mu_
   std::deque<SessionEvent> events_;              // guarded by mu_
   std::deque<Outgoing> outbox_;                  // guarded by mu_

@@ -5,12 +5,20 @@
 namespace valet {
 namespace {
 
-std::optional<std::vector<VertexId>> PathIn(const std::string& detail) {
-  const std::size_t at = detail.find("path=");
+// The vertex list after `key` ("path=", "in_doubt=") in a row's detail.
+std::optional<std::vector<VertexId>> ListIn(const std::string& detail, std::string_view key) {
+  std::size_t at = detail.find(key);
+  // A key only counts at the start of a word ("path=" is not in "xpath=").
+  while (at != std::string::npos && at > 0 && detail[at - 1] != ' ') at = detail.find(key, at + 1);
   if (at == std::string::npos) return std::nullopt;
-  const std::size_t end = detail.find(' ', at);
+  const std::size_t from = at + key.size();
+  const std::size_t end = detail.find(' ', from);
   return ParsePath(std::string_view(detail).substr(
-      at + 5, end == std::string::npos ? std::string::npos : end - at - 5));
+      from, end == std::string::npos ? std::string::npos : end - from));
+}
+
+std::optional<std::vector<VertexId>> PathIn(const std::string& detail) {
+  return ListIn(detail, "path=");
 }
 
 bool Share(const std::vector<VertexId>& a, const std::vector<VertexId>& b) {
@@ -168,7 +176,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
     }
   } else if (row.kind == "unblock") {
     if (need_vertex()) Drop(row, *vertex, std::string(kOperatorHolder));
-  } else if (row.kind == "quarantine") {
+  } else if (row.kind == "quarantine" || row.kind == "in_doubt") {
     for (auto& [v, h] : holds_) {
       if (h.holder == car) {
         h.kind = HoldKind::kQuarantined;
@@ -192,10 +200,22 @@ void AuditReplay::Feed(const AuditRecord& row) {
     }
   } else if (row.kind == "resync") {
     if (!need_vertex()) return;
+    // What the resync left in doubt stays quarantined (rules.h, P1).
+    std::set<VertexId> doubt;
+    if (auto listed = ListIn(row.detail, "in_doubt=")) doubt.insert(listed->begin(), listed->end());
     for (auto& [v, h] : holds_) {
       if (h.holder == car) {
-        h.kind = v == *vertex ? HoldKind::kOccupied : HoldKind::kReserved;
+        h.kind = v == *vertex       ? HoldKind::kOccupied
+                 : doubt.count(v)   ? HoldKind::kQuarantined
+                                    : HoldKind::kReserved;
         h.since_seq = row.seq;
+      }
+    }
+    for (VertexId v : doubt) {
+      auto it = holds_.find(v);
+      if (it == holds_.end() || it->second.holder != car) {
+        Violation(row, "vertex " + std::to_string(v) + " left in doubt but " + car +
+                           " did not hold it");
       }
     }
     if (holds_.count(*vertex) == 0) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);

@@ -343,9 +343,10 @@ Status Ledger::CallStatus(std::function<Status(Txn&, GrantedList&)> op) {
       .status();
 }
 
-Result<Session> Ledger::Attach(const std::string& car_id, VertexId vertex) {
+Result<Session> Ledger::Attach(const std::string& car_id, VertexId vertex,
+                               std::optional<RobotId> robot) {
   return Call<Session>([&](Txn& txn, GrantedList& g) {
-    return rules::Attach(lot_, txn, car_id, vertex, g);
+    return rules::Attach(lot_, txn, car_id, vertex, robot, g);
   });
 }
 
@@ -389,6 +390,11 @@ Result<PoseOutcome> Ledger::FollowPose(const std::string& car_id, Epoch epoch,
   return Call<PoseOutcome>([&](Txn& txn, GrantedList& g) {
     return rules::FollowPose(lot_, txn, car_id, epoch, at, reason, g);
   });
+}
+
+Status Ledger::MarkInDoubt(const std::string& car_id, std::string reason) {
+  return CallStatus(
+      [&](Txn& txn, GrantedList& g) { return rules::MarkInDoubt(txn, car_id, reason, g); });
 }
 
 Status Ledger::Leave(const std::string& car_id, Epoch epoch, std::string reason) {

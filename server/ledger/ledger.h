@@ -77,6 +77,9 @@ struct Session {
   Epoch epoch = 0;
   VertexId vertex = 0;
   bool resumed = false;  // true: a known car resynced; false: it entered the lot
+  // Vertices the car held that its resync left in doubt (quarantined, rule
+  // P1 in rules.h): a robot may stand there until an operator confirms.
+  std::vector<VertexId> in_doubt;
 };
 
 // Called on the writer thread after the commit that caused them.
@@ -128,11 +131,14 @@ class Ledger {
   Ledger(const Ledger&) = delete;
   Ledger& operator=(const Ledger&) = delete;
 
-  // A car starts a session standing on `vertex`. A new (or departed) car
-  // enters: the vertex must be free. A known car resyncs: its epoch is bumped
-  // (fencing the old session), it keeps `vertex` and the part of its grant
-  // ahead of it, and everything behind is released.
-  Result<Session> Attach(const std::string& car_id, VertexId vertex);
+  // A car starts a session standing on `vertex`, driving `robot` (unset: not
+  // said). A new (or departed) car enters: the vertex must be free. A known
+  // car resyncs: its epoch is bumped (fencing the old session), it keeps
+  // `vertex` and the part of its grant ahead of it. What lies behind on that
+  // grant is released only when the same robot reports from further along
+  // it; any other vertex it held stays quarantined, in doubt (rules.h, P1).
+  Result<Session> Attach(const std::string& car_id, VertexId vertex,
+                         std::optional<RobotId> robot = std::nullopt);
 
   // All or nothing (invariant 2). Waiting requests hold nothing (3) and are
   // granted FIFO against conflicting ones (4). A vertex held by another car —
@@ -158,12 +164,21 @@ class Ledger {
   // (server/lot/corridor.h VerticesAt).
   Result<PoseOutcome> FollowPose(const std::string& car_id, Epoch epoch,
                                  const std::vector<VertexId>& at, std::string reason);
-  // The car leaves the lot (handed over to its user): all its holds end.
+  // The car's position is in doubt (an operator took it over, or it is off
+  // its path): its waiting requests are withdrawn, its grant ends, every
+  // vertex it holds is quarantined, and it may do nothing until it resyncs
+  // (rules.h, P5). Connected or not.
+  Status MarkInDoubt(const std::string& car_id, std::string reason);
+  // The car leaves the lot (handed over to its user): all its holds end,
+  // except those in doubt (rules.h, P2).
   Status Leave(const std::string& car_id, Epoch epoch, std::string reason);
 
   // Operator overrides.
   Status Block(VertexId vertex, std::string reason);
   Status Unblock(VertexId vertex, std::string reason);
+  // Frees a blocked vertex, or a quarantined one (a lost car's, or one in
+  // doubt): the operator confirms no robot stands there. A vertex occupied
+  // or reserved by a car that is not lost is refused (rules.h, P4).
   Status ForceRelease(VertexId vertex, std::string reason);
 
   // Ordered shutdown, step one: no grant is made from now on — Reserve is

@@ -29,6 +29,12 @@ Result<const CarRecord*> CheckCar(const LedgerState& state, const std::string& c
   if (car->lost) {
     return Status::FailedPrecondition(car_id + " is quarantined (lost); it must resync first");
   }
+  if (car->in_doubt) {
+    return Status::FailedPrecondition(
+        "the position of " + car_id +
+        " is in doubt (its holds are quarantined); it must resync first: reconnect with a "
+        "hello from the vertex its robot stands on");
+  }
   return car;
 }
 
@@ -160,18 +166,50 @@ Result<const HoldRecord*> OwnHold(const LedgerState& state, const std::string& c
   return h;
 }
 
+// Rule P3: a car does not drive onto a vertex it holds in doubt.
+Status CheckNoOwnDoubt(const LedgerState& state, const std::string& car,
+                       const std::vector<VertexId>& path) {
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const HoldRecord* h = state.FindHold(path[i]);
+    if (h != nullptr && h->holder == car && h->kind == HoldKind::kQuarantined) {
+      return Status::FailedPrecondition(
+          "vertex " + V(path[i]) + " is in doubt (quarantined by " + car +
+          "'s resync elsewhere): a robot may stand on it; a path must avoid it until an "
+          "operator confirms it is empty (Admin.ForceRelease)");
+    }
+  }
+  return Status::Ok();
+}
+
+// Held vertices a car may still drive on: all but those held in doubt.
+std::size_t UsableHolds(const LedgerState& state, const std::string& car) {
+  std::size_t n = 0;
+  for (VertexId v : state.HoldsOf(car)) n += state.FindHold(v)->kind != HoldKind::kQuarantined;
+  return n;
+}
+
+std::string Join(const std::set<VertexId>& vertices) {
+  std::string out;
+  for (VertexId v : vertices) out += (out.empty() ? "" : ",") + V(v);
+  return out;
+}
+
+std::string RobotText(const std::optional<RobotId>& robot) {
+  return robot ? " robot=" + std::to_string(*robot) : std::string();
+}
+
 }  // namespace
 
 bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
-      "stop", "quarantine", "leave", "block", "unblock", "force_release", "deadlock",
+      "stop", "quarantine", "in_doubt", "leave", "block", "unblock", "force_release", "deadlock",
       "close_grants", "occupy"};
   return kKinds.count(kind) > 0;
 }
 
 Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
-                       Granted& granted) {
+                       std::optional<RobotId> robot, Granted& granted) {
   VALET_RETURN_IF_ERROR(CheckCarId("car id", car_id));
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
   const LedgerState& s = txn.state();
@@ -184,38 +222,57 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
   }
   if (known == nullptr || !known->active) {
     const Epoch epoch = known == nullptr ? 1 : known->epoch + 1;
+    if (here != nullptr) {
+      // Rule P1: what a departed car left in doubt is not where it enters.
+      return Status::FailedPrecondition("vertex " + V(vertex) + " is in doubt (quarantined by " +
+                                        car_id + " before it left); an operator must confirm "
+                                        "it is empty (Admin.ForceRelease) before a car enters there");
+    }
     const AuditSeq seq = txn.Audit({.kind = "enter", .car_id = car_id, .vertex_id = vertex,
                                     .grant_id = std::nullopt, .request_id = std::nullopt,
-                                    .detail = "epoch=" + std::to_string(epoch)});
-    txn.PutCar(CarRecord{car_id, epoch, false, true});
+                                    .detail = "epoch=" + std::to_string(epoch) + RobotText(robot)});
+    txn.PutCar(CarRecord{car_id, epoch, false, true, robot, false});
     txn.InsertHold(HoldRecord{vertex, car_id, HoldKind::kOccupied, std::nullopt, seq});
-    return Session{car_id, epoch, vertex, false};
+    return Session{car_id, epoch, vertex, false, {}};
   }
 
-  // Resync: keep `vertex` and what lies ahead of it on the active grant.
+  // Resync. Rule P1 (rules.h): the car stands on `vertex`; what it held
+  // behind it on its grant is released only when the same robot reports
+  // from further along that grant; every other vertex it held stays, in doubt.
   const Epoch epoch = known->epoch + 1;
+  const bool same_robot = !(known->robot_id && robot && *known->robot_id != *robot);
   std::set<VertexId> keep = {vertex};
+  std::set<VertexId> behind;
   const GrantRecord* grant = s.ActiveGrantOf(car_id);
   std::optional<GrantRecord> ended;
   GrantState end_state = GrantState::kRevoked;
   if (grant != nullptr) {
     auto at = std::find(grant->path.begin(), grant->path.end(), vertex);
-    if (at == grant->path.end()) {
+    if (at == grant->path.end() || !same_robot || known->in_doubt) {
       ended = *grant;
-    } else if (vertex == grant->path.back()) {
-      ended = *grant;  // it reports from its target: the mission is done
-      end_state = GrantState::kDone;
     } else {
-      for (auto it = at; it != grant->path.end(); ++it) {
-        const HoldRecord* h = s.FindHold(*it);
-        if (h != nullptr && h->holder == car_id) keep.insert(*it);
+      behind.insert(grant->path.begin(), at);
+      if (vertex == grant->path.back()) {
+        ended = *grant;  // it reports from its target: the mission is done
+        end_state = GrantState::kDone;
+      } else {
+        for (auto it = at; it != grant->path.end(); ++it) {
+          const HoldRecord* h = s.FindHold(*it);
+          if (h != nullptr && h->holder == car_id) keep.insert(*it);
+        }
       }
     }
   }
   WithdrawAll(txn, car_id, "reason=resync");
   const std::set<VertexId> held = s.HoldsOf(car_id);
+  std::set<VertexId> doubt;
   for (VertexId v : held) {
-    if (keep.count(v) == 0) ReleaseHold(txn, v, "reason=resync");
+    if (keep.count(v) > 0) continue;
+    if (behind.count(v) > 0) {
+      ReleaseHold(txn, v, "reason=resync");
+    } else {
+      doubt.insert(v);
+    }
   }
   if (ended) EndGrant(txn, *ended, end_state);
   const AuditSeq seq = txn.Audit({.kind = "resync", .car_id = car_id, .vertex_id = vertex,
@@ -223,7 +280,8 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
                                                     : (grant ? std::optional(grant->grant_id)
                                                              : std::nullopt),
                                   .request_id = std::nullopt,
-                                  .detail = "epoch=" + std::to_string(epoch)});
+                                  .detail = "epoch=" + std::to_string(epoch) + RobotText(robot) +
+                                            (doubt.empty() ? "" : " in_doubt=" + Join(doubt))});
   for (VertexId v : keep) {
     const HoldRecord* h = txn.state().FindHold(v);
     if (h == nullptr) {
@@ -235,9 +293,15 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
       txn.UpdateHold(std::move(updated));
     }
   }
-  txn.PutCar(CarRecord{car_id, epoch, false, true});
+  for (VertexId v : doubt) {
+    HoldRecord h = *txn.state().FindHold(v);
+    h.kind = HoldKind::kQuarantined;
+    h.since_seq = seq;
+    txn.UpdateHold(std::move(h));
+  }
+  txn.PutCar(CarRecord{car_id, epoch, false, true, robot ? robot : known->robot_id, false});
   PromoteWaiting(txn, granted);
-  return Session{car_id, epoch, vertex, true};
+  return Session{car_id, epoch, vertex, true, std::vector<VertexId>(doubt.begin(), doubt.end())};
 }
 
 Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r) {
@@ -245,6 +309,7 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
   auto car = CheckCar(s, r.car_id, r.epoch);
   if (!car.ok()) return car.status();
   VALET_RETURN_IF_ERROR(CheckPath(lot, r.path));
+  VALET_RETURN_IF_ERROR(CheckNoOwnDoubt(s, r.car_id, r.path));
   const HoldRecord* start = s.FindHold(r.path.front());
   if (start == nullptr || start->holder != r.car_id || start->kind != HoldKind::kOccupied) {
     std::string stands;
@@ -335,6 +400,11 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
     return hold.status();
   }
   if ((*hold)->kind == HoldKind::kOccupied) return Status::Ok();  // repeated report
+  if ((*hold)->kind == HoldKind::kQuarantined) {
+    return Status::FailedPrecondition("vertex " + V(vertex) + " is in doubt (quarantined): " +
+                                      car_id + " has no reservation for it and must not drive "
+                                      "onto it; a robot may stand there");
+  }
   HoldRecord h = **hold;
   const GrantRecord* grant = s.ActiveGrantOf(car_id);
   const bool done = grant != nullptr && grant->path.back() == vertex;
@@ -356,7 +426,14 @@ Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
   auto hold = OwnHold(s, car_id, vertex);
   if (!hold.ok()) return hold.status();
-  if (s.HoldsOf(car_id).size() == 1) {
+  if ((*hold)->kind == HoldKind::kQuarantined) {
+    // Rule P2: the car's word does not clear a doubt, an operator's does.
+    return Status::FailedPrecondition(
+        "vertex " + V(vertex) + " is in doubt (quarantined): " + car_id +
+        " reporting it left does not say no other robot stands there; an operator confirms "
+        "it is empty with Admin.ForceRelease");
+  }
+  if (UsableHolds(s, car_id) == 1) {
     return Status::FailedPrecondition(
         "vertex " + V(vertex) + " is the only vertex " + car_id +
         " holds; a car in the lot always stands somewhere (it leaves the lot at pick-up)");
@@ -488,6 +565,32 @@ Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_
   return out;
 }
 
+Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reason,
+                   Granted& granted) {
+  const LedgerState& s = txn.state();
+  const CarRecord* car = s.FindCar(car_id);
+  if (car == nullptr) return Status::NotFound("unknown car '" + car_id + "'");
+  if (!car->active) return Status::FailedPrecondition(car_id + " has left the lot");
+  if (reason.empty()) return Status::InvalidArgument("putting a car in doubt needs a reason");
+  CarRecord doubted = *car;
+  WithdrawAll(txn, car_id, "reason=in_doubt");
+  const AuditSeq seq = txn.Audit({.kind = "in_doubt", .car_id = car_id, .vertex_id = std::nullopt,
+                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+                                  .detail = "reason=" + reason});
+  const std::set<VertexId> held = s.HoldsOf(car_id);
+  for (VertexId v : held) {
+    HoldRecord h = *s.FindHold(v);
+    h.kind = HoldKind::kQuarantined;
+    h.since_seq = seq;
+    txn.UpdateHold(std::move(h));
+  }
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id)) EndGrant(txn, *g, GrantState::kRevoked);
+  doubted.in_doubt = true;
+  txn.PutCar(std::move(doubted));
+  PromoteWaiting(txn, granted);
+  return Status::Ok();
+}
+
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
              Granted& granted) {
   const LedgerState& s = txn.state();
@@ -498,7 +601,11 @@ Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string
   txn.Audit({.kind = "leave", .car_id = car_id, .vertex_id = std::nullopt,
              .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
   const std::set<VertexId> held = s.HoldsOf(car_id);
-  for (VertexId v : held) ReleaseHold(txn, v, "reason=leave");
+  for (VertexId v : held) {
+    // Rule P2: a vertex in doubt stays so; the car leaving says nothing of
+    // the robot that may stand there.
+    if (s.FindHold(v)->kind != HoldKind::kQuarantined) ReleaseHold(txn, v, "reason=leave");
+  }
   if (const GrantRecord* g = s.ActiveGrantOf(car_id)) EndGrant(txn, *g, GrantState::kRevoked);
   gone.active = false;
   txn.PutCar(std::move(gone));
@@ -539,6 +646,31 @@ Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& rea
   return Status::Ok();
 }
 
+Status CheckForceRelease(const LedgerState& state, const HoldRecord& hold) {
+  if (hold.kind == HoldKind::kBlocked || hold.kind == HoldKind::kQuarantined) return Status::Ok();
+  const CarRecord* car = state.FindCar(hold.holder);
+  if (car == nullptr || !car->active || car->lost) return Status::Ok();
+  // Rule P4: a connected car's hold is where its robot stands or drives.
+  const std::string v = V(hold.vertex_id);
+  const std::string instead =
+      "pause it (Admin.Pause), let it finish or send it elsewhere (Admin.SendCar); if its robot "
+      "was moved by hand, take the car over (Admin.TakeOverCar): its holds are then "
+      "quarantined and this vertex can be force-released";
+  if (hold.kind == HoldKind::kOccupied) {
+    return Status::FailedPrecondition("vertex " + v + " is occupied by " + hold.holder +
+                                      ", which is connected (not lost): its robot stands there, "
+                                      "and freeing it would let another car be granted it. " +
+                                      instead);
+  }
+  const GrantRecord* grant = state.ActiveGrantOf(hold.holder);
+  return Status::FailedPrecondition(
+      "vertex " + v + " is reserved ahead of " + hold.holder + " on its grant" +
+      (grant != nullptr ? " " + std::to_string(grant->grant_id) + " (path " +
+                              FormatPath(grant->path) + ")"
+                        : std::string()) +
+      ", and " + hold.holder + " is connected (not lost): it may be driving onto it. " + instead);
+}
+
 Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
                     Granted& granted) {
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
@@ -546,6 +678,7 @@ Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string
   const LedgerState& s = txn.state();
   const HoldRecord* h = s.FindHold(vertex);
   if (h == nullptr) return Status::FailedPrecondition("vertex " + V(vertex) + " is already free");
+  VALET_RETURN_IF_ERROR(CheckForceRelease(s, *h));
   const HoldRecord hold = *h;
   const GrantRecord* grant = s.ActiveGrantOf(hold.holder);
   const std::optional<GrantRecord> ended =

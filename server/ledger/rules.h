@@ -16,8 +16,49 @@ namespace valet::rules {
 // Waiting requests granted by an operation, to be announced after commit.
 using Granted = std::vector<std::pair<RequestId, Grant>>;
 
+// Where robots can physically be: rules P1-P5.
+//
+// The ledger's guarantee "a vertex with a robot on it is never granted"
+// rests on holds following robots. Nothing but a car's own reports moves its
+// holds, so wherever those reports cannot be trusted to tell where a robot
+// is, the vertex stays held. "Position in doubt" names that state: a
+// quarantined hold of a car that is not lost (HoldKind::kQuarantined, holder
+// the car whose robot may be there), and, for the car, CarRecord::in_doubt.
+//
+// P1 Resync never frees a vertex a robot may stand on. Attach of a known car
+//    from `vertex` keeps `vertex` (occupied) and, if `vertex` is on its
+//    active grant, the part of the grant ahead. It releases the vertices
+//    behind `vertex` on that grant only when the hello names the same robot
+//    as the car's last hello (or either is unknown) and the car is not in
+//    doubt: that robot was allowed to drive the grant and is one body, now
+//    within `vertex`'s radius, so it is on none of them, and nobody else was
+//    granted them. Every other vertex the car held (an off-grant reappearance,
+//    another robot, or a car in doubt) becomes quarantined: its robot, or
+//    another one, may still stand there. The resync row lists them
+//    ("in_doubt=2,5"); the audit replay applies the same.
+// P2 Only an operator clears a doubt. A quarantined hold of a car that is
+//    not lost is released by ForceRelease alone: the car's own reports
+//    (Release, Arrive), its leaving the lot (Leave) and its next resync
+//    elsewhere leave it in place. Safe: the doubt is about a robot the car
+//    may not be; its word cannot settle it.
+// P3 No path through a doubt. Reserve refuses a path through a vertex the car
+//    holds in doubt (other cars already conflict with any hold); a car with
+//    only in-doubt holds besides the one it stands on cannot release that
+//    last one (UsableHolds).
+// P4 ForceRelease is for vertices no connected car stands or drives on: a
+//    blocked vertex, or a quarantined one. A vertex occupied or reserved by a
+//    car that is not lost is refused (FAILED_PRECONDITION naming the car and
+//    what to do instead: pause, send elsewhere, or take the car over).
+//    Safe: a connected car's holds are exactly where its robot stands or is
+//    allowed to drive; freeing one would let another car be granted it.
+// P5 MarkInDoubt(car): the car's position is unknown (an operator took it
+//    over; the corridor rule for a car off its path). Its waiting requests
+//    are withdrawn, its grant ends, every hold it has becomes quarantined
+//    and CarRecord::in_doubt is set: CheckCar refuses its calls until it
+//    resyncs, and that resync follows P1 as a car in doubt (nothing behind is
+//    released). Safe: it only ever keeps more held.
 Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
-                       Granted& granted);
+                       std::optional<RobotId> robot, Granted& granted);
 Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& request);
 Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId request,
                 const std::string& reason, Granted& granted);
@@ -51,11 +92,15 @@ Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason
 Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
                                const std::vector<VertexId>& at, const std::string& reason,
                                Granted& granted);
+Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reason,
+                   Granted& granted);
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
              Granted& granted);
 Status Block(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason);
 Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
                Granted& granted);
+// OK when an operator may free `hold` (P4), else why not and what to do instead.
+Status CheckForceRelease(const LedgerState& state, const HoldRecord& hold);
 Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason,
                     Granted& granted);
 // No grant is made from now on, neither new nor to waiting requests.

@@ -43,6 +43,9 @@ grpc::Status HandleUnblockVertex(RpcCore& core, const v1::UnblockVertexRequest& 
                                  v1::UnblockVertexReply* reply);
 grpc::Status HandleForceRelease(RpcCore& core, const v1::ForceReleaseRequest& request,
                                 v1::ForceReleaseReply* reply);
+// admin_takeover_handler.cc
+grpc::Status HandleTakeOverCar(RpcCore& core, const v1::TakeOverCarRequest& request,
+                               v1::TakeOverCarReply* reply);
 
 grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
                               const v1::QueryAuditRequest& request,

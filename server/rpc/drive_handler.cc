@@ -3,6 +3,7 @@
 // when the stream ends unexpectedly.
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -213,6 +214,60 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
                                  "battery, heartbeat, stopping_at");
 }
 
+// Audit rows about one car's refused hellos: one per cause per minute.
+constexpr auto kRefusalAuditEvery = std::chrono::seconds(60);
+
+// One live process per car (fleet.proto, Drive): OK when this hello may
+// open the car's session, else why not. REQUIRES: the car's hello lock.
+Status CheckClaim(RpcCore& core, const v1::Hello& hello) {
+  const std::string& car = hello.car_id();
+  if (auto why = core.sessions().ReplacedBy(car, hello.instance_id())) {
+    return Status::Aborted("this process of " + car + " (instance " +
+                           QuoteForMessage(hello.instance_id()) + ") was " + *why +
+                           "; it must stop, not reconnect: one process drives one car");
+  }
+  const auto timeout = std::chrono::duration_cast<SteadyClock::duration>(
+      std::chrono::duration<double>(core.lot().policy().heartbeat_timeout_s));
+  const std::optional<CarSession> live = core.sessions().Live(car, timeout);
+  if (!live) return Status::Ok();  // nobody drives it now: a resync decides (rules.h, P1)
+  // Its own reconnect (the server has not seen the old stream end yet).
+  if (!hello.instance_id().empty() && hello.instance_id() == live->instance_id) {
+    return Status::Ok();
+  }
+  // The same robot on the vertex the car stands on: the car restarted; the
+  // new process takes over and the old stream is ended.
+  if (live->robot_id == hello.robot_id() && live->vertex == hello.vertex_id()) {
+    return Status::Ok();
+  }
+  const auto ago = std::chrono::duration_cast<std::chrono::milliseconds>(SteadyClock::now() -
+                                                                         live->last_report);
+  const std::string robot = std::to_string(hello.robot_id());
+  const std::string vertex = std::to_string(hello.vertex_id());
+  const std::string cause = "robot=" + robot + " vertex=" + vertex + " live_session=" +
+                            live->session_id;
+  if (core.sessions().ShouldAuditRefusal(car, cause, kRefusalAuditEvery)) {
+    const std::optional<VertexId> at =
+        core.lot().Contains(hello.vertex_id()) ? std::optional(hello.vertex_id()) : std::nullopt;
+    Status audited = core.ledger().Record(
+        "duplicate_refused", car, at,
+        "robot=" + robot + " live_robot=" + std::to_string(live->robot_id) +
+            " live_vertex=" + std::to_string(live->vertex) +
+            " live_epoch=" + std::to_string(live->epoch));
+    if (!audited.ok()) {
+      spdlog::error("event=audit_failed car={} why=\"{}\"", car, audited.message());
+    }
+    spdlog::warn("event=duplicate_refused car={} robot={} vertex={} live_robot={} live_vertex={}",
+                 car, robot, vertex, live->robot_id, live->vertex);
+  }
+  return Status::AlreadyExists(
+      car + " already has a live session: robot " + std::to_string(live->robot_id) +
+      " on vertex " + std::to_string(live->vertex) + " (epoch " + std::to_string(live->epoch) +
+      ", last report " + std::to_string(ago.count()) + " ms ago); this hello is from robot " +
+      robot + " on vertex " + vertex +
+      ". One process drives one car: stop the other process or fix --car/--robot; an operator "
+      "can hand the car to a new process with Admin.TakeOverCar (valetctl takeover " + car + ")");
+}
+
 void Welcome(RpcCore& core, const Session& session, DriveOutbox& out,
              const std::string& session_id) {
   v1::ServerCommand cmd;
@@ -262,11 +317,28 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
                  denied.message());
     return ToGrpc(denied);
   }
-  auto attached = core.ledger().Attach(hello.car_id(), hello.vertex_id());
+  // From the claim check to Open, no other hello of this car is decided.
+  std::unique_lock hello_lock = core.sessions().LockHello(hello.car_id());
+  if (Status claim = CheckClaim(core, hello); !claim.ok()) {
+    if (claim.code() != Code::kAlreadyExists) {  // those are logged once per cause
+      spdlog::warn("event=drive_refused car={} why=\"{}\"", hello.car_id(), claim.message());
+    }
+    return ToGrpc(claim);
+  }
+  auto attached = core.ledger().Attach(hello.car_id(), hello.vertex_id(), hello.robot_id());
   if (!attached.ok()) {
     spdlog::warn("event=drive_refused car={} vertex={} why=\"{}\"", hello.car_id(),
                  hello.vertex_id(), attached.status().message());
     return ToGrpc(attached.status());
+  }
+  if (!attached->in_doubt.empty()) {
+    std::string doubt;
+    for (VertexId v : attached->in_doubt) doubt += (doubt.empty() ? "" : ",") + std::to_string(v);
+    spdlog::warn("event=in_doubt car={} vertices={} why=\"resynced on {} without leaving them; "
+                 "they stay quarantined until an operator force-releases them\"",
+                 hello.car_id(), doubt, attached->vertex);
+    core.PublishCarEvent(hello.car_id(), "in_doubt",
+                         "vertices=" + doubt + " resynced_on=" + std::to_string(attached->vertex));
   }
   auto outbox = std::make_shared<DriveOutbox>(context, stream);
   CarSession session;
@@ -274,10 +346,12 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
   session.session_id = SessionRegistry::NewSessionId();
   session.epoch = attached->epoch;
   session.robot_id = hello.robot_id();
+  session.instance_id = hello.instance_id();
   session.battery = hello.battery();
   session.vertex = attached->vertex;
   session.sink = outbox;
   auto replaced = core.sessions().Open(session);
+  hello_lock.unlock();
   if (!replaced.ok()) {
     outbox->Close();
     return ToGrpc(replaced.status());

@@ -145,6 +145,13 @@ grpc::Status AdminService::ForceRelease(grpc::ServerContext* c, const v1::ForceR
   if (!denied.ok()) return denied;
   return HandleForceRelease(core_, *q, r);
 }
+grpc::Status AdminService::TakeOverCar(grpc::ServerContext* c, const v1::TakeOverCarRequest* q,
+                                       v1::TakeOverCarReply* r) {
+  RpcCore::CallScope call(core_);
+  grpc::Status denied = access_.AdmitOperator(*c, "TakeOverCar");
+  if (!denied.ok()) return denied;
+  return HandleTakeOverCar(core_, *q, r);
+}
 grpc::Status AdminService::GetStats(grpc::ServerContext* c, const v1::GetStatsRequest* q,
                                     v1::GetStatsReply* r) {
   RpcCore::CallScope call(core_);

@@ -63,6 +63,8 @@ class AdminService final : public v1::Admin::Service {
                              v1::UnblockVertexReply*) override;
   grpc::Status ForceRelease(grpc::ServerContext*, const v1::ForceReleaseRequest*,
                             v1::ForceReleaseReply*) override;
+  grpc::Status TakeOverCar(grpc::ServerContext*, const v1::TakeOverCarRequest*,
+                           v1::TakeOverCarReply*) override;
   grpc::Status QueryAudit(grpc::ServerContext*, const v1::QueryAuditRequest*,
                           grpc::ServerWriter<v1::AuditEvent>*) override;
   grpc::Status WatchEvents(grpc::ServerContext*, const v1::WatchEventsRequest*,

@@ -43,12 +43,79 @@ Result<std::shared_ptr<CommandSink>> SessionRegistry::Open(CarSession session) {
     }
     replaced = std::move(it->second.sink);
     by_session_.erase(it->second.session_id);
+    const CarSession& old = it->second;
+    if (!old.instance_id.empty() && old.instance_id != session.instance_id) {
+      ReplacedLocked(session.car_id, old.instance_id,
+                     "replaced by a newer session of " + session.car_id + " (robot " +
+                         std::to_string(session.robot_id) + " on vertex " +
+                         std::to_string(session.vertex) + ", epoch " +
+                         std::to_string(session.epoch) + ")");
+    }
   }
   Stamp(session);
   by_session_[session.session_id] = session.car_id;
   const std::string car = session.car_id;
   cars_[car] = std::move(session);
   return replaced;
+}
+
+void SessionRegistry::ReplacedLocked(const std::string& car, const std::string& instance,
+                                     std::string why) {
+  std::vector<Replaced>& list = replaced_[car];
+  std::erase_if(list, [&](const Replaced& r) { return r.instance_id == instance; });
+  list.push_back({instance, std::move(why)});
+  if (list.size() > kReplacedKept) list.erase(list.begin());
+}
+
+std::optional<CarSession> SessionRegistry::Live(const std::string& car_id,
+                                                SteadyClock::duration timeout) const {
+  std::lock_guard lock(mu_);
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return std::nullopt;
+  const CarSession& s = it->second;
+  if (!s.sink || s.lost || SteadyClock::now() - s.last_report > timeout) return std::nullopt;
+  return s;
+}
+
+std::optional<std::string> SessionRegistry::ReplacedBy(const std::string& car_id,
+                                                       const std::string& instance_id) const {
+  if (instance_id.empty()) return std::nullopt;
+  std::lock_guard lock(mu_);
+  auto it = replaced_.find(car_id);
+  if (it == replaced_.end()) return std::nullopt;
+  for (const Replaced& r : it->second) {
+    if (r.instance_id == instance_id) return r.why;
+  }
+  return std::nullopt;
+}
+
+std::optional<CarSession> SessionRegistry::TakeOver(const std::string& car_id,
+                                                    const std::string& why) {
+  std::lock_guard lock(mu_);
+  auto it = cars_.find(car_id);
+  if (it == cars_.end() || it->second.session_id.empty()) return std::nullopt;
+  CarSession& s = it->second;
+  if (!s.instance_id.empty()) ReplacedLocked(car_id, s.instance_id, why);
+  CarSession taken = s;
+  s.sink.reset();
+  s.lost = true;
+  return taken;
+}
+
+std::unique_lock<std::mutex> SessionRegistry::LockHello(const std::string& car_id) {
+  return std::unique_lock(hello_mu_[std::hash<std::string>{}(car_id) % kHelloStripes]);
+}
+
+bool SessionRegistry::ShouldAuditRefusal(const std::string& car_id, const std::string& cause,
+                                         SteadyClock::duration every) {
+  const auto now = SteadyClock::now();
+  std::lock_guard lock(mu_);
+  auto it = refusals_.find(car_id);
+  if (it != refusals_.end() && it->second.cause == cause && now - it->second.at <= every) {
+    return false;
+  }
+  refusals_[car_id] = Refusal{cause, now};
+  return true;
 }
 
 void SessionRegistry::ExpectReconnect(const std::string& car_id, Epoch epoch) {

@@ -6,6 +6,7 @@
 #ifndef VALET_SERVER_RPC_SESSION_REGISTRY_H_
 #define VALET_SERVER_RPC_SESSION_REGISTRY_H_
 
+#include <array>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -27,6 +28,10 @@ struct CarSession {
   std::string session_id;  // empty: a car the ledger knows that has not reconnected yet
   Epoch epoch = 0;
   std::int32_t robot_id = -1;
+  // The car process's instance id from its hello (random per process); empty
+  // when the client sends none. Tells a process's own reconnect from another
+  // process claiming the car.
+  std::string instance_id;
   double battery = -1;     // fraction 0..1; -1 never reported
   VertexId vertex = 0;     // where it stands or last arrived
   SteadyClock::time_point last_report;
@@ -49,6 +54,32 @@ class SessionRegistry {
   // ABORTED when a session with a newer epoch is already registered (two
   // reconnects raced; the later Attach won).
   Result<std::shared_ptr<CommandSink>> Open(CarSession session);
+
+  // The car's session if it is live: a stream open, not lost, and a report
+  // within `timeout` (the lot's heartbeat timeout).
+  std::optional<CarSession> Live(const std::string& car_id, SteadyClock::duration timeout) const;
+
+  // Why the process `instance_id` of `car_id` may not drive it any more (a
+  // newer session of the car replaced it, or an operator took the car
+  // over), or nullopt. Empty ids are never replaced.
+  std::optional<std::string> ReplacedBy(const std::string& car_id,
+                                        const std::string& instance_id) const;
+
+  // Admin.TakeOverCar: the car's current session is ended (lost, its sink
+  // returned for the caller to cancel) and its process may not come back
+  // (ReplacedBy says `why`). nullopt when the registry has no session of it.
+  std::optional<CarSession> TakeOver(const std::string& car_id, const std::string& why);
+
+  // One hello of a car at a time: held from the claim check to Open, so two
+  // processes saying hello at once are decided one after the other. Striped:
+  // a bounded number of mutexes whatever the car ids.
+  std::unique_lock<std::mutex> LockHello(const std::string& car_id);
+
+  // Rate limit for audit rows about refused hellos: true when `cause` (what
+  // was refused, e.g. "robot=1 vertex=3 live=<session>") is new for the car,
+  // or was last audited more than `every` ago. The caller then audits it.
+  bool ShouldAuditRefusal(const std::string& car_id, const std::string& cause,
+                          SteadyClock::duration every);
 
   // A car known to the ledger but not connected (server restart): it gets
   // one heartbeat timeout to reconnect before it is marked lost.
@@ -104,8 +135,25 @@ class SessionRegistry {
   CarSession* CurrentLocked(const std::string& session_id);
   static void Stamp(CarSession& s);
 
+  // Remembers that `instance` of `car` was replaced, and why (mu_ held).
+  void ReplacedLocked(const std::string& car, const std::string& instance, std::string why);
+
+  struct Replaced {
+    std::string instance_id;
+    std::string why;
+  };
+  struct Refusal {
+    std::string cause;
+    SteadyClock::time_point at;
+  };
+  static constexpr std::size_t kReplacedKept = 8;  // per car, the latest
+  static constexpr std::size_t kHelloStripes = 64;
+
   mutable std::mutex mu_;
   std::map<std::string, CarSession> cars_;           // guarded by mu_; by car id
+  std::map<std::string, std::vector<Replaced>> replaced_;  // guarded by mu_; by car id
+  std::map<std::string, Refusal> refusals_;          // guarded by mu_; by car id
+  std::array<std::mutex, kHelloStripes> hello_mu_;
   std::map<std::string, std::string> by_session_;    // guarded by mu_; session id → car id
 };
 

@@ -18,6 +18,7 @@ using GrantId = std::int64_t;
 using RequestId = std::int64_t;
 using AuditSeq = std::int64_t;
 using Epoch = std::int64_t;
+using RobotId = std::int32_t;  // the simulator's robot id (dss ids start at 0)
 
 // The holder of an operator block. '#' cannot start a car id.
 inline constexpr std::string_view kOperatorHolder = "#operator";
@@ -39,6 +40,8 @@ struct CarRecord {
   Epoch epoch = 1;
   bool lost = false;
   bool active = true;
+  std::optional<RobotId> robot_id;  // the robot its last hello named; unset: not known
+  bool in_doubt = false;            // its position is in doubt until it resyncs (rules.h)
   bool operator==(const CarRecord&) const = default;
 };
 

@@ -86,7 +86,8 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
       {&stmts->commit, "COMMIT"},
       {&stmts->rollback, "ROLLBACK"},
       {&stmts->put_car,
-       "INSERT OR REPLACE INTO cars(car_id, epoch, lost, active) VALUES (?1, ?2, ?3, ?4)"},
+       "INSERT OR REPLACE INTO cars(car_id, epoch, lost, active, robot_id, in_doubt) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
       {&stmts->put_grant,
        "INSERT OR REPLACE INTO grants(grant_id, car_id, epoch, path, state, granted_seq) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
@@ -119,14 +120,17 @@ SqliteStore::~SqliteStore() { stmts_.reset(); }
 Result<LedgerImage> SqliteStore::Load() {
   LedgerImage image;
   {
-    auto s = db_.Prepare("SELECT car_id, epoch, lost, active FROM cars ORDER BY car_id");
+    auto s = db_.Prepare("SELECT car_id, epoch, lost, active, robot_id, in_doubt FROM cars ORDER BY car_id");
     if (!s.ok()) return s.status();
     while (true) {
       auto row = s->Step();
       if (!row.ok()) return row.status();
       if (!*row) break;
-      image.cars.push_back(CarRecord{.car_id = s->ColumnText(0), .epoch = s->ColumnInt(1),
-                                     .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0});
+      CarRecord car{.car_id = s->ColumnText(0), .epoch = s->ColumnInt(1),
+                    .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0};
+      if (!s->ColumnIsNull(4)) car.robot_id = static_cast<RobotId>(s->ColumnInt(4));
+      car.in_doubt = s->ColumnInt(5) != 0;
+      image.cars.push_back(std::move(car));
     }
   }
   {
@@ -207,8 +211,11 @@ Result<LedgerImage> SqliteStore::Load() {
 Status SqliteStore::ApplyOne(const Change& change) {
   Statements& s = *stmts_;
   for (const CarRecord& c : change.put_cars) {
+    const std::optional<std::int64_t> robot =
+        c.robot_id ? std::optional<std::int64_t>(*c.robot_id) : std::nullopt;
     VALET_RETURN_IF_ERROR(s.put_car.Bind(1, c.car_id).Bind(2, c.epoch)
-                              .Bind(3, std::int64_t{c.lost}).Bind(4, std::int64_t{c.active}).Run());
+                              .Bind(3, std::int64_t{c.lost}).Bind(4, std::int64_t{c.active})
+                              .Bind(5, robot).Bind(6, std::int64_t{c.in_doubt}).Run());
   }
   for (const GrantRecord& g : change.put_grants) {
     VALET_RETURN_IF_ERROR(s.put_grant.Bind(1, g.grant_id).Bind(2, g.car_id).Bind(3, g.epoch)

@@ -1,5 +1,5 @@
-// Commands to cars: send, dropoff, pickup, pause, resume, and the lot's
-// ordered shutdown. Every one is audited by the server with its reason.
+// Commands to cars: send, dropoff, pickup, pause, resume, takeover, and the
+// lot's ordered shutdown. Every one is audited by the server with its reason.
 #include <memory>
 
 #include "tools/valetctl/commands.h"
@@ -117,6 +117,25 @@ struct CarArgs {
   std::string reason;
 };
 
+Outcome TakeOver(Ctl& ctl, const std::string& car, const std::string& reason) {
+  AdminClient client = ctl.Client();
+  grpc::ClientContext context;
+  client.Prepare(context);
+  v1::TakeOverCarRequest request;
+  request.set_car_id(car);
+  request.set_reason(reason);
+  v1::TakeOverCarReply reply;
+  if (auto s = client.stub().TakeOverCar(&context, request, &reply); !s.ok()) {
+    return client.Failed("TakeOverCar", s);
+  }
+  PrintObject(ctl.format(), *ctl.out,
+              {{"car"}, {"ended_session"}, {"robot"}, {"in_doubt"}, {"reason"}},
+              {Cell::Str(car), Cell::StrOrNull(reply.ended_session_id()),
+               reply.robot_id() < 0 ? Cell::Null() : Cell::Int(reply.robot_id()),
+               Cell::Ids(Ids(reply.in_doubt())), Cell::Str(reason)});
+  return Outcome::Ok();
+}
+
 }  // namespace
 
 void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
@@ -166,6 +185,18 @@ void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
             [](v1::Admin::Stub& s, grpc::ClientContext* c, const v1::ResumeRequest& r,
                v1::ResumeReply* out) { return s.Resume(c, r, out); });
       };
+    });
+  }
+  {
+    auto args = std::make_shared<CarArgs>();
+    auto* cmd = app.add_subcommand(
+        "takeover",
+        "end CAR's session so that another process may drive it; the old process may not come "
+        "back and everything the car holds stays quarantined, in doubt (TakeOverCar)");
+    cmd->add_option("CAR", args->car, "the car, e.g. car-1")->required();
+    cmd->add_option("--reason", args->reason, "why; written to the audit log")->required();
+    cmd->callback([&ctl, args] {
+      ctl.action = [&ctl, args] { return TakeOver(ctl, args->car, args->reason); };
     });
   }
   {

@@ -85,7 +85,9 @@ void AddVertexCommands(CLI::App& app, Ctl& ctl) {
   {
     auto args = std::make_shared<VertexArgs>();
     auto* cmd = app.add_subcommand(
-        "release", "free a vertex whoever holds it, e.g. a lost car moved by hand (ForceRelease)");
+        "release",
+        "free a blocked vertex, or a quarantined one (a lost car's, or left in doubt) once no "
+        "robot stands there; a connected car's vertex is refused (ForceRelease)");
     cmd->add_option("VERTEX", args->vertex, "the vertex id")->required();
     cmd->add_option("--reason", args->reason, "why; written to the audit log")->required();
     cmd->callback([&ctl, args] { ctl.action = [&ctl, args] { return Release(ctl, *args); }; });

@@ -299,10 +299,148 @@ TEST_F(LedgerTest, OperatorBlockUnblockAndForceRelease) {
   ASSERT_TRUE(ledger().Unblock(6, "cleaned").ok());
   EXPECT_EQ(ledger().Unblock(6, "twice").code(), Code::kFailedPrecondition);
   Reserve("car-a", a, {1, 6, 5});
+  // Not while car-a is connected: 5 is reserved ahead of it (rules.h, P4).
+  EXPECT_EQ(ledger().ForceRelease(5, "car broke down before 5").code(),
+            Code::kFailedPrecondition);
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
   ASSERT_TRUE(ledger().ForceRelease(5, "car broke down before 5").ok());
   EXPECT_EQ(Holders().count(5), 0u);
   EXPECT_TRUE(ledger().Snapshot().active_grants.empty());  // its target is gone
   EXPECT_EQ(ledger().ForceRelease(5, "again").code(), Code::kFailedPrecondition);
+}
+
+// Rules P1-P5 (rules.h): where robots can physically be.
+
+TEST_F(LedgerTest, ForceRelease_RefusesAConnectedCarsOccupiedAndReservedVertices) {
+  auto a = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(a.ok());
+  Reserve("car-a", a->epoch, {1, 6, 10, 14});
+  Status standing = ledger().ForceRelease(1, "probe");
+  EXPECT_EQ(standing.code(), Code::kFailedPrecondition);
+  EXPECT_NE(standing.message().find("vertex 1 is occupied by car-a, which is connected (not "
+                                    "lost)"),
+            std::string::npos)
+      << standing.message();
+  EXPECT_NE(standing.message().find("Admin.TakeOverCar"), std::string::npos) << standing.message();
+  Status ahead = ledger().ForceRelease(10, "probe");
+  EXPECT_EQ(ahead.code(), Code::kFailedPrecondition);
+  EXPECT_NE(ahead.message().find("vertex 10 is reserved ahead of car-a on its grant"),
+            std::string::npos)
+      << ahead.message();
+  EXPECT_NE(ahead.message().find("(path 1,6,10,14)"), std::string::npos) << ahead.message();
+  // Nothing changed.
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kOccupied},
+                                                             {6, HoldKind::kReserved},
+                                                             {10, HoldKind::kReserved},
+                                                             {14, HoldKind::kReserved}}));
+  EXPECT_EQ(ledger().Snapshot().active_grants.size(), 1u);
+}
+
+TEST_F(LedgerTest, Resync_SameRobotAlongItsGrantReleasesWhatItDroveOver) {
+  auto a = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(a.ok());
+  Reserve("car-a", a->epoch, {1, 6, 10, 14});
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  auto back = ledger().Attach("car-a", 10, 0);
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(back->in_doubt.empty());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{10, HoldKind::kOccupied},
+                                                             {14, HoldKind::kReserved}}));
+}
+
+TEST_F(LedgerTest, Resync_AnotherRobotAlongTheGrantLeavesEverythingElseInDoubt) {
+  auto a = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(a.ok());
+  Reserve("car-a", a->epoch, {1, 6, 10, 14});
+  ASSERT_TRUE(ledger().Arrive("car-a", a->epoch, 6).ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  auto back = ledger().Attach("car-a", 6, 1);  // robot 1 now says it is car-a
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->in_doubt, (std::vector<VertexId>{1, 10, 14}));
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kQuarantined},
+                                                             {6, HoldKind::kOccupied},
+                                                             {10, HoldKind::kQuarantined},
+                                                             {14, HoldKind::kQuarantined}}));
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());  // not this robot's to drive on
+  // The new robot is recorded: its own next resync on 6 is a restart.
+  auto again = ledger().Attach("car-a", 6, 1);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->in_doubt, (std::vector<VertexId>{1, 10, 14}));  // still, until an operator
+}
+
+TEST_F(LedgerTest, Resync_OffItsGrantKeepsTheOldVerticesInDoubtUntilAnOperatorConfirms) {
+  auto a = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(a.ok());
+  const Epoch b = Enter("car-b", 9);
+  Reserve("car-a", a->epoch, {1, 6, 5});
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  // The same robot reappears on 2, which it never had: moved by hand, or
+  // the hello is wrong. Either way a robot may still stand on 1.
+  auto back = ledger().Attach("car-a", 2, 0);
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(back->resumed);
+  EXPECT_EQ(back->in_doubt, (std::vector<VertexId>{1, 5, 6}));
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kQuarantined},
+                                                             {2, HoldKind::kOccupied},
+                                                             {5, HoldKind::kQuarantined},
+                                                             {6, HoldKind::kQuarantined}}));
+  // Nobody gets them: not car-b, not car-a itself (P3); car-a's own word
+  // does not clear them (P2).
+  EXPECT_EQ(Reserve("car-b", b, {9, 10, 6, 1}).kind, Kind::kDenied);
+  auto own = ledger().Reserve({"car-a", back->epoch, {2, 6, 5}, false});
+  EXPECT_EQ(own.status().code(), Code::kFailedPrecondition);
+  EXPECT_NE(own.status().message().find("vertex 6 is in doubt"), std::string::npos)
+      << own.status().message();
+  EXPECT_EQ(ledger().Release("car-a", back->epoch, 1).code(), Code::kFailedPrecondition);
+  EXPECT_EQ(ledger().Arrive("car-a", back->epoch, 6).code(), Code::kFailedPrecondition);
+  // Its only usable hold is 2: it cannot release that one either.
+  EXPECT_EQ(ledger().Release("car-a", back->epoch, 2).code(), Code::kFailedPrecondition);
+  // Leaving the lot leaves the doubt in place.
+  ASSERT_TRUE(ledger().Leave("car-a", back->epoch, "handed over").ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kQuarantined},
+                                                             {5, HoldKind::kQuarantined},
+                                                             {6, HoldKind::kQuarantined}}));
+  // The operator confirms: each one freed on its own.
+  ASSERT_TRUE(ledger().ForceRelease(6, "checked: nobody on 6").ok());
+  EXPECT_EQ(Reserve("car-b", b, {9, 10, 6, 2}).kind, Kind::kGranted);
+}
+
+TEST_F(LedgerTest, MarkInDoubt_QuarantinesEverythingAndRefusesTheCarUntilItResyncs) {
+  auto a = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(a.ok());
+  Reserve("car-a", a->epoch, {1, 6, 10, 14});
+  ASSERT_TRUE(ledger().MarkInDoubt("car-a", "takeover").ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kQuarantined},
+                                                             {6, HoldKind::kQuarantined},
+                                                             {10, HoldKind::kQuarantined},
+                                                             {14, HoldKind::kQuarantined}}));
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+  auto refused = ledger().Reserve({"car-a", a->epoch, {1, 6, 5}, false});
+  EXPECT_EQ(refused.status().code(), Code::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("position of car-a is in doubt"), std::string::npos)
+      << refused.status().message();
+  EXPECT_EQ(ledger().MarkInDoubt("car-a", "").code(), Code::kInvalidArgument);
+  EXPECT_EQ(ledger().MarkInDoubt("ghost", "x").code(), Code::kNotFound);
+  // Its resync, even by the same robot where it stood, frees nothing else:
+  // a car in doubt has no grant to have driven along.
+  auto back = ledger().Attach("car-a", 1, 0);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->in_doubt, (std::vector<VertexId>{6, 10, 14}));
+  ASSERT_TRUE(ledger().ForceRelease(6, "checked: nobody on 6").ok());
+  EXPECT_EQ(Reserve("car-a", back->epoch, {1, 6, 5}).kind, Kind::kGranted);
+  EXPECT_FALSE(ledger().Snapshot().cars[0].in_doubt);
+}
+
+TEST_F(LedgerTest, RobotIdSurvivesARestartOfTheLedger) {
+  ASSERT_TRUE(ledger().Attach("car-a", 1, 3).ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  Reopen();
+  ASSERT_EQ(ledger().Snapshot().cars.size(), 1u);
+  EXPECT_EQ(ledger().Snapshot().cars[0].robot_id, std::optional<RobotId>(3));
+  // Another robot after the restart: 1 stays in doubt.
+  auto back = ledger().Attach("car-a", 2, 4);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->in_doubt, (std::vector<VertexId>{1}));
 }
 
 TEST_F(LedgerTest, WithdrawnRequestStopsHoldingOthersBack) {

@@ -13,10 +13,12 @@ CarClient::~CarClient() {
   }
 }
 
-grpc::Status CarClient::Open(std::int32_t vertex, double battery, std::int32_t robot_id) {
+grpc::Status CarClient::Open(std::int32_t vertex, double battery, std::int32_t robot_id,
+                             const std::string& instance_id) {
   stream_ = stub_->Drive(&context_);
   v1::CarReport hello;
   hello.mutable_hello()->set_car_id(car_id_);
+  hello.mutable_hello()->set_instance_id(instance_id);
   hello.mutable_hello()->set_robot_id(robot_id);
   hello.mutable_hello()->set_battery(battery);
   hello.mutable_hello()->set_vertex_id(vertex);

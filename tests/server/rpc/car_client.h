@@ -30,7 +30,9 @@ class CarClient {
 
   // Opens Drive and says hello; OK once the welcome arrived, else the
   // stream's final status (the server refused the car).
-  grpc::Status Open(std::int32_t vertex, double battery = 0.8, std::int32_t robot_id = 0);
+  // `instance_id` plays the car process's (empty: none said).
+  grpc::Status Open(std::int32_t vertex, double battery = 0.8, std::int32_t robot_id = 0,
+                    const std::string& instance_id = "");
   const v1::Welcome& welcome() const { return welcome_; }
   const std::string& session() const { return welcome_.session_id(); }
   std::int64_t epoch() const { return welcome_.epoch(); }
