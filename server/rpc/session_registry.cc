@@ -110,11 +110,10 @@ bool SessionRegistry::ShouldAuditRefusal(const std::string& car_id, const std::s
                                          SteadyClock::duration every) {
   const auto now = SteadyClock::now();
   std::lock_guard lock(mu_);
-  auto it = refusals_.find(car_id);
-  if (it != refusals_.end() && it->second.cause == cause && now - it->second.at <= every) {
-    return false;
-  }
-  refusals_[car_id] = Refusal{cause, now};
+  std::map<std::string, SteadyClock::time_point>& audited = refusals_[car_id];
+  std::erase_if(audited, [&](const auto& entry) { return now - entry.second > every; });
+  if (audited.count(cause) > 0 || audited.size() >= kRefusalCauses) return false;
+  audited[cause] = now;
   return true;
 }
 

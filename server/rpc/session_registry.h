@@ -77,7 +77,8 @@ class SessionRegistry {
 
   // Rate limit for audit rows about refused hellos: true when `cause` (what
   // was refused, e.g. "robot=1 vertex=3 live=<session>") is new for the car,
-  // or was last audited more than `every` ago. The caller then audits it.
+  // or was last audited more than `every` ago; the caller then audits it.
+  // At most kRefusalCauses causes per car per `every`, whatever comes.
   bool ShouldAuditRefusal(const std::string& car_id, const std::string& cause,
                           SteadyClock::duration every);
 
@@ -142,17 +143,15 @@ class SessionRegistry {
     std::string instance_id;
     std::string why;
   };
-  struct Refusal {
-    std::string cause;
-    SteadyClock::time_point at;
-  };
   static constexpr std::size_t kReplacedKept = 8;  // per car, the latest
+  static constexpr std::size_t kRefusalCauses = 16;
   static constexpr std::size_t kHelloStripes = 64;
 
   mutable std::mutex mu_;
   std::map<std::string, CarSession> cars_;           // guarded by mu_; by car id
   std::map<std::string, std::vector<Replaced>> replaced_;  // guarded by mu_; by car id
-  std::map<std::string, Refusal> refusals_;          // guarded by mu_; by car id
+  // guarded by mu_; car id → cause → when last audited
+  std::map<std::string, std::map<std::string, SteadyClock::time_point>> refusals_;
   std::array<std::mutex, kHelloStripes> hello_mu_;
   std::map<std::string, std::string> by_session_;    // guarded by mu_; session id → car id
 };

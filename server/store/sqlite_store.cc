@@ -127,9 +127,9 @@ Result<LedgerImage> SqliteStore::Load() {
       if (!row.ok()) return row.status();
       if (!*row) break;
       CarRecord car{.car_id = s->ColumnText(0), .epoch = s->ColumnInt(1),
-                    .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0};
+                    .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0,
+                    .robot_id = std::nullopt, .in_doubt = s->ColumnInt(5) != 0};
       if (!s->ColumnIsNull(4)) car.robot_id = static_cast<RobotId>(s->ColumnInt(4));
-      car.in_doubt = s->ColumnInt(5) != 0;
       image.cars.push_back(std::move(car));
     }
   }

@@ -23,3 +23,8 @@ valet_add_test(NAME e2e_test LABEL e2e TIMEOUT 120
 valet_add_test(NAME e2e_off_path_test LABEL integration TIMEOUT 300
   SOURCES off_path_test.cc
   LIBS valet_e2e_harness)
+
+# Where robots can be: duplicate car processes, restart, ForceRelease (issues 22, 23).
+valet_add_test(NAME e2e_presence_test LABEL e2e TIMEOUT 120
+  SOURCES presence_test.cc
+  LIBS valet_e2e_harness)

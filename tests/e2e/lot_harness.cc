@@ -177,19 +177,27 @@ void LotHarness::RestartSim(const std::vector<std::array<double, 3>>& spawn) {
   StartSim(spawn, address);
 }
 
-void LotHarness::StartCar(int robot, const CarSpec& car) {
+std::unique_ptr<ChildProcess> LotHarness::LaunchCar(int robot, const CarSpec& car,
+                                                    std::string* log) {
   std::string why;
   // A restarted car logs to a new file, so the old process's log is kept.
-  const std::string log = dir_.File(car.car_id + "." + std::to_string(++car_starts_) + ".log");
+  *log = dir_.File(car.car_id + "." + std::to_string(++car_starts_) + ".log");
   auto process = ChildProcess::Start(
       {.binary = VALET_CAR_BIN,
        .args = {"--server", server_->address(), "--sim", sim_->address(), "--robot",
                 std::to_string(robot), "--car", car.car_id, "--battery", std::to_string(car.battery),
                 "--charge-rate", "0.25", "--log-level", "debug"},
-       .log = log,
+       .log = *log,
        .listening_prefix = ""},
       &why);
-  ASSERT_TRUE(process) << why;
+  EXPECT_TRUE(process) << why;
+  return process;
+}
+
+void LotHarness::StartCar(int robot, const CarSpec& car) {
+  std::string log;
+  auto process = LaunchCar(robot, car, &log);
+  ASSERT_TRUE(process);
   car_robot_[car.car_id] = robot;
   cars_[car.car_id] = std::move(process);
   ASSERT_TRUE(CarEventually(car.car_id, [](const v1::CarInfo& c) {

@@ -87,6 +87,9 @@ class LotHarness : public ::testing::Test {
   // A valet-car for `robot`; waits until the server has it connected.
   void StartCar(int robot, const CarSpec& car);
   ChildProcess* CarProcess(const std::string& car_id) { return cars_[car_id].get(); }
+  // A valet-car for `robot` that the test owns, not waited for (e.g. a second
+  // process claiming a car); `log` gets its log file's path.
+  std::unique_ptr<ChildProcess> LaunchCar(int robot, const CarSpec& car, std::string* log);
   void KillCar(const std::string& car_id);  // SIGKILL, as a crash
 
   // Simulator test extensions.

@@ -43,7 +43,7 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
     auto v1 = SqliteStore::Open(path, {}, BundledMigrations().subspan(0, 1));
     ASSERT_TRUE(v1.ok()) << v1.status().ToString();
     Change c;
-    c.put_cars.push_back(CarRecord{"car-7", 3, false, true});
+    c.put_cars.push_back(CarRecord{"car-7", 3, false, true, std::nullopt, false});
     ASSERT_TRUE((*v1)->Commit({&c, 1}).ok());
   }
   ASSERT_EQ(UserVersion(path), 1);

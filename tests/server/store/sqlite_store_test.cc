@@ -24,8 +24,8 @@ class SqliteStoreTest : public ::testing::Test {
     ASSERT_TRUE(opened.ok()) << opened.status().ToString();
     store_ = std::move(opened).value();
     Change c;
-    c.put_cars.push_back(CarRecord{"car-1", 1, false, true});
-    c.put_cars.push_back(CarRecord{"car-2", 1, false, true});
+    c.put_cars.push_back(CarRecord{"car-1", 1, false, true, std::nullopt, false});
+    c.put_cars.push_back(CarRecord{"car-2", 1, false, true, std::nullopt, false});
     c.insert_holds.push_back(HoldRecord{5, "car-1", HoldKind::kOccupied, std::nullopt, 1});
     c.audit.push_back(Row(1, "enter"));
     ASSERT_TRUE(store_->Commit({&c, 1}).ok());
