@@ -27,7 +27,13 @@ Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& s
   }
   PlanOptions options;
   for (const HoldRecord& h : snapshot.holds) {
-    if (h.holder == car || h.vertex_id == target || h.kind == HoldKind::kReserved) continue;
+    // The car's own vertices in doubt are avoided like anyone's: a robot may
+    // stand there, and the ledger refuses a path through them (rules.h, P3).
+    const bool own_doubt = h.holder == car && h.kind == HoldKind::kQuarantined;
+    if ((h.holder == car && !own_doubt) || h.vertex_id == target ||
+        h.kind == HoldKind::kReserved) {
+      continue;
+    }
     options.avoid.insert(h.vertex_id);
   }
   auto path = PlanPath(lot, from, target, options);
