@@ -50,13 +50,16 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
   EXPECT_FALSE(HasIndex(path, "audit_by_car"));
   auto upgraded = SqliteStore::Open(path);
   ASSERT_TRUE(upgraded.ok()) << upgraded.status().ToString();
-  EXPECT_EQ(UserVersion(path), 2);
+  EXPECT_EQ(UserVersion(path), static_cast<int64_t>(BundledMigrations().size()));
   EXPECT_TRUE(HasIndex(path, "audit_by_car"));
   auto image = (*upgraded)->Load();
   ASSERT_TRUE(image.ok());
   ASSERT_EQ(image->cars.size(), 1u);
   EXPECT_EQ(image->cars[0].car_id, "car-7");
   EXPECT_EQ(image->cars[0].epoch, 3);
+  // Version 3: a car from before it has no robot on record and is not in doubt.
+  EXPECT_EQ(image->cars[0].robot_id, std::nullopt);
+  EXPECT_FALSE(image->cars[0].in_doubt);
 }
 
 TEST(Migrations, RefusesADatabaseNewerThanTheCode) {

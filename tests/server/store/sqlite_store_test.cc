@@ -48,6 +48,19 @@ TEST_F(SqliteStoreTest, SchemaRefusesASecondHolderOfAVertex) {
   EXPECT_EQ(image->last_audit->seq, 1);  // the audit row went with it: all or nothing
 }
 
+TEST_F(SqliteStoreTest, CarsKeepTheirRobotAndDoubtAcrossALoad) {
+  Change c;
+  c.put_cars.push_back(CarRecord{"car-2", 2, false, true, RobotId{4}, true});
+  c.audit.push_back(Row(2, "resync"));
+  ASSERT_TRUE(store_->Commit({&c, 1}).ok());
+  auto image = store_->Load();
+  ASSERT_TRUE(image.ok());
+  ASSERT_EQ(image->cars.size(), 2u);
+  EXPECT_EQ(image->cars[0].robot_id, std::nullopt);  // car-1: never said
+  EXPECT_FALSE(image->cars[0].in_doubt);
+  EXPECT_EQ(image->cars[1], (CarRecord{"car-2", 2, false, true, RobotId{4}, true}));
+}
+
 TEST_F(SqliteStoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
   Change good;
   good.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});
