@@ -115,7 +115,9 @@ TEST_F(PresenceTest, ForceReleaseUnderAStandingCarThenSendCarCannotBringTwoRobot
   // car-0 leaves; then car-1 gets the spot.
   ASSERT_TRUE(SendCar("car-0", 5).ok()) << Logs();
   EXPECT_TRUE(RestsAt("car-0", 5)) << Logs();
-  if (!queued) ASSERT_TRUE(SendCar("car-1", 2).ok()) << Logs();
+  if (!queued) {
+    ASSERT_TRUE(SendCar("car-1", 2).ok()) << Logs();
+  }
   EXPECT_TRUE(RestsAt("car-1", 2)) << Logs();
 }
 

@@ -40,11 +40,13 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
   testing::TempDir dir;
   const std::string path = dir.File("old.db");
   {
-    auto v1 = SqliteStore::Open(path, {}, BundledMigrations().subspan(0, 1));
+    // A database as version 1 of the code left it (today's store would
+    // write columns version 1 lacks, so the row goes in as SQL).
+    auto v1 = sqlite::Db::Open(path, 1000);
     ASSERT_TRUE(v1.ok()) << v1.status().ToString();
-    Change c;
-    c.put_cars.push_back(CarRecord{"car-7", 3, false, true, std::nullopt, false});
-    ASSERT_TRUE((*v1)->Commit({&c, 1}).ok());
+    ASSERT_TRUE(Migrate(*v1, BundledMigrations().subspan(0, 1)).ok());
+    ASSERT_TRUE(v1->Exec("INSERT INTO cars(car_id, epoch, lost, active) "
+                         "VALUES ('car-7', 3, 0, 1)").ok());
   }
   ASSERT_EQ(UserVersion(path), 1);
   EXPECT_FALSE(HasIndex(path, "audit_by_car"));
@@ -75,7 +77,10 @@ TEST(Migrations, RefusesADatabaseNewerThanTheCode) {
   EXPECT_EQ(refused.status().code(), Code::kFailedPrecondition);
   EXPECT_NE(refused.status().message().find("schema is version 99"), std::string::npos)
       << refused.status().message();
-  EXPECT_NE(refused.status().message().find("knows versions up to 2"), std::string::npos);
+  EXPECT_NE(refused.status().message().find("knows versions up to " +
+                                            std::to_string(BundledMigrations().size())),
+            std::string::npos)
+      << refused.status().message();
   EXPECT_EQ(UserVersion(path), 99);  // untouched
 }
 
