@@ -67,7 +67,7 @@ void BM_RulesReserveStop(benchmark::State& state) {
   Epoch epoch = 0;
   {
     Txn txn(s, 0);
-    auto session = rules::Attach(lot, txn, "car-1", from, granted);
+    auto session = rules::Attach(lot, txn, "car-1", from, std::nullopt, granted);
     if (!session.ok()) throw std::runtime_error(session.status().ToString());
     epoch = session->epoch;
   }
