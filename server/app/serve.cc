@@ -3,7 +3,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <iostream>
+#include <thread>
 
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
@@ -31,6 +33,26 @@ void SetUpLogging(const std::string& level) {
   logger->set_level(spdlog::level::from_str(level));
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
+}
+
+// How long past the drain timeout the process may take to end at most
+// (docs/operating.md, "Stopping"). A drain normally ends within half a second
+// of its timeout; this guard is for whatever nobody foresaw.
+constexpr std::chrono::milliseconds kDrainOverrun{2000};
+
+// Whatever the drain waits for — the manager, the ledger's queue, a stream
+// — the process ends by `timeout + kDrainOverrun`: SIGTERM always ends. Every
+// commit is durable (WAL, synchronous=FULL), so ending here loses nothing a
+// restart would not recover; the log says so.
+void EndAfterOverrun(std::chrono::milliseconds timeout) {
+  std::thread([timeout] {
+    std::this_thread::sleep_for(timeout + kDrainOverrun);
+    spdlog::error("event=drain_overrun after_ms={} why=\"the drain did not finish; ending the "
+                  "process (every commit is durable; the restarted server resumes from it)\"",
+                  (timeout + kDrainOverrun).count());
+    spdlog::default_logger()->flush();
+    _exit(0);
+  }).detach();
 }
 
 // "127.0.0.1:0" with the port the server bound → "127.0.0.1:41234".
@@ -91,6 +113,7 @@ int Serve(const ServerOptions& options) {
   } else {
     spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
   }
+  EndAfterOverrun(options.drain_timeout);
   (*server)->Drain();
   return 0;
 }

@@ -296,13 +296,14 @@ Result<std::unique_ptr<Ledger>> Ledger::Open(const Lot& lot, std::unique_ptr<Sto
     }
   }
   LedgerState state = LedgerState::FromImage(*image);
-  return std::unique_ptr<Ledger>(
-      new Ledger(lot, std::move(store), std::move(options), std::move(state)));
+  return std::unique_ptr<Ledger>(new Ledger(lot, std::move(store), std::move(options),
+                                            std::move(state), std::move(image->manager)));
 }
 
 Ledger::Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options,
-               LedgerState state)
+               LedgerState state, ManagerImage manager)
     : lot_(lot),
+      manager_at_open_(std::move(manager)),
       writer_(std::make_unique<Writer>(lot, std::move(store), std::move(options),
                                        std::move(state))) {}
 
@@ -423,9 +424,20 @@ Status Ledger::CloseGrants(std::string reason) {
 }
 
 Status Ledger::Record(std::string kind, std::optional<std::string> car_id,
-                      std::optional<VertexId> vertex, std::string detail) {
+                      std::optional<VertexId> vertex, std::string detail,
+                      ManagerChange manager) {
   return CallStatus([&](Txn& txn, GrantedList&) {
-    return rules::Record(txn, kind, car_id, vertex, detail);
+    VALET_RETURN_IF_ERROR(rules::Record(txn, kind, car_id, vertex, detail));
+    if (!manager.empty()) txn.SaveManager(manager, txn.state().last_seq);
+    return Status::Ok();
+  });
+}
+
+Status Ledger::SaveManager(ManagerChange manager) {
+  if (manager.empty()) return Status::Ok();
+  return CallStatus([&](Txn& txn, GrantedList&) {
+    txn.SaveManager(manager, txn.state().last_seq);
+    return Status::Ok();
   });
 }
 

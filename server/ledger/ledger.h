@@ -186,9 +186,16 @@ class Ledger {
   // vertices are untouched, so moving cars can still stop at their next vertex.
   Status CloseGrants(std::string reason);
 
-  // Audits a server event that changes no hold (obstruction, shutdown, …).
+  // Audits a server event that changes no hold (obstruction, shutdown, …),
+  // in one transaction with the parking manager's rows that changed with it.
   Status Record(std::string kind, std::optional<std::string> car_id,
-                std::optional<VertexId> vertex, std::string detail);
+                std::optional<VertexId> vertex, std::string detail,
+                ManagerChange manager = {});
+  // The parking manager's rows alone, for a change no audit row of its own
+  // records (a car that left the lot: the ledger's leave row did).
+  Status SaveManager(ManagerChange manager);
+  // The parking manager's state as the database held it at Open.
+  const ManagerImage& manager_at_open() const { return manager_at_open_; }
 
   LedgerSnapshot Snapshot();
   LedgerStats Stats();
@@ -197,7 +204,8 @@ class Ledger {
  private:
   struct Task;
   class Writer;
-  Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options, LedgerState state);
+  Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options, LedgerState state,
+         ManagerImage manager);
 
   using GrantedList = std::vector<std::pair<RequestId, Grant>>;
   template <typename T>
@@ -205,6 +213,7 @@ class Ledger {
   Status CallStatus(std::function<Status(Txn&, GrantedList&)> op);
 
   const Lot& lot_;
+  const ManagerImage manager_at_open_;
   std::unique_ptr<Writer> writer_;
 };
 

@@ -24,6 +24,11 @@ AuditSeq Txn::Audit(AuditFields f) {
   return state_.last_seq;
 }
 
+void Txn::SaveManager(ManagerChange change, AuditSeq since) {
+  for (MissionRecord& m : change.put_missions) m.since_seq = since;
+  change_.manager = std::move(change);
+}
+
 void Txn::InsertHold(HoldRecord hold) {
   assert(state_.holds.count(hold.vertex_id) == 0 && "InsertHold over an existing hold");
   state_.holds_by_holder[hold.holder].insert(hold.vertex_id);

@@ -41,6 +41,9 @@ class Txn {
   void PutGrant(GrantRecord grant);      // active grants kept in state; others dropped
   void PutRequest(RequestRecord request); // waiting ones kept in state; others dropped
   void CloseGrants(const std::string& reason) { state_.grants_closed = reason; }
+  // The parking manager's rows, committed with this operation; missions
+  // put get `since` (the seq of the audit row that records them).
+  void SaveManager(ManagerChange change, AuditSeq since);
   GrantId NextGrantId() { return ++state_.last_grant_id; }
   RequestId NextRequestId() { return ++state_.last_request_id; }
 

@@ -4,6 +4,8 @@ add_library(valet_manager STATIC
   car_phase.cc
   manager_loop.cc
   parking_manager.cc
+  parking_manager_durable.cc
+  parking_manager_retry.cc
   parking_manager_shutdown.cc
   pickup_queue.cc)
 target_include_directories(valet_manager PUBLIC ${PROJECT_SOURCE_DIR})

@@ -17,4 +17,13 @@ std::string_view PhaseName(Phase phase) {
   return "unknown";
 }
 
+std::optional<Phase> ParsePhase(std::string_view name) {
+  for (Phase p : {Phase::kIdle, Phase::kAwaitingSpace, Phase::kToCharging, Phase::kCharging,
+                  Phase::kCharged, Phase::kToParking, Phase::kParked, Phase::kToPickup,
+                  Phase::kHandedOver}) {
+    if (PhaseName(p) == name) return p;
+  }
+  return std::nullopt;
+}
+
 }  // namespace valet

@@ -11,6 +11,7 @@
 #ifndef VALET_SERVER_MANAGER_CAR_PHASE_H_
 #define VALET_SERVER_MANAGER_CAR_PHASE_H_
 
+#include <optional>
 #include <string_view>
 
 namespace valet {
@@ -28,6 +29,7 @@ enum class Phase {
 };
 
 std::string_view PhaseName(Phase phase);  // "idle", "awaiting_space", "to_charging", ...
+std::optional<Phase> ParsePhase(std::string_view name);  // PhaseName's inverse
 
 // Driving to a mission target.
 inline bool OnTheWay(Phase p) {

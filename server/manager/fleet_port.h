@@ -54,11 +54,17 @@ class FleetPort {
   virtual bool Tell(const std::string& car_id, CarCommand command, const std::string& reason) = 0;
   // The car leaves the active fleet (Ledger::Leave): every hold ends.
   virtual Status Leave(const std::string& car_id, Epoch epoch, const std::string& reason) = 0;
-  // An audit row (Ledger::Record); also seen live on WatchEvents. A row that
-  // cannot be written (the database failed) is the port's to log: it does
-  // not change the decision already carried out.
+  // An audit row (Ledger::Record); also seen live on WatchEvents. `state` is
+  // what changed in the manager's durable state with it (its missions, the
+  // pick-up queue), written in the same transaction. A row that cannot be
+  // written (the database failed) is the port's to log: it does not change
+  // the decision already carried out.
   virtual void Audit(const std::string& kind, const std::optional<std::string>& car_id,
-                     std::optional<VertexId> vertex, const std::string& detail) = 0;
+                     std::optional<VertexId> vertex, const std::string& detail,
+                     const ManagerChange& state) = 0;
+  // A change of the durable state that no row of the manager's records (a
+  // car that left the lot, one re-adopted where it stands).
+  virtual void SaveState(const ManagerChange& state) = 0;
   // No new grants from now on; waiting reservations are withdrawn (their
   // number is returned).
   virtual int StopNewGrants(const std::string& reason) = 0;

@@ -31,6 +31,14 @@ void ManagerLoop::Post(std::function<void(ParkingManager&)> event) {
   cv_.notify_one();
 }
 
+void ManagerLoop::BeginDrain() {
+  {
+    std::lock_guard lock(mu_);
+    queue_.push_front([](ParkingManager& m) { m.BeginDrain(); });
+  }
+  cv_.notify_one();
+}
+
 void ManagerLoop::Run() {
   std::unique_lock lock(mu_);
   while (true) {

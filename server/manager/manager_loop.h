@@ -30,6 +30,11 @@ class ManagerLoop {
   ManagerLoop& operator=(const ManagerLoop&) = delete;
 
   void Post(std::function<void(ParkingManager&)> event);
+  // The server drains: the manager hears it before anything still queued
+  // (ParkingManager::BeginDrain), so the backlog — reports of a thousand
+  // streams, say — is handled without acting on any of it, and requests
+  // waiting in Call are answered UNAVAILABLE at once.
+  void BeginDrain();
 
   template <typename T>
   T Call(std::function<T(ParkingManager&)> request) {

@@ -43,7 +43,7 @@ void ParkingManager::SetPhase(const std::string& /*car_id*/, Car& car, Phase pha
 
 void ParkingManager::Audit(const std::string& kind, const std::optional<std::string>& car_id,
                            std::optional<VertexId> vertex, const std::string& detail) {
-  port_.Audit(kind, car_id, vertex, detail);
+  port_.Audit(kind, car_id, vertex, detail, TakeStateChange());
 }
 
 std::optional<Phase> ParkingManager::PhaseOf(const std::string& car_id) const {
@@ -62,6 +62,8 @@ std::optional<VertexId> ParkingManager::TargetOf(const std::string& car_id) cons
 
 void ParkingManager::OnEntered(const std::string& car_id, Epoch epoch, VertexId vertex,
                                double battery, bool resumed) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   const bool known = cars_.count(car_id) != 0;
   Car& car = Track(car_id);
   car.epoch = epoch;
@@ -69,8 +71,12 @@ void ParkingManager::OnEntered(const std::string& car_id, Epoch epoch, VertexId 
   car.battery = battery;
   car.connected = true;
   car.obstructed_since.reset();
+  if (car.retry) car.retry->not_before.reset();  // reconnected: a failed dispatch may go now
   if (shutdown_) return CheckShutdown();  // no new missions; it may come to rest
-  if (known && resumed) return Reconcile();  // its mission goes on where it was
+  if (known && resumed) {  // its mission goes on where it was
+    if (car.restored) ContinueMission(car_id, car);
+    return Reconcile();
+  }
   SetPhase(car_id, car, Phase::kIdle, 0);
   const LotView view = port_.View();
   const CarView* seen = view.Find(car_id);
@@ -112,6 +118,8 @@ void ParkingManager::Adopt(const std::string& car_id, Car& car, VertexId vertex,
 }
 
 void ParkingManager::OnArrived(const std::string& car_id, VertexId vertex) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return;
   Car& car = it->second;
@@ -131,21 +139,27 @@ void ParkingManager::OnArrived(const std::string& car_id, VertexId vertex) {
   Reconcile();
 }
 
+// The phase changes before mission_done is written, so the mission's saved
+// row changes in that row's transaction.
 void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
   const VertexId at = car.target;
-  Audit("mission_done", car_id, at, "mission=" + std::string(PhaseName(car.phase)));
+  const std::string done = "mission=" + std::string(PhaseName(car.phase));
   switch (car.phase) {
     case Phase::kToCharging:
+      SetPhase(car_id, car, Phase::kCharging, 0);
+      Audit("mission_done", car_id, at, done);
       StartCharging(car_id, car);
       return;
     case Phase::kToParking:
       SetPhase(car_id, car, Phase::kParked, 0);
+      Audit("mission_done", car_id, at, done);
       return;
     case Phase::kToPickup: {
       const PickupId pickup = car.pickup ? car.pickup->id : 0;
       const auto request = car.pickup;
       SetPhase(car_id, car, Phase::kHandedOver, at);
       car.pickup = request;
+      Audit("mission_done", car_id, at, done);
       Audit("handover", car_id, at, "pickup=" + std::to_string(pickup));
       // The session registry marks the car handed over before the command
       // goes out, so its stream closing next is the user driving off.
@@ -154,6 +168,7 @@ void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
       return;
     }
     default:
+      Audit("mission_done", car_id, at, done);
       return;
   }
 }
@@ -169,6 +184,8 @@ void ParkingManager::StartCharging(const std::string& car_id, Car& car) {
 }
 
 void ParkingManager::OnBattery(const std::string& car_id, double battery) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return;
   Car& car = it->second;
@@ -194,16 +211,21 @@ void ParkingManager::Charged(const std::string& car_id, Car& car) {
 }
 
 void ParkingManager::OnDeparted(const std::string& car_id, VertexId vertex) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it != cars_.end() && it->second.phase == Phase::kHandedOver &&
       vertex == it->second.target) {
     DrivenAway(car_id, it->second, "it left the pick-up vertex's radius");
   }
   if (shutdown_) return CheckShutdown();
+  if (const Vertex* v = lot_.Find(vertex); v != nullptr && v->role != Role::kNone) RetrySoon();
   Reconcile();  // a vertex was freed
 }
 
 void ParkingManager::OnObstruction(const std::string& car_id, VertexId vertex, bool cleared) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return;
   Car& car = it->second;
@@ -218,11 +240,14 @@ void ParkingManager::OnObstruction(const std::string& car_id, VertexId vertex, b
 }
 
 void ParkingManager::OnStopping(const std::string& /*car_id*/, VertexId /*vertex*/) {
-  if (shutdown_) CheckShutdown();
+  const SaveOnReturn save(*this);
+  if (shutdown_ && !draining_) CheckShutdown();
 }
 
 void ParkingManager::OnSessionEnded(const std::string& car_id, Epoch epoch,
                                     const std::string& why) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it == cars_.end() || it->second.epoch != epoch) return;  // an older session
   Car& car = it->second;
@@ -242,26 +267,33 @@ void ParkingManager::DrivenAway(const std::string& car_id, Car& car, const std::
     Audit("leave_failed", car_id, at, "why=" + left.message());
   }
   cars_.erase(car_id);
+  RetrySoon();  // its pick-up vertex is free
 }
 
 void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId target) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return;
   Car& car = it->second;
   if (car.phase == Phase::kIdle) return;
-  Audit("mission_cancelled", car_id, car.target == 0 ? std::nullopt : std::optional(car.target),
-        "mission=" + std::string(PhaseName(car.phase)) + " reason=operator SendCar to " +
-            std::to_string(target));
+  const Phase was = car.phase;
+  const VertexId was_target = car.target;
   if (car.pickup && car.phase == Phase::kToPickup) {
     pickups_.Requeue(*car.pickup);  // the user still waits; another car serves them
   }
   SetPhase(car_id, car, Phase::kIdle, 0);
+  Audit("mission_cancelled", car_id, was_target == 0 ? std::nullopt : std::optional(was_target),
+        "mission=" + std::string(PhaseName(was)) + " reason=operator SendCar to " +
+            std::to_string(target));
   Reconcile();
 }
 
 // ---- Operator requests
 
 Result<DropOffOutcome> ParkingManager::DropOff(const std::string& car_id) {
+  if (draining_) return DrainingRefusal();
+  const SaveOnReturn save(*this);
   if (shutdown_) {
     return Status::FailedPrecondition("the lot is shutting down (" + shutdown_->reason +
                                       "); no new missions");
@@ -290,6 +322,7 @@ Result<DropOffOutcome> ParkingManager::DropOff(const std::string& car_id) {
                                                   : std::string()));
   }
   car.vertex = seen->vertex;
+  car.retry.reset();  // the operator asks now: a failure is theirs to see, audited afresh
   Audit("dropoff", car_id, seen->vertex, "by=operator battery=" + Fraction(car.battery));
   return Decide(car_id, car, view);
 }
@@ -321,25 +354,33 @@ Result<DropOffOutcome> ParkingManager::Decide(const std::string& car_id, Car& ca
               : std::string("drop-off: to parking") +
                     (low ? " (battery low, no charging station free)" : "");
   if (Status sent = Send(car_id, car, phase, target, why); !sent.ok()) {
-    SetPhase(car_id, car, Phase::kIdle, 0);
+    // A car already waiting at drop-off keeps waiting (its retry comes with
+    // the backoff); a fresh drop-off is left to the operator's next try.
+    if (car.phase != Phase::kAwaitingSpace) SetPhase(car_id, car, Phase::kIdle, 0);
     return sent;
   }
   return DropOffOutcome{phase, target};
 }
 
 Status ParkingManager::Send(const std::string& car_id, Car& car, Phase phase, VertexId target,
-                            const std::string& why) {
+                            const std::string& why, const PickupRequest* serving) {
   if (Status sent = port_.Dispatch(car_id, target, why); !sent.ok()) {
-    Audit("dispatch_failed", car_id, target,
-          "mission=" + std::string(PhaseName(phase)) + " why=" + sent.message());
+    DispatchFailed(car_id, car, phase, target, sent);
     return sent;
   }
+  car.retry.reset();
   SetPhase(car_id, car, phase, target);
+  if (serving != nullptr) {
+    car.pickup = *serving;
+    pickups_.Remove(serving->id);
+  }
   Audit("dispatch", car_id, target, "mission=" + std::string(PhaseName(phase)) + " reason=" + why);
   return Status::Ok();
 }
 
 Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::string>& car_id) {
+  if (draining_) return DrainingRefusal();
+  const SaveOnReturn save(*this);
   if (shutdown_) {
     return Status::FailedPrecondition("the lot is shutting down (" + shutdown_->reason +
                                       "); no new missions");
@@ -382,7 +423,7 @@ Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::str
 // ---- Serving what waits
 
 void ParkingManager::Reconcile() {
-  if (shutdown_ || stopped_) return;
+  if (shutdown_ || stopped_ || draining_) return;
   const bool waiting = std::any_of(cars_.begin(), cars_.end(), [](const auto& entry) {
     return entry.second.phase == Phase::kAwaitingSpace || entry.second.phase == Phase::kCharged;
   });
@@ -404,12 +445,10 @@ bool ParkingManager::ServePickups(const LotView& view) {
     const std::optional<VertexId> pickup = FreeTarget(Role::kPickup, car.vertex, view);
     if (!pickup) break;  // every pick-up vertex busy: nobody can be served
     if (!Send(*car_id, car, Phase::kToPickup, *pickup,
-              "pick-up request " + std::to_string(request.id))
+              "pick-up request " + std::to_string(request.id), &request)
              .ok()) {
       continue;
     }
-    car.pickup = request;
-    pickups_.Remove(request.id);
     served = true;
   }
   return served;
@@ -427,7 +466,7 @@ void ParkingManager::ServeAwaitingSpace(const LotView& view) {
   for (const auto& [since, id] : order) {
     Car& car = cars_.at(id);
     const CarView* seen = view.Find(id);
-    if (seen == nullptr || !seen->ahead.empty()) continue;
+    if (seen == nullptr || !seen->ahead.empty() || !MayRetry(car)) continue;
     if (car.phase == Phase::kAwaitingSpace) {
       (void)Decide(id, car, view);
     } else if (auto spot = FreeTarget(Role::kParking, car.vertex, view)) {
@@ -466,9 +505,12 @@ std::optional<VertexId> ParkingManager::FreeTarget(Role role, VertexId from,
 // charger), then the one parked longest — never one another user asked for.
 std::optional<std::string> ParkingManager::ReadyCarFor(const PickupRequest& request,
                                                        const LotView& view) const {
+  // A car whose last dispatch failed waits out its backoff: sending it again
+  // now would fail again, and "any car" looks for another one meanwhile.
   auto at_rest = [&](const std::string& id, const Car& car) {
     const CarView* seen = view.Find(id);
-    return car.connected && seen != nullptr && seen->connected && seen->ahead.empty();
+    return car.connected && seen != nullptr && seen->connected && seen->ahead.empty() &&
+           MayRetry(car);
   };
   if (request.car_id) {
     auto it = cars_.find(*request.car_id);

@@ -38,6 +38,12 @@ struct ManagerOptions {
   bool auto_dropoff = false;
   // How long the ordered shutdown waits for cars in motion to come to rest.
   std::int64_t shutdown_deadline_ms = 30000;
+  // A failed automatic dispatch is retried after a backoff that doubles from
+  // the first to the last figure (or sooner, when the car reconnects or a
+  // spot frees), so a car that cannot be sent costs a bounded number of
+  // attempts and one dispatch_failed row per cause.
+  std::int64_t retry_min_ms = 1000;
+  std::int64_t retry_max_ms = 60000;
 };
 
 struct DropOffOutcome {
@@ -63,6 +69,12 @@ class ParkingManager {
  public:
   // `lot` and `port` must outlive the manager.
   ParkingManager(const Lot& lot, FleetPort& port, ManagerClock clock, ManagerOptions options = {});
+
+  // At start, before any event: the missions and the pick-up queue as the
+  // database held them (issue 16). Each car's mission goes on when it
+  // reconnects; a car that has left the lot loses its row. Audited once
+  // (manager_resumed) when there was anything to resume.
+  void Resume(const ManagerImage& image);
 
   // ---- Car reports (after the ledger has applied them).
   // A car opened a session standing on `vertex` (resumed: it was known).
@@ -95,7 +107,15 @@ class ParkingManager {
   // has already begun.
   Result<ShutdownOutcome> Shutdown(const std::string& reason);
 
-  // Checks the clock: obstruction timeout, shutdown deadline.
+  // The server drains (SIGINT/SIGTERM): from now on the manager acts on
+  // nothing — no dispatch, no command, no audit row — and refuses requests
+  // with UNAVAILABLE, so what is still queued for it is handled at once and
+  // the process can end. The restarted server resumes from the ledger, as
+  // after a crash.
+  void BeginDrain();
+  bool draining() const { return draining_; }
+
+  // Checks the clock: obstruction timeout, shutdown deadline, retries due.
   void Tick();
   // When Tick next has something to check; nullopt: nothing is timed.
   std::optional<std::int64_t> NextDeadline() const;
@@ -120,6 +140,28 @@ class ParkingManager {
     std::optional<PickupRequest> pickup;  // the request it serves (kToPickup, kHandedOver)
     std::optional<std::int64_t> obstructed_since;
     VertexId obstructed_at = 0;
+    // Set by a failed automatic dispatch, cleared by a successful one.
+    struct Retry {
+      std::string cause;                     // mission, code, message: audited once
+      int failures = 0;                      // in a row; sets the backoff
+      std::optional<std::int64_t> not_before;  // nullopt: at the next chance
+    };
+    std::optional<Retry> retry;
+    bool restored = false;  // from the database, and not reconnected since
+  };
+  // Saves, when the outermost public call returns, what it changed in the
+  // durable state that no audit row took along (parking_manager_durable.cc).
+  class SaveOnReturn {
+   public:
+    explicit SaveOnReturn(ParkingManager& m) : m_(m) { ++m_.calls_; }
+    ~SaveOnReturn() {
+      if (--m_.calls_ == 0) m_.SaveState();
+    }
+    SaveOnReturn(const SaveOnReturn&) = delete;
+    SaveOnReturn& operator=(const SaveOnReturn&) = delete;
+
+   private:
+    ParkingManager& m_;
   };
   struct ShutdownState {
     std::string reason;
@@ -131,8 +173,27 @@ class ParkingManager {
 
   // Decisions.
   Result<DropOffOutcome> Decide(const std::string& car_id, Car& car, const LotView& view);
+  // `serving`: the pick-up request the mission serves; it leaves the queue
+  // with the dispatch row.
   Status Send(const std::string& car_id, Car& car, Phase phase, VertexId target,
-              const std::string& why);
+              const std::string& why, const PickupRequest* serving = nullptr);
+  void DispatchFailed(const std::string& car_id, Car& car, Phase phase, VertexId target,
+                      const Status& why);
+  // False while the car's last automatic dispatch failed and its backoff runs.
+  bool MayRetry(const Car& car) const;
+  // Something a failed dispatch may have waited for changed (a spot freed):
+  // every car in backoff may try again at the next chance.
+  void RetrySoon();
+  void RetryDue();
+  static Status DrainingRefusal();
+
+  // Durable state (parking_manager_durable.cc).
+  std::optional<MissionRecord> DurableMission(const std::string& car_id, const Car& car) const;
+  // What changed since the last save; the saved image is updated with it.
+  ManagerChange TakeStateChange();
+  void SaveState();
+  // A car restored from the database reconnected: its mission goes on.
+  void ContinueMission(const std::string& car_id, Car& car);
   void Adopt(const std::string& car_id, Car& car, VertexId vertex, const LotView& view);
   void ArrivedAtTarget(const std::string& car_id, Car& car);
   void StartCharging(const std::string& car_id, Car& car);
@@ -166,6 +227,12 @@ class ParkingManager {
   PickupQueue pickups_;
   std::optional<ShutdownState> shutdown_;
   bool stopped_ = false;
+  bool draining_ = false;
+  // The durable state as last handed to the port.
+  std::map<std::string, MissionRecord> saved_missions_;
+  std::map<PickupId, PickupRecord> saved_pickups_;
+  PickupId saved_last_pickup_ = 0;
+  int calls_ = 0;  // public calls under way (SaveOnReturn)
 };
 
 }  // namespace valet

@@ -32,6 +32,8 @@ std::string Seconds(std::int64_t ms) {
 }  // namespace
 
 Result<ShutdownOutcome> ParkingManager::Shutdown(const std::string& reason) {
+  if (draining_) return DrainingRefusal();
+  const SaveOnReturn save(*this);
   if (shutdown_) {
     return Status::FailedPrecondition("the lot is already shut down (ordered shutdown for: " +
                                       shutdown_->reason + ")");
@@ -51,11 +53,13 @@ void ParkingManager::BeginShutdown(const std::string& cause, const std::string& 
   ShutdownOutcome out;
   out.deadline_ms = shutdown_->deadline;
   out.requests_withdrawn = port_.StopNewGrants(reason);
-  for (const PickupRequest& r : pickups_.requests()) {
+  // Each request leaves the saved queue with its pickup_cancelled row.
+  const std::deque<PickupRequest> cancelled = pickups_.requests();
+  for (const PickupRequest& r : cancelled) {
+    pickups_.Remove(r.id);
     Audit("pickup_cancelled", r.car_id, std::nullopt,
           "pickup=" + std::to_string(r.id) + " reason=lot shutdown");
   }
-  pickups_.Clear();
   const LotView view = port_.View();
   for (const auto& [id, car] : view.cars) {
     if (!car.connected) continue;
@@ -127,14 +131,21 @@ void ParkingManager::FinishShutdown(const LotView& view,
 }
 
 void ParkingManager::Tick() {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
   CheckObstructions();
   CheckShutdown();
+  RetryDue();
 }
 
 std::optional<std::int64_t> ParkingManager::NextDeadline() const {
-  if (stopped_) return std::nullopt;
+  if (stopped_ || draining_) return std::nullopt;
   if (shutdown_) return shutdown_->deadline;
   std::optional<std::int64_t> next;
+  for (const auto& [id, car] : cars_) {
+    if (!car.retry || !car.retry->not_before) continue;
+    next = next ? std::min(*next, *car.retry->not_before) : *car.retry->not_before;
+  }
   const auto timeout_ms =
       static_cast<std::int64_t>(std::llround(lot_.policy().obstruction_timeout_s * 1000));
   for (const auto& [id, car] : cars_) {

@@ -34,6 +34,12 @@ class PickupQueue {
   // True when a request queued before `id` names `car_id`: that user gets it first.
   bool NamedBefore(PickupId id, const std::string& car_id) const;
   const std::deque<PickupRequest>& requests() const { return requests_; }
+  PickupId last_id() const { return last_id_; }
+  // The queue as saved (oldest first) and the last id handed out.
+  void Restore(std::deque<PickupRequest> requests, PickupId last_id) {
+    requests_ = std::move(requests);
+    last_id_ = last_id;
+  }
   bool empty() const { return requests_.empty(); }
   void Clear() { requests_.clear(); }
 

@@ -78,10 +78,17 @@ Status ManagerPort::Leave(const std::string& car_id, Epoch epoch, const std::str
 }
 
 void ManagerPort::Audit(const std::string& kind, const std::optional<std::string>& car_id,
-                        std::optional<VertexId> vertex, const std::string& detail) {
-  if (Status s = core_.ledger().Record(kind, car_id, vertex, detail); !s.ok()) {
+                        std::optional<VertexId> vertex, const std::string& detail,
+                        const ManagerChange& state) {
+  if (Status s = core_.ledger().Record(kind, car_id, vertex, detail, state); !s.ok()) {
     spdlog::error("event=audit_failed kind={} car={} why=\"{}\"", kind, car_id.value_or("-"),
                   s.message());
+  }
+}
+
+void ManagerPort::SaveState(const ManagerChange& state) {
+  if (Status s = core_.ledger().SaveManager(state); !s.ok()) {
+    spdlog::error("event=manager_state_failed why=\"{}\"", s.message());
   }
 }
 

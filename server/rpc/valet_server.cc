@@ -63,9 +63,12 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   s->core_->SetLedger(s->ledger_.get());
   VALET_RETURN_IF_ERROR(s->Resume());
   s->manager_port_ = std::make_unique<ManagerPort>(*s->core_);
-  s->manager_ = std::make_unique<ManagerLoop>(
-      std::make_unique<ParkingManager>(lot, *s->manager_port_, ManagerNowMs, s->config_.manager),
-      ManagerNowMs);
+  auto manager =
+      std::make_unique<ParkingManager>(lot, *s->manager_port_, ManagerNowMs, s->config_.manager);
+  // Missions and the pick-up queue as the last process left them (issue 16);
+  // before serving, so every car's reconnection finds its mission.
+  manager->Resume(s->ledger_->manager_at_open());
+  s->manager_ = std::make_unique<ManagerLoop>(std::move(manager), ManagerNowMs);
   s->core_->SetManager(s->manager_.get());
   s->core_->SetOnLotStopped(s->config_.on_lot_stopped);
 
@@ -149,6 +152,12 @@ void ValetServer::Drain() {
   spdlog::info("event=draining timeout_ms={}", config_.drain_timeout.count());
   server_->GetHealthCheckService()->SetServingStatus(false);
   core_->BeginDrain();
+  // Before the cars hear `shutdown`: whatever they report from now on, and
+  // whatever is still queued for the manager, starts no mission and writes
+  // no row (issue 21: a car reaching battery_charged during the drain was
+  // dispatched, refused and retried in a busy loop that never let the
+  // process end).
+  manager_->BeginDrain();
   v1::ServerCommand off;
   off.mutable_shutdown()->set_reason("valet-server is shutting down; reconnect when it is back");
   for (const auto& [car, sink] : core_->sessions().Sinks()) sink->Push(off);

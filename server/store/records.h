@@ -88,6 +88,49 @@ struct AuditRecord {
   bool operator==(const AuditRecord&) const = default;
 };
 
+// The parking manager's durable state (migration 0004, issue 16): the
+// mission of each car that is on one or waits for one, and the pick-up
+// queue. The manager decides; these are its rows. Parked, charging and
+// charged cars have none: where they stand says it, and they are re-adopted
+// when they reconnect.
+struct MissionRecord {
+  std::string car_id;
+  std::string phase;                      // the manager's PhaseName: awaiting_space, to_parking, ...
+  std::optional<VertexId> target;         // the mission's target, if it has one
+  std::optional<std::int64_t> pickup_id;  // the pick-up request it serves
+  std::optional<std::string> pickup_car;  // that request's named car; nullopt: any car
+  AuditSeq since_seq = 0;                 // the audit row written with it (set by the ledger)
+  bool operator==(const MissionRecord&) const = default;
+};
+
+struct PickupRecord {
+  std::int64_t pickup_id = 0;          // as in the audit log ("pickup=N"); the queue's order
+  std::optional<std::string> car_id;   // the car asked for; nullopt: any ready car
+  bool operator==(const PickupRecord&) const = default;
+};
+
+// What changed in the manager's state, written in one transaction with the
+// audit row that records it.
+struct ManagerChange {
+  std::vector<MissionRecord> put_missions;  // insert or replace, by car
+  std::vector<std::string> erase_missions;  // by car
+  std::vector<PickupRecord> put_pickups;    // insert or replace, by id
+  std::vector<std::int64_t> erase_pickups;  // by id
+  std::optional<std::int64_t> last_pickup_id;  // ids never repeat, even after the queue empties
+
+  bool empty() const {
+    return put_missions.empty() && erase_missions.empty() && put_pickups.empty() &&
+           erase_pickups.empty() && !last_pickup_id;
+  }
+};
+
+// The manager's state as last committed, for its resumption at start.
+struct ManagerImage {
+  std::vector<MissionRecord> missions;  // by since_seq: oldest first
+  std::vector<PickupRecord> pickups;    // by pickup_id: the queue's order
+  std::int64_t last_pickup_id = 0;
+};
+
 // One atomic unit of change. A hold is inserted (never upserted) so the
 // store's primary key refuses a second holder; updates and erasures name the
 // expected holder and fail if it is not the one there.
@@ -99,10 +142,12 @@ struct Change {
   std::vector<HoldRecord> update_holds;    // same vertex and holder must exist
   std::vector<HoldRecord> erase_holds;     // vertex and holder must match
   std::vector<AuditRecord> audit;          // appended in order
+  ManagerChange manager;                   // the parking manager's rows
 
   bool empty() const {
     return put_cars.empty() && put_grants.empty() && put_requests.empty() &&
-           insert_holds.empty() && update_holds.empty() && erase_holds.empty() && audit.empty();
+           insert_holds.empty() && update_holds.empty() && erase_holds.empty() && audit.empty() &&
+           manager.empty();
   }
 };
 
@@ -115,6 +160,7 @@ struct LedgerImage {
   std::optional<AuditRecord> last_audit;
   GrantId max_grant_id = 0;
   RequestId max_request_id = 0;
+  ManagerImage manager;  // not part of the ledger's state: handed to the manager at start
 };
 
 // "1,6,10" <-> {1, 6, 10}

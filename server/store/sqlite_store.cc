@@ -54,6 +54,7 @@ struct SqliteStore::Statements {
   sqlite::Statement put_car, put_grant, put_request;
   sqlite::Statement insert_hold, update_hold, erase_hold;
   sqlite::Statement insert_audit;
+  sqlite::Statement put_mission, erase_mission, put_pickup, erase_pickup, set_last_pickup;
 };
 
 Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
@@ -102,6 +103,14 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
       {&stmts->insert_audit,
        "INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, "
        "prev_hash, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"},
+      {&stmts->put_mission,
+       "INSERT OR REPLACE INTO missions(car_id, phase, target, pickup_id, pickup_car, since_seq) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+      {&stmts->erase_mission, "DELETE FROM missions WHERE car_id = ?1"},
+      {&stmts->put_pickup,
+       "INSERT OR REPLACE INTO pickup_queue(pickup_id, car_id) VALUES (?1, ?2)"},
+      {&stmts->erase_pickup, "DELETE FROM pickup_queue WHERE pickup_id = ?1"},
+      {&stmts->set_last_pickup, "UPDATE manager_counters SET last_pickup_id = ?1 WHERE id = 1"},
   };
   for (const Spec& spec : specs) {
     auto stmt = db->Prepare(spec.sql);
@@ -196,6 +205,7 @@ Result<LedgerImage> SqliteStore::Load() {
     image.max_grant_id = s->ColumnInt(0);
     image.max_request_id = s->ColumnInt(1);
   }
+  VALET_RETURN_IF_ERROR(LoadManager(image.manager));
   {
     auto s = db_.Prepare(
         "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
@@ -206,6 +216,69 @@ Result<LedgerImage> SqliteStore::Load() {
     if (*row) image.last_audit = ReadAuditRow(*s);
   }
   return image;
+}
+
+Status SqliteStore::LoadManager(ManagerImage& image) {
+  {
+    auto s = db_.Prepare(
+        "SELECT car_id, phase, target, pickup_id, pickup_car, since_seq FROM missions "
+        "ORDER BY since_seq, car_id");
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      MissionRecord m{.car_id = s->ColumnText(0), .phase = s->ColumnText(1), .target = {},
+                      .pickup_id = s->ColumnOptionalInt(3), .pickup_car = {},
+                      .since_seq = s->ColumnInt(5)};
+      if (auto t = s->ColumnOptionalInt(2)) m.target = static_cast<VertexId>(*t);
+      if (!s->ColumnIsNull(4)) m.pickup_car = s->ColumnText(4);
+      image.missions.push_back(std::move(m));
+    }
+  }
+  {
+    auto s = db_.Prepare("SELECT pickup_id, car_id FROM pickup_queue ORDER BY pickup_id");
+    if (!s.ok()) return s.status();
+    while (true) {
+      auto row = s->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      PickupRecord p{.pickup_id = s->ColumnInt(0), .car_id = {}};
+      if (!s->ColumnIsNull(1)) p.car_id = s->ColumnText(1);
+      image.pickups.push_back(std::move(p));
+    }
+  }
+  auto s = db_.Prepare("SELECT last_pickup_id FROM manager_counters WHERE id = 1");
+  if (!s.ok()) return s.status();
+  auto row = s->Step();
+  if (!row.ok()) return row.status();
+  if (*row) image.last_pickup_id = s->ColumnInt(0);
+  return Status::Ok();
+}
+
+Status SqliteStore::ApplyManager(const ManagerChange& change) {
+  Statements& s = *stmts_;
+  for (const std::string& car : change.erase_missions) {
+    VALET_RETURN_IF_ERROR(s.erase_mission.Bind(1, car).Run());
+  }
+  for (const MissionRecord& m : change.put_missions) {
+    s.put_mission.Bind(1, m.car_id).Bind(2, m.phase).Bind(3, OptionalInt(m.target))
+        .Bind(4, m.pickup_id).Bind(6, m.since_seq);
+    if (m.pickup_car) s.put_mission.Bind(5, std::string_view(*m.pickup_car)); else s.put_mission.BindNull(5);
+    VALET_RETURN_IF_ERROR(s.put_mission.Run().WithContext("mission of " + m.car_id));
+  }
+  for (const std::int64_t id : change.erase_pickups) {
+    VALET_RETURN_IF_ERROR(s.erase_pickup.Bind(1, id).Run());
+  }
+  for (const PickupRecord& p : change.put_pickups) {
+    s.put_pickup.Bind(1, p.pickup_id);
+    if (p.car_id) s.put_pickup.Bind(2, std::string_view(*p.car_id)); else s.put_pickup.BindNull(2);
+    VALET_RETURN_IF_ERROR(s.put_pickup.Run());
+  }
+  if (change.last_pickup_id) {
+    VALET_RETURN_IF_ERROR(s.set_last_pickup.Bind(1, *change.last_pickup_id).Run());
+  }
+  return Status::Ok();
 }
 
 Status SqliteStore::ApplyOne(const Change& change) {
@@ -261,7 +334,7 @@ Status SqliteStore::ApplyOne(const Change& change) {
     if (a.car_id) s.insert_audit.Bind(4, std::string_view(*a.car_id)); else s.insert_audit.BindNull(4);
     VALET_RETURN_IF_ERROR(s.insert_audit.Run());
   }
-  return Status::Ok();
+  return ApplyManager(change.manager);
 }
 
 Status SqliteStore::Commit(std::span<const Change> changes) {

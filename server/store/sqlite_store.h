@@ -41,6 +41,8 @@ class SqliteStore final : public Store {
   struct Statements;
   SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements);
   Status ApplyOne(const Change& change);
+  Status ApplyManager(const ManagerChange& change);
+  Status LoadManager(ManagerImage& image);
 
   sqlite::Db db_;
   std::unique_ptr<Statements> stmts_;

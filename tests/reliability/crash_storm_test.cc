@@ -4,7 +4,10 @@
 // After every kill: PRAGMA integrity_check is ok, the hash chain verifies,
 // the audit log replays to exactly the holds table (which also proves no
 // vertex was ever held twice), and every grant a car saw acknowledged is in
-// the log. The cars reconnect, resync and carry on.
+// the log. The cars reconnect, resync and carry on. The parking manager's
+// pick-up queue (issue 16) holds, after every kill, exactly the requests an
+// operator saw queued, in order: three requests name "ghost" cars that
+// entered on lanes and vanished (lost, so never served).
 //
 // VALET_CRASH_STORM_KILLS sets the number of kills (default 20; scripts/crash-storm runs 100).
 #include <gtest/gtest.h>
@@ -25,6 +28,7 @@
 #include "tests/server/rpc/car_client.h"
 #include "tests/server/rpc/server_process.h"
 #include "tests/support/temp_dir.h"
+#include "valet/v1/admin.grpc.pb.h"
 
 namespace valet {
 namespace {
@@ -166,7 +170,7 @@ void RunCar(const std::string& car, std::int32_t start, const std::vector<std::i
 }
 
 void ExpectConsistent(const std::string& db, const std::set<std::int64_t>& acknowledged,
-                      int kill) {
+                      const std::vector<std::int64_t>& queued, int kill) {
   SCOPED_TRACE("after kill " + std::to_string(kill));
   {
     auto store = SqliteStore::Open(db);
@@ -174,6 +178,11 @@ void ExpectConsistent(const std::string& db, const std::set<std::int64_t>& ackno
     auto integrity = (*store)->IntegrityCheck();
     ASSERT_TRUE(integrity.ok());
     EXPECT_EQ(*integrity, "ok");
+    auto image = (*store)->Load();
+    ASSERT_TRUE(image.ok()) << image.status().ToString();
+    std::vector<std::int64_t> saved;
+    for (const PickupRecord& p : image->manager.pickups) saved.push_back(p.pickup_id);
+    EXPECT_EQ(saved, queued) << "the saved pick-up queue is not what the operator was told";
   }
   auto source = SqliteAuditSource::Open(db);
   ASSERT_TRUE(source.ok()) << source.status().ToString();
@@ -216,7 +225,33 @@ TEST(CrashStorm, SigkillAtRandomMomentsLosesNothingAndCarsCarryOn) {
   Ledgerbook book;
   std::atomic<bool> stop{false};
   auto server = start_server(0);
-  board.Publish(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()));
+  auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
+  board.Publish(channel);
+
+  // Ghosts: cars that enter on a lane (degree 2 in gen-200, so traffic goes
+  // around them) and vanish at once. A pick-up named for one waits forever.
+  const std::vector<std::int32_t> ghost_lanes = {42, 163, 200};
+  for (std::size_t i = 0; i < ghost_lanes.size(); ++i) {
+    testing::CarClient ghost(channel, "ghost-" + std::to_string(i));
+    ASSERT_TRUE(ghost.Open(ghost_lanes[i]).ok());
+    ghost.Cut();
+  }
+  {
+    auto admin = v1::Admin::NewStub(channel);
+    const auto until = std::chrono::steady_clock::now() + milliseconds(20000);
+    int lost = 0;
+    while (lost < static_cast<int>(ghost_lanes.size()) &&
+           std::chrono::steady_clock::now() < until) {
+      grpc::ClientContext ctx;
+      v1::ListCarsReply reply;
+      ASSERT_TRUE(admin->ListCars(&ctx, {}, &reply).ok());
+      lost = 0;
+      for (const auto& c : reply.cars()) lost += c.state() == v1::CAR_LOST ? 1 : 0;
+      if (lost < static_cast<int>(ghost_lanes.size())) std::this_thread::sleep_for(milliseconds(20));
+    }
+    ASSERT_EQ(lost, static_cast<int>(ghost_lanes.size()));
+  }
+  std::vector<std::int64_t> queued;  // pick-ups the operator was told are queued, in order
 
   constexpr int kCars = 16;
   std::vector<std::thread> cars;
@@ -232,11 +267,24 @@ TEST(CrashStorm, SigkillAtRandomMomentsLosesNothingAndCarsCarryOn) {
                              std::uniform_int_distribution<std::size_t>(1, 20)(rng);
     ASSERT_TRUE(book.AwaitAtLeast(want, milliseconds(60000)))
         << "cars made no progress after restart " << k - 1 << "\n" << server->Log();
+    if (queued.size() < ghost_lanes.size()) {
+      auto admin = v1::Admin::NewStub(
+          grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()));
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() + milliseconds(10000));
+      v1::RequestPickupRequest request;
+      request.set_car_id("ghost-" + std::to_string(queued.size()));
+      v1::RequestPickupReply reply;
+      grpc::Status asked = admin->RequestPickup(&ctx, request, &reply);
+      ASSERT_TRUE(asked.ok()) << asked.error_message();
+      ASSERT_TRUE(reply.queued());
+      queued.push_back(reply.pickup_id());
+    }
     std::this_thread::sleep_for(milliseconds(std::uniform_int_distribution<int>(0, 50)(rng)));
     const auto acknowledged = book.acknowledged();  // all answered before the kill
     board.Down();
     ASSERT_TRUE(server->Stop(SIGKILL, milliseconds(10000)).has_value());
-    ExpectConsistent(db, acknowledged, k);
+    ExpectConsistent(db, acknowledged, queued, k);
     server = start_server(k);
     board.Publish(grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials()));
   }
@@ -249,7 +297,7 @@ TEST(CrashStorm, SigkillAtRandomMomentsLosesNothingAndCarsCarryOn) {
   const auto code = server->Stop(SIGTERM, milliseconds(20000));
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0) << server->Log();
-  ExpectConsistent(db, book.acknowledged(), kills + 1);
+  ExpectConsistent(db, book.acknowledged(), queued, kills + 1);
   std::cout << "[ storm ] " << kills << " SIGKILLs, " << book.acknowledged().size()
             << " acknowledged grants, all present\n";
 }

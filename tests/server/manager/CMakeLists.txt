@@ -1,4 +1,5 @@
 valet_add_test(NAME parking_manager_test LABEL unit
-  SOURCES parking_manager_test.cc manager_loop_test.cc
+  SOURCES parking_manager_test.cc manager_loop_test.cc dispatch_retry_test.cc
+    durable_state_test.cc
   LIBS valet_manager GTest::gmock)
 target_include_directories(parking_manager_test PRIVATE ${PROJECT_SOURCE_DIR})

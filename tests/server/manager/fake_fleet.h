@@ -27,6 +27,7 @@ struct AuditRow {
   std::string car_id;  // "" when none
   VertexId vertex = 0;
   std::string detail;
+  ManagerChange state;  // the manager's rows written with it
 };
 
 class FakeFleet final : public FleetPort {
@@ -72,6 +73,7 @@ class FakeFleet final : public FleetPort {
   int stop_new_grants = 0;
   int lot_stopped = 0;
   Status refuse_dispatch;  // non-OK: Dispatch fails with it
+  int dispatch_attempts = 0;  // every Dispatch call, refused or not
 
   std::vector<std::string> Kinds() const {
     std::vector<std::string> out;
@@ -103,6 +105,7 @@ class FakeFleet final : public FleetPort {
   // ---- FleetPort
   LotView View() override { return view_; }
   Status Dispatch(const std::string& car_id, VertexId target, const std::string&) override {
+    ++dispatch_attempts;
     if (!refuse_dispatch.ok()) return refuse_dispatch;
     CarView& c = view_.cars.at(car_id);
     c.ahead = {target};
@@ -121,13 +124,50 @@ class FakeFleet final : public FleetPort {
     return Status::Ok();
   }
   void Audit(const std::string& kind, const std::optional<std::string>& car_id,
-             std::optional<VertexId> vertex, const std::string& detail) override {
-    audit.push_back({kind, car_id.value_or(""), vertex.value_or(0), detail});
+             std::optional<VertexId> vertex, const std::string& detail,
+             const ManagerChange& state) override {
+    audit.push_back({kind, car_id.value_or(""), vertex.value_or(0), detail, state});
+    Apply(state);
+  }
+  void SaveState(const ManagerChange& state) override {
+    ++saves_alone;
+    Apply(state);
+  }
+
+  // ---- The manager's rows as a database would hold them.
+  std::map<std::string, MissionRecord> missions;
+  std::map<std::int64_t, PickupRecord> pickups;
+  std::int64_t last_pickup_id = 0;
+  int saves_alone = 0;  // SaveState calls: changes no audit row took along
+  ManagerImage Image() const {
+    ManagerImage image;
+    for (const auto& [id, m] : missions) image.missions.push_back(m);
+    std::sort(image.missions.begin(), image.missions.end(),
+              [](const MissionRecord& a, const MissionRecord& b) { return a.since_seq < b.since_seq; });
+    for (const auto& [id, p] : pickups) image.pickups.push_back(p);
+    image.last_pickup_id = last_pickup_id;
+    return image;
   }
   int StopNewGrants(const std::string&) override { return ++stop_new_grants, 0; }
+  // A restart: the lot stays, the streams are gone until the cars reconnect.
+  void DisconnectAll() {
+    for (auto& [id, c] : view_.cars) c.connected = false;
+  }
+  void Reconnect(const std::string& car_id) { view_.cars.at(car_id).connected = true; }
   void LotStopped() override { ++lot_stopped; }
 
  private:
+  void Apply(const ManagerChange& state) {
+    for (const std::string& id : state.erase_missions) missions.erase(id);
+    for (MissionRecord m : state.put_missions) {
+      m.since_seq = static_cast<AuditSeq>(audit.size());
+      missions[m.car_id] = m;
+    }
+    for (std::int64_t id : state.erase_pickups) pickups.erase(id);
+    for (const PickupRecord& p : state.put_pickups) pickups[p.pickup_id] = p;
+    if (state.last_pickup_id) last_pickup_id = *state.last_pickup_id;
+  }
+
   LotView view_;
 };
 

@@ -9,7 +9,7 @@ endif()
 
 set(grpc_proto_dir /usr/share/grpc-proto)
 set(rpc_tests fleet_test admin_test race_test lifecycle_test manager_test bad_input_test
-  presence_test)
+  presence_test drain_test durable_manager_test)
 set(v1alpha grpc/reflection/v1alpha/reflection)
 set(v1alpha_base "${CMAKE_CURRENT_BINARY_DIR}/${v1alpha}")
 add_custom_command(
@@ -26,7 +26,7 @@ add_library(valet_reflection_v1alpha_client STATIC
 target_include_directories(valet_reflection_v1alpha_client PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(valet_reflection_v1alpha_client PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
-add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc)
+add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc drive_swarm.cc)
 target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(valet_rpc_test_support PUBLIC
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")

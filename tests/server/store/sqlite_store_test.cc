@@ -77,6 +77,47 @@ TEST_F(SqliteStoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
   EXPECT_EQ(image->last_audit->seq, 1);
 }
 
+// The parking manager's rows (migration 0004) go with the audit row of their
+// change, all or nothing, and load back in the queue's and the waiters' order.
+TEST_F(SqliteStoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
+  Change queued;
+  queued.audit.push_back(Row(2, "pickup_request"));
+  queued.manager.put_pickups = {PickupRecord{2, std::string("car-2")}, PickupRecord{1, std::nullopt}};
+  queued.manager.last_pickup_id = 2;
+  queued.manager.put_missions.push_back(
+      MissionRecord{"car-2", "awaiting_space", std::nullopt, std::nullopt, std::nullopt, 2});
+  queued.manager.put_missions.push_back(
+      MissionRecord{"car-1", "to_pickup", 4, 7, std::string("car-1"), 1});
+  ASSERT_TRUE(store_->Commit({&queued, 1}).ok());
+  auto image = store_->Load();
+  ASSERT_TRUE(image.ok()) << image.status().ToString();
+  ASSERT_EQ(image->manager.pickups.size(), 2u);
+  EXPECT_EQ(image->manager.pickups[0], (PickupRecord{1, std::nullopt}));
+  EXPECT_EQ(image->manager.pickups[1], (PickupRecord{2, std::string("car-2")}));
+  EXPECT_EQ(image->manager.last_pickup_id, 2);
+  ASSERT_EQ(image->manager.missions.size(), 2u);
+  EXPECT_EQ(image->manager.missions[0].car_id, "car-1");  // by since_seq: oldest first
+  EXPECT_EQ(image->manager.missions[0].target, 4);
+  EXPECT_EQ(image->manager.missions[0].pickup_id, 7);
+  EXPECT_EQ(image->manager.missions[0].pickup_car, std::string("car-1"));
+
+  // A change whose audit row cannot be written leaves the manager's rows as they were.
+  Change broken;
+  broken.audit.push_back(Row(2, "dispatch"));  // seq 2 exists: refused
+  broken.manager.erase_pickups = {1};
+  broken.manager.erase_missions = {"car-1"};
+  ASSERT_FALSE(store_->Commit({&broken, 1}).ok());
+  image = store_->Load();
+  EXPECT_EQ(image->manager.pickups.size(), 2u);
+  EXPECT_EQ(image->manager.missions.size(), 2u);
+
+  // A phase the manager does not save (parked) is refused by the schema.
+  Change parked;
+  parked.manager.put_missions.push_back(
+      MissionRecord{"car-1", "parked", std::nullopt, std::nullopt, std::nullopt, 3});
+  EXPECT_FALSE(store_->Commit({&parked, 1}).ok());
+}
+
 TEST_F(SqliteStoreTest, AuditRowsCannotBeUpdatedOrDeleted) {
   auto db = sqlite::Db::Open(dir_.File("ledger.db"), 1000);
   Status update = db->Exec("UPDATE audit SET kind = 'forged' WHERE seq = 1");
