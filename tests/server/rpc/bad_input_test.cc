@@ -941,9 +941,13 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
   Barrier();
 
   // The whole table together: the scene is as it was, but for the two
-  // denied requests' four audit rows
+  // denied requests' four audit rows and the queued pick-up, which the
+  // parking manager keeps durable (issue 16: its pickup_queue row and the
+  // last pick-up id) — the refused second request changed nothing at all.
   const DbDump end = Dump();
-  EXPECT_EQ(DiffDumps(start, end, {"audit"}), "");
+  EXPECT_EQ(DiffDumps(queued_start, end, {"audit"}), "");
+  EXPECT_EQ(DiffDumps(start, end, {"audit", "pickup_queue", "manager_counters"}), "");
+  EXPECT_EQ(end.tables.at("pickup_queue").rows.size(), 1u);
   // (and the queued pick-up's two).
   EXPECT_EQ(end.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 6);
   // The cars are where they were and still connected: no row cost a session.
