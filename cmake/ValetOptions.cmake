@@ -23,9 +23,10 @@ if(VALET_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# valet_add_test(NAME name LABEL unit|integration|e2e SOURCES ... LIBS ... [TIMEOUT s])
+# valet_add_test(NAME name LABEL unit|integration|e2e SOURCES ... LIBS ... [TIMEOUT s] [SERIAL])
+# SERIAL: ctest runs it alone (a load test whose timing the others would skew).
 function(valet_add_test)
-  cmake_parse_arguments(T "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   valet_target_defaults(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
@@ -33,7 +34,11 @@ function(valet_add_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  set(serial FALSE)
+  if(T_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${T_NAME}
-    PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
+    PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()

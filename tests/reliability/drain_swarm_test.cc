@@ -94,7 +94,7 @@ TEST(DrainSwarm, SigtermAtRandomMomentsUnderAThousandStreamsEndsWithinTheBound) 
               << later.count() << " ms; exit "
               << (code ? std::to_string(*code) : std::string("none")) << " after " << took.count()
               << " ms; " << swarm.counts().told_shutdown << " told shutdown, "
-              << swarm.counts().poses << " poses\n";
+              << swarm.counts().poses << " poses" << std::endl;
     ASSERT_TRUE(code.has_value()) << "run " << run << ": no exit\n" << server.Log();
     EXPECT_EQ(*code, 0) << server.Log();
     EXPECT_LT(took, kDrainTimeout + kDrainBound) << "run " << run;
