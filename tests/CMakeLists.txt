@@ -3,7 +3,7 @@
 # support/ and sim_adapter/ are added by the top-level CMakeLists.txt, before
 # bench/: their helper libraries are linked by valet-bench as well.
 foreach(dir common server/lot server/planner server/store server/ledger
-            server/manager server/rpc transport client tools bench e2e fuzz reliability docs)
+            server/manager server/rpc server/metrics transport client tools bench e2e fuzz reliability docs)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

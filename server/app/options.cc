@@ -49,6 +49,9 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   app.add_option("--operator-tokens", o.operator_tokens,
                  "file of accepted Admin tokens, one a line (# comments), mode 0600; "
                  "Admin calls then need `authorization: Bearer TOKEN`");
+  app.add_option("--metrics-listen", o.metrics_listen,
+                 "HOST:PORT to serve Prometheus metrics on (GET /metrics, plain HTTP), e.g. "
+                 "127.0.0.1:9464; port 0 picks a free one. Off when not given");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

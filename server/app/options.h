@@ -31,6 +31,7 @@ struct ServerOptions {
   std::string tls_key;          // PEM: its private key
   std::string tls_ca;           // PEM: CA of client certificates; requires them (mTLS)
   std::string operator_tokens;  // file of accepted Admin bearer tokens, mode 0600
+  std::string metrics_listen;   // HOST:PORT serving GET /metrics; empty: no metrics endpoint
 };
 
 struct ParsedCommandLine {

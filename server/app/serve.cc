@@ -79,6 +79,7 @@ int Serve(const ServerOptions& options) {
   rpc::ServerConfig config;
   config.listen = options.listen;
   config.db_path = options.db.string();
+  config.metrics_listen = options.metrics_listen;
   config.drain_timeout = options.drain_timeout;
   config.manager.auto_dropoff = options.dropoff == "auto";
   config.manager.shutdown_deadline_ms = options.shutdown_deadline.count();

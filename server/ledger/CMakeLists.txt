@@ -7,5 +7,5 @@ add_library(valet_ledger STATIC
   rules.cc
   txn.cc)
 target_include_directories(valet_ledger PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_ledger PUBLIC valet_store valet_lot valet_common OpenSSL::Crypto Threads::Threads)
+target_link_libraries(valet_ledger PUBLIC valet_store valet_metrics valet_lot valet_common OpenSSL::Crypto Threads::Threads)
 valet_target_defaults(valet_ledger)

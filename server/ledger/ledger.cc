@@ -149,7 +149,7 @@ class Ledger::Writer {
         outcomes.push_back(std::move(o));
       }
       if (clean) {
-        Status commit = changes.empty() ? Status::Ok() : store_->Commit(changes);
+        Status commit = changes.empty() ? Status::Ok() : Commit(changes, batch.size());
         if (commit.ok()) {
           Count(changes.empty() ? 0 : 1, batch.size(), false);
           for (std::size_t i = 0; i < batch.size(); ++i) batch[i].finish(Status::Ok());
@@ -182,7 +182,7 @@ class Ledger::Writer {
     }
     std::vector<Change> changes;
     changes.push_back(txn.TakeChange());
-    Status commit = store_->Commit(changes);
+    Status commit = Commit(changes, 1);
     if (!commit.ok()) {
       Count(0, 0, true);
       Reload();
@@ -231,7 +231,7 @@ class Ledger::Writer {
     }
     std::vector<Change> changes;
     changes.push_back(txn.TakeChange());
-    if (!store_->Commit(changes).ok()) {
+    if (!Commit(changes, 0).ok()) {
       Count(0, 0, true);
       reported_.clear();  // try again after the next commit
       Reload();
@@ -259,6 +259,27 @@ class Ledger::Writer {
     state_.grants_closed = closed;
     healthy_ = true;
     return true;
+  }
+
+  // The store's commit, timed and counted for the metrics: a few relaxed
+  // atomic increments, no lock.
+  Status Commit(const std::vector<Change>& changes, std::size_t tasks) {
+    const metrics::LedgerMetrics& m = options_.metrics;
+    const auto start = std::chrono::steady_clock::now();
+    Status s = store_->Commit(changes);
+    if (m.commit_seconds != nullptr) {
+      m.commit_seconds->Observe(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    if (!s.ok()) {
+      if (m.failed_commits != nullptr) m.failed_commits->Add();
+      return s;
+    }
+    if (m.commits != nullptr) m.commits->Add();
+    if (m.tasks_per_commit != nullptr && tasks > 0) {
+      m.tasks_per_commit->Observe(static_cast<double>(tasks));
+    }
+    return s;
   }
 
   void Count(std::uint64_t commits, std::uint64_t tasks, bool failed) {

@@ -22,6 +22,7 @@
 #include "common/status.h"
 #include "server/ledger/ledger_state.h"
 #include "server/lot/lot.h"
+#include "server/metrics/ledger_metrics.h"
 #include "server/store/store.h"
 
 namespace valet {
@@ -94,6 +95,7 @@ struct LedgerOptions {
   std::function<std::int64_t()> now_ms;  // default: system clock, ms since the epoch
   std::size_t max_group = 64;            // tasks committed together at most; 1 disables grouping
   LedgerListener listener;
+  metrics::LedgerMetrics metrics;        // commits, their latency and size; none by default
 };
 
 // What FollowPose did: the vertices taken as occupied by the car, and the

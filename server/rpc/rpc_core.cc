@@ -13,6 +13,7 @@ RpcCore::RpcCore(const Lot& lot, AuditSourceFactory open_audit, RpcLimits limits
 LedgerListener RpcCore::Listener() {
   LedgerListener l;
   l.on_audit = [this](const AuditRecord& row) {
+    if (metrics_ != nullptr) metrics_->CountAuditRow(row);
     // One structured line per committed change: the operator's tail -f.
     spdlog::info("event={} seq={} car={} vertex={} grant={} request={} {}", row.kind, row.seq,
                  row.car_id.value_or("-"),

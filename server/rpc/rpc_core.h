@@ -18,6 +18,7 @@
 #include "server/ledger/ledger.h"
 #include "server/lot/lot.h"
 #include "server/manager/manager_loop.h"
+#include "server/metrics/server_metrics.h"
 #include "server/rpc/event_hub.h"
 #include "server/rpc/grant_board.h"
 #include "server/rpc/session_registry.h"
@@ -50,6 +51,9 @@ class RpcCore {
   // log. Give it to Ledger::Open, then SetLedger.
   LedgerListener Listener();
   void SetLedger(Ledger* ledger) { ledger_ = ledger; }
+  // Counted from the listener and the Fleet calls; set once, before Listener().
+  void SetMetrics(metrics::ServerMetrics* metrics) { metrics_ = metrics; }
+  metrics::ServerMetrics* metrics() { return metrics_; }
 
   // The parking manager's loop (set once at start, before serving).
   void SetManager(ManagerLoop* manager) { manager_ = manager; }
@@ -111,6 +115,7 @@ class RpcCore {
   RpcLimits limits_;
   Ledger* ledger_ = nullptr;
   ManagerLoop* manager_ = nullptr;
+  metrics::ServerMetrics* metrics_ = nullptr;
   std::function<void()> on_lot_stopped_;  // set before serving
   SessionRegistry sessions_;
   GrantBoard board_;

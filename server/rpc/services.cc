@@ -1,5 +1,7 @@
 #include "server/rpc/services.h"
 
+#include <chrono>
+
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/fleet_handlers.h"
 
@@ -24,9 +26,18 @@ grpc::Status FleetService::ReservePath(grpc::ServerContext* context,
                                        const v1::ReservePathRequest* request,
                                        v1::ReservePathReply* reply) {
   RpcCore::CallScope call(core_);
-  grpc::Status admitted = AdmitSession(*context, request->session_id(), request->epoch());
-  if (!admitted.ok()) return admitted;
-  return HandleReservePath(core_, context, *request, reply);
+  const auto start = std::chrono::steady_clock::now();
+  grpc::Status status = AdmitSession(*context, request->session_id(), request->epoch());
+  if (status.ok()) status = HandleReservePath(core_, context, *request, reply);
+  if (metrics::ServerMetrics* m = core_.metrics()) {
+    if (status.ok()) {
+      m->ObserveGrant(std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                          .count());
+    } else {
+      m->CountReserveRefused(status.error_code());
+    }
+  }
+  return status;
 }
 grpc::Status FleetService::ReleaseVertex(grpc::ServerContext* context,
                                          const v1::ReleaseVertexRequest* request,

@@ -4,8 +4,11 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <sys/stat.h>
+
 #include "common/credential_files.h"
 #include "grpc/health/v1/health.pb.h"
+#include "server/metrics/process_metrics.h"
 #include "server/rpc/reflection_v1.h"
 #include "server/store/sqlite_store.h"
 
@@ -33,7 +36,74 @@ Result<std::shared_ptr<grpc::ServerCredentials>> Credentials(const SecurityConfi
   return grpc::SslServerCredentials(options);
 }
 
+double FileBytes(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0;
+}
+
 }  // namespace
+
+// The scrape-time metrics, read from the sessions and the ledger when
+// Prometheus asks, and the endpoint if --metrics-listen is given.
+Status ValetServer::StartMetrics(const Lot& lot) {
+  metrics::Registry& r = metrics_->registry();
+  RpcCore* core = core_.get();
+  Ledger* ledger = ledger_.get();
+  r.AddCollectedGauge("valet_cars", "cars the server knows of, by state (a car may be in several)",
+                      [core] {
+    double connected = 0, lost = 0, paused = 0, obstructed = 0, faulted = 0;
+    for (const CarSession& c : core->sessions().All()) {
+      connected += c.sink != nullptr && !c.lost ? 1 : 0;
+      lost += c.lost ? 1 : 0;
+      paused += c.paused ? 1 : 0;
+      obstructed += c.obstructed ? 1 : 0;
+      faulted += c.faulted ? 1 : 0;
+    }
+    return std::vector<metrics::Sample>{{{{"state", "connected"}}, connected},
+                                        {{{"state", "lost"}}, lost},
+                                        {{{"state", "paused"}}, paused},
+                                        {{{"state", "obstructed"}}, obstructed},
+                                        {{{"state", "faulted"}}, faulted}};
+  });
+  r.AddCollectedGauge("valet_connected_cars", "cars with an open Drive stream", [core] {
+    return std::vector<metrics::Sample>{{{}, static_cast<double>(core->sessions().connected())}};
+  });
+  r.AddCollectedGauge("valet_waiting_requests", "reservation requests waiting for a grant",
+                      [ledger] {
+    return std::vector<metrics::Sample>{
+        {{}, static_cast<double>(ledger->Snapshot().waiting.size())}};
+  });
+  r.AddCollectedGauge("valet_holds", "vertices held, by kind", [ledger] {
+    std::map<std::string, double> by_kind = {
+        {"reserved", 0}, {"occupied", 0}, {"quarantined", 0}, {"blocked", 0}};
+    for (const HoldRecord& h : ledger->Snapshot().holds) by_kind[std::string(HoldKindName(h.kind))]++;
+    std::vector<metrics::Sample> out;
+    for (const auto& [kind, n] : by_kind) out.push_back({{{"kind", kind}}, n});
+    return out;
+  });
+  const std::string db = config_.db_path;
+  r.AddCollectedGauge("valet_database_size_bytes", "size of the ledger's SQLite database file",
+                      [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db)}}; });
+  r.AddCollectedGauge("valet_database_wal_size_bytes", "size of its write-ahead log",
+                      [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db + "-wal")}}; });
+  metrics::AddProcessMetrics(r);
+  const std::string lot_name = lot.name();
+  r.AddCollectedGauge("valet_build_info", "always 1; the version and the lot served as labels",
+                      [lot_name] {
+    return std::vector<metrics::Sample>{{{{"version", VALET_VERSION}, {"lot", lot_name}}, 1}};
+  });
+  if (config_.metrics_listen.empty()) return Status::Ok();
+  auto endpoint = metrics::MetricsEndpoint::Start(config_.metrics_listen, r);
+  if (!endpoint.ok()) return endpoint.status();
+  metrics_endpoint_ = std::move(endpoint).value();
+  spdlog::info("event=metrics_serving listen={} port={}", config_.metrics_listen,
+               metrics_endpoint_->port());
+  return Status::Ok();
+}
+
+int ValetServer::metrics_port() const {
+  return metrics_endpoint_ ? metrics_endpoint_->port() : 0;
+}
 
 Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerConfig config) {
   std::unique_ptr<ValetServer> s(new ValetServer());
@@ -47,6 +117,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   auto store = SqliteStore::Open(s->config_.db_path);
   if (!store.ok()) return store.status().WithContext(s->config_.db_path);
   const std::string db = s->config_.db_path;
+  s->metrics_ = std::make_unique<metrics::ServerMetrics>();
   s->core_ = std::make_unique<RpcCore>(
       lot,
       [db]() -> Result<std::unique_ptr<AuditSource>> {
@@ -55,8 +126,10 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
         return std::unique_ptr<AuditSource>(std::move(source).value());
       },
       s->config_.limits);
+  s->core_->SetMetrics(s->metrics_.get());
   LedgerOptions options;
   options.listener = s->core_->Listener();
+  options.metrics = s->metrics_->ledger();
   auto ledger = Ledger::Open(lot, std::move(store).value(), std::move(options));
   if (!ledger.ok()) return ledger.status().WithContext(db);
   s->ledger_ = std::move(ledger).value();
@@ -106,6 +179,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   health->SetServingStatus("valet.v1.Fleet", true);
   health->SetServingStatus("valet.v1.Admin", true);
 
+  VALET_RETURN_IF_ERROR(s->StartMetrics(lot));
   const auto timeout = std::chrono::milliseconds(
       static_cast<std::int64_t>(lot.policy().heartbeat_timeout_s * 1000));
   s->watchdog_ = std::make_unique<HeartbeatWatchdog>(*s->core_, timeout);
@@ -170,6 +244,7 @@ void ValetServer::Drain() {
   spdlog::info("event=drain_calls_done all_finished={}", idle ? 1 : 0);
   server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
   server_->Wait();
+  metrics_endpoint_.reset();  // its scrapes read the sessions and the ledger
   watchdog_.reset();
   manager_.reset();  // handles what the streams posted last; may still use the ledger
   ledger_.reset();   // finishes queued tasks; closes the database

@@ -16,6 +16,8 @@
 #include "server/lot/lot.h"
 #include "server/manager/manager_loop.h"
 #include "server/manager/parking_manager.h"
+#include "server/metrics/metrics_http.h"
+#include "server/metrics/server_metrics.h"
 #include "server/rpc/access_policy.h"
 #include "server/rpc/heartbeat_watchdog.h"
 #include "server/rpc/manager_port.h"
@@ -39,6 +41,9 @@ struct ServerConfig {
   // Called once, from the manager's thread, when the lot's ordered shutdown
   // is complete: the owner should Drain() and end the process (exit 0).
   std::function<void()> on_lot_stopped;
+  // HOST:PORT for GET /metrics (Prometheus text format); empty: not served.
+  // The metrics are kept either way (a few atomics).
+  std::string metrics_listen;
 };
 
 class ValetServer {
@@ -53,6 +58,7 @@ class ValetServer {
   ~ValetServer();  // drains if Drain() was not called
 
   int port() const { return port_; }
+  int metrics_port() const;  // 0 when --metrics-listen is off
 
   // Health goes NOT_SERVING, waiting calls and watchers are told the server
   // is going, cars are sent `shutdown`, and in-flight calls get until the
@@ -63,7 +69,10 @@ class ValetServer {
   ValetServer() = default;
   Status Resume();
 
+  Status StartMetrics(const Lot& lot);
+
   ServerConfig config_;
+  std::unique_ptr<metrics::ServerMetrics> metrics_;  // before the ledger: it holds pointers into it
   std::unique_ptr<RpcCore> core_;
   std::unique_ptr<Ledger> ledger_;
   std::unique_ptr<ManagerPort> manager_port_;
@@ -74,6 +83,7 @@ class ValetServer {
   std::shared_ptr<ReflectionV1Service> reflection_v1_;  // shared with the builder's plugin
   std::unique_ptr<HeartbeatWatchdog> watchdog_;
   std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<metrics::MetricsEndpoint> metrics_endpoint_;  // reads core_ and ledger_
   int port_ = 0;
   bool drained_ = false;
 };
