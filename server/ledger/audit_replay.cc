@@ -67,7 +67,60 @@ void AuditReplay::Drop(const AuditRecord& row, VertexId v,
   holds_.erase(it);
 }
 
-bool AuditReplay::WaitsFor(RequestId id, const std::string& car) const {
+std::set<RequestId> AuditReplay::LiveRequests() const {
+  // A car holding a reserved vertex drives a grant: it will free what it
+  // passes. A waiting request is live when each foreign holder of its path is
+  // such a car, or a car whose own waiting request is live (least fixed point).
+  std::set<std::string> moving;
+  for (const auto& [v, h] : holds_) {
+    if (h.kind == HoldKind::kReserved) moving.insert(h.holder);
+  }
+  std::map<std::string, RequestId> request_of;
+  for (const auto& [id, w] : waiting_) request_of[w.car] = id;
+  std::set<RequestId> live;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& [id, w] : waiting_) {
+      if (live.count(id) > 0) continue;
+      auto start = holds_.find(w.path.front());
+      if (start == holds_.end() || start->second.holder != w.car) continue;
+      bool ok = true;
+      for (std::size_t i = 1; i < w.path.size() && ok; ++i) {
+        auto h = holds_.find(w.path[i]);
+        if (h == holds_.end() || h->second.holder == w.car) continue;
+        const HoldRecord& hold = h->second;
+        if (hold.kind == HoldKind::kBlocked || hold.kind == HoldKind::kQuarantined) {
+          ok = false;
+        } else if (moving.count(hold.holder) == 0) {
+          auto r = request_of.find(hold.holder);
+          ok = r != request_of.end() && live.count(r->second) > 0;
+        }
+      }
+      if (ok) grew = live.insert(id).second || grew;
+    }
+  }
+  return live;
+}
+
+std::optional<std::string> AuditReplay::BookedBy(VertexId target,
+                                                 const std::string& car) const {
+  for (const auto& [id, w] : waiting_) {
+    if (w.car != car && w.path.back() == target) return w.car;
+  }
+  // A grant books its target until the car arrives there or gives it up:
+  // exactly while the car holds it reserved as the last vertex of its grant.
+  for (const auto& [other, last] : grant_target_) {
+    if (other == car || last != target) continue;
+    auto h = holds_.find(target);
+    if (h != holds_.end() && h->second.holder == other && h->second.kind == HoldKind::kReserved) {
+      return other;
+    }
+  }
+  return std::nullopt;
+}
+
+bool AuditReplay::WaitsFor(RequestId id, const std::string& car,
+                           const std::set<RequestId>& live) const {
   // Follows waiting cars to the cars they wait for: holders of their path,
   // and cars with an earlier waiting request sharing a vertex.
   std::set<std::string> seen;
@@ -84,7 +137,9 @@ bool AuditReplay::WaitsFor(RequestId id, const std::string& car) const {
     }
     for (const auto& [other_id, other] : waiting_) {
       if (other_id >= at) break;
-      if (other.car != w.car && Share(other.path, w.path)) blockers.insert(other.car);
+      if (other.car != w.car && live.count(other_id) > 0 && Share(other.path, w.path)) {
+        blockers.insert(other.car);
+      }
     }
     if (blockers.count(car) > 0) return true;
     for (const auto& [other_id, other] : waiting_) {
@@ -102,6 +157,16 @@ void AuditReplay::Feed(const AuditRecord& row) {
     if (!vertex) Violation(row, "row names no vertex");
     return vertex.has_value();
   };
+  if (row.kind == "request") {
+    // Invariant 9 (rules.h R3): one booking per target.
+    auto path = PathIn(row.detail);
+    if (path && !path->empty()) {
+      if (auto by = BookedBy(path->back(), car)) {
+        Violation(row, "target " + std::to_string(path->back()) + " requested by " + car +
+                           " while booked by " + *by);
+      }
+    }
+  }
   if (row.kind == "enter") {
     if (need_vertex()) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
   } else if (row.kind == "request") {
@@ -135,10 +200,13 @@ void AuditReplay::Feed(const AuditRecord& row) {
       return;
     }
     if (row.request_id) {
-      // Invariant 4: no earlier waiting request that shares a vertex is overtaken.
+      // Invariant 4: no earlier live waiting request that shares a vertex is
+      // overtaken (rules.h R4: dead ones hold nobody back).
+      const std::set<RequestId> live = LiveRequests();
       for (const auto& [id, w] : waiting_) {
         if (id >= *row.request_id) break;
-        if (w.car != car && Share(w.path, *path) && !WaitsFor(id, car)) {
+        if (w.car != car && live.count(id) > 0 && Share(w.path, *path) &&
+            !WaitsFor(id, car, live)) {
           Violation(row, "request " + std::to_string(*row.request_id) + " of " + car +
                              " granted before earlier conflicting request " + std::to_string(id) +
                              " of " + w.car);
@@ -147,6 +215,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       requested_.erase(*row.request_id);
       waiting_.erase(*row.request_id);
     }
+    grant_target_[car] = path->back();
     auto start = holds_.find(path->front());
     if (start == holds_.end() || start->second.holder != car) {
       Violation(row, "granted path starts at " + std::to_string(path->front()) +
@@ -219,6 +288,9 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
     if (holds_.count(*vertex) == 0) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+  }
+  if (row.kind == "stop") {
+    if (auto cut = PathIn(row.detail); cut && !cut->empty()) grant_target_[car] = cut->back();
   }
   // Every other kind (stop, leave, deadlock, server events) changes no hold;
   // the releases they cause have rows of their own.

@@ -1,7 +1,7 @@
 // Rebuilds the holds table from the audit log alone, from empty, and checks
 // the invariants along the way. It shares no code with the ledger's rules:
 // it is the independent witness that the log tells the whole story
-// (invariants 1, 3, 4, 6), used by `valetctl audit verify` and the tests.
+// (invariants 1, 3, 4, 6, 9), used by `valetctl audit verify` and the tests.
 #ifndef VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
 #define VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
 
@@ -38,7 +38,11 @@ class AuditReplay {
   void Violation(const AuditRecord& row, std::string what);
   // An earlier waiter that waits, directly or through other waiters, for
   // `car` may be overtaken by `car` (the figure-9 exemption in the rules).
-  bool WaitsFor(RequestId id, const std::string& car) const;
+  // Live waiting requests (rules.h R4), recomputed from the replayed holds.
+  std::set<RequestId> LiveRequests() const;
+  bool WaitsFor(RequestId id, const std::string& car, const std::set<RequestId>& live) const;
+  // The car whose waiting request or grant ends at `target`, if not `car`.
+  std::optional<std::string> BookedBy(VertexId target, const std::string& car) const;
   void Take(const AuditRecord& row, VertexId v, const std::string& holder, HoldKind kind,
             std::optional<GrantId> grant);
   void Drop(const AuditRecord& row, VertexId v, const std::optional<std::string>& holder);
@@ -50,6 +54,7 @@ class AuditReplay {
   std::map<VertexId, HoldRecord> holds_;
   std::map<RequestId, std::vector<VertexId>> requested_;  // paths of requests not yet resolved
   std::map<RequestId, Waiting> waiting_;
+  std::map<std::string, VertexId> grant_target_;  // last vertex of each car's latest grant
   std::vector<ReplayViolation> violations_;
   AuditSeq rows_ = 0;
 };

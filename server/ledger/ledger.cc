@@ -34,6 +34,12 @@ std::string DescribeConflicts(const std::vector<Conflict>& conflicts) {
   return out;
 }
 
+std::string Stall::Describe() const {
+  std::string out;
+  for (const std::string& car : chain) out += (out.empty() ? "" : " -> ") + car;
+  return out + ": " + why;
+}
+
 std::string QuoteForMessage(std::string_view text) {
   constexpr std::size_t kShown = 64;
   if (text.size() <= kShown) return "'" + std::string(text) + "'";
@@ -76,6 +82,7 @@ class Ledger::Writer {
     }
     if (options_.max_group == 0) options_.max_group = 1;
     for (auto& cycle : rules::FindDeadlocks(state_)) reported_.insert(cycle);
+    for (const Stall& stall : rules::FindStalls(state_)) reported_stalls_.insert(StallKey(stall));
     thread_ = std::thread([this] { Loop(); });
   }
 
@@ -211,7 +218,12 @@ class Ledger::Writer {
     ReportDeadlocks();
   }
 
-  // Invariant 8: a new wait-for cycle is audited once, when it appears.
+  static std::string StallKey(const Stall& stall) {
+    return std::to_string(stall.request_id) + " " + stall.Describe();
+  }
+
+  // Invariant 8: a new wait-for cycle or stall is audited once, when it
+  // appears (again after it has gone and come back).
   void ReportDeadlocks() {
     std::set<std::vector<std::string>> now;
     for (auto& cycle : rules::FindDeadlocks(state_)) now.insert(std::move(cycle));
@@ -220,8 +232,21 @@ class Ledger::Writer {
       if (reported_.count(cycle) == 0) fresh.push_back(cycle);
     }
     reported_ = now;
-    if (fresh.empty()) return;
+    std::set<std::string> stalls_now;
+    std::vector<Stall> fresh_stalls;
+    for (Stall& stall : rules::FindStalls(state_)) {
+      std::string key = StallKey(stall);
+      if (reported_stalls_.count(key) == 0) fresh_stalls.push_back(std::move(stall));
+      stalls_now.insert(std::move(key));
+    }
+    reported_stalls_ = std::move(stalls_now);
+    if (fresh.empty() && fresh_stalls.empty()) return;
     Txn txn(state_, options_.now_ms());
+    for (const Stall& stall : fresh_stalls) {
+      txn.Audit({.kind = "stall", .car_id = stall.car_id, .vertex_id = stall.at,
+                 .grant_id = std::nullopt, .request_id = stall.request_id,
+                 .detail = "chain=" + stall.Describe()});
+    }
     for (const auto& cycle : fresh) {
       std::string text;
       for (const std::string& car : cycle) text += car + " -> ";
@@ -234,6 +259,7 @@ class Ledger::Writer {
     if (!Commit(changes, 0).ok()) {
       Count(0, 0, true);
       reported_.clear();  // try again after the next commit
+      reported_stalls_.clear();
       Reload();
       return;
     }
@@ -244,6 +270,9 @@ class Ledger::Writer {
     }
     if (l.on_deadlock) {
       for (const auto& cycle : fresh) l.on_deadlock(cycle);
+    }
+    if (l.on_stall) {
+      for (const Stall& stall : fresh_stalls) l.on_stall(stall);
     }
   }
 
@@ -296,6 +325,7 @@ class Ledger::Writer {
   bool healthy_ = true;
   Status unhealthy_;
   std::set<std::vector<std::string>> reported_;
+  std::set<std::string> reported_stalls_;  // StallKey
 
   std::mutex mu_;
   std::condition_variable cv_;
@@ -474,6 +504,10 @@ LedgerSnapshot Ledger::Snapshot() {
     for (const auto& [id, r] : s.waiting) out.waiting.push_back(r);
     out.last_seq = s.last_seq;
     out.deadlocks = rules::FindDeadlocks(s);
+    out.stalls = rules::FindStalls(s);
+    for (auto& [id, conflicts] : rules::WaitingFor(s)) {
+      out.waiting_for[id] = DescribeConflicts(conflicts);
+    }
     return out;
   });
   // A read cannot fail to commit: it changes nothing.

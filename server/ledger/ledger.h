@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -73,6 +74,19 @@ struct ReserveOutcome {
   std::vector<Conflict> conflicts;   // kWaiting, kDenied
 };
 
+// A waiting request that no moving car will unblock (rules::FindStalls).
+struct Stall {
+  RequestId request_id = 0;
+  std::string car_id;                // the waiter
+  std::vector<VertexId> path;        // what it waits for
+  std::vector<std::string> chain;    // waiting cars, from car_id to the last waiter
+  VertexId at = 0;                   // the vertex the last waiter cannot have
+  std::string blocker;               // a car id, or kOperatorHolder
+  std::string why;                   // "car-0 stands on 3 with no grant or request"
+  // "car-1 -> car-0: car-0 stands on 3 with no grant or request"
+  std::string Describe() const;
+};
+
 struct Session {
   std::string car_id;
   Epoch epoch = 0;
@@ -89,6 +103,7 @@ struct LedgerListener {
   std::function<void(const AuditRecord&)> on_audit;
   std::function<void(RequestId, const Grant&)> on_granted;  // a waiting request was granted
   std::function<void(const std::vector<std::string>& cycle)> on_deadlock;
+  std::function<void(const Stall&)> on_stall;  // once per stall, when it appears
 };
 
 struct LedgerOptions {
@@ -115,6 +130,9 @@ struct LedgerSnapshot {
   std::vector<RequestRecord> waiting;      // FIFO
   AuditSeq last_seq = 0;
   std::vector<std::vector<std::string>> deadlocks;  // current wait-for cycles
+  std::vector<Stall> stalls;                        // current stalls
+  // For every waiting request: what holds it back now (DescribeConflicts).
+  std::map<RequestId, std::string> waiting_for;
 };
 
 struct LedgerStats {

@@ -152,6 +152,46 @@ Status CheckPath(const Lot& lot, const std::vector<VertexId>& path) {
   return Status::Ok();
 }
 
+// Target booking (rules.h): nobody else's pending request or grant ends at
+// `target`, and no car stands there that has no plan to leave.
+Status CheckTarget(const LedgerState& s, const std::string& car, VertexId target) {
+  for (const auto& [id, g] : s.active_grants) {
+    if (g.car_id != car && g.path.back() == target) {
+      return Status::FailedPrecondition("target " + V(target) + " is booked by " + g.car_id +
+                                        " (grant " + std::to_string(id) + ", path " +
+                                        FormatPath(g.path) + "); choose another target");
+    }
+  }
+  for (const auto& [id, w] : s.waiting) {
+    if (w.car_id != car && w.path.back() == target) {
+      return Status::FailedPrecondition("target " + V(target) + " is booked by " + w.car_id +
+                                        " (waiting request " + std::to_string(id) +
+                                        "); choose another target");
+    }
+  }
+  const HoldRecord* h = s.FindHold(target);
+  if (h == nullptr || h->holder == car) return Status::Ok();
+  switch (h->kind) {
+    case HoldKind::kBlocked:
+      return Status::FailedPrecondition("target " + V(target) +
+                                        " is blocked by an operator; unblock it first or "
+                                        "choose another target");
+    case HoldKind::kQuarantined:
+      return Status::FailedPrecondition("target " + V(target) + " is held by " + h->holder +
+                                        ", which is lost (quarantined); it must resync, or an "
+                                        "operator must force-release the vertex, first");
+    case HoldKind::kOccupied:
+    case HoldKind::kReserved:
+      if (s.ActiveGrantOf(h->holder) == nullptr && s.WaitingOf(h->holder) == nullptr) {
+        return Status::FailedPrecondition(h->holder + " is parked on " + V(target) +
+                                          " with no grant or request taking it away; send it "
+                                          "elsewhere first");
+      }
+      return Status::Ok();  // it is leaving, or asks to (figure-9 precedence)
+  }
+  return Status::Ok();
+}
+
 // The car's hold of `vertex`, or why it has none.
 Result<const HoldRecord*> OwnHold(const LedgerState& state, const std::string& car,
                                   VertexId vertex) {
@@ -204,7 +244,7 @@ bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
       "stop", "quarantine", "in_doubt", "leave", "block", "unblock", "force_release", "deadlock",
-      "close_grants", "occupy"};
+      "stall", "close_grants", "occupy"};
   return kKinds.count(kind) > 0;
 }
 
@@ -333,6 +373,8 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
     return Status::FailedPrecondition(r.car_id + " already waits with request " +
                                       std::to_string(w->request_id) + "; withdraw it first");
   }
+
+  VALET_RETURN_IF_ERROR(CheckTarget(s, r.car_id, r.path.back()));
 
   ReserveOutcome out;
   out.request_id = txn.NextRequestId();
@@ -784,6 +826,68 @@ std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
     if (colour[car] == 0) visit(car);
   }
   return cycles;
+}
+
+}  // namespace valet::rules
+
+namespace valet::rules {
+
+std::map<RequestId, std::vector<Conflict>> WaitingFor(const LedgerState& state) {
+  const WaitGraph graph(state);
+  std::map<RequestId, std::vector<Conflict>> out;
+  for (const auto& [id, w] : state.waiting) {
+    out[id] = ConflictsFor(state, graph, w.car_id, w.path, id);
+  }
+  return out;
+}
+
+std::vector<Stall> FindStalls(const LedgerState& state) {
+  const WaitGraph graph(state);
+  std::vector<Stall> out;
+  for (const auto& [id, w] : state.waiting) {
+    if (graph.Live(id)) continue;
+    const HoldRecord* start = state.FindHold(w.path.front());
+    if (start == nullptr || start->holder != w.car_id) continue;
+    // Follow the first reason each dead request is dead until it ends in
+    // something no plan will free; a chain that comes back on itself is a
+    // wait-for cycle, reported as a deadlock instead.
+    Stall stall{id, w.car_id, w.path, {w.car_id}, 0, {}, {}};
+    std::set<std::string> seen = {w.car_id};
+    const RequestRecord* at = &w;
+    bool ends = false;
+    while (at != nullptr && !ends) {
+      const RequestRecord* next = nullptr;
+      for (std::size_t i = 1; i < at->path.size(); ++i) {
+        const HoldRecord* h = state.FindHold(at->path[i]);
+        if (h == nullptr || h->holder == at->car_id) continue;
+        if (h->kind == HoldKind::kBlocked || h->holder == kOperatorHolder) {
+          stall = Stall{id, w.car_id, w.path, stall.chain, at->path[i], h->holder,
+                        "vertex " + V(at->path[i]) + " is blocked by an operator"};
+          ends = true;
+        } else if (h->kind == HoldKind::kQuarantined) {
+          stall = Stall{id, w.car_id, w.path, stall.chain, at->path[i], h->holder,
+                        h->holder + " is lost; its vertex " + V(at->path[i]) +
+                            " stays quarantined until it resyncs or an operator force-releases it"};
+          ends = true;
+        } else if (graph.Moving(h->holder)) {
+          continue;
+        } else if (const RequestRecord* r = state.WaitingOf(h->holder)) {
+          if (graph.Live(r->request_id)) continue;
+          if (!seen.insert(h->holder).second) break;  // a cycle: FindDeadlocks reports it
+          stall.chain.push_back(h->holder);
+          next = r;
+        } else {
+          stall = Stall{id, w.car_id, w.path, stall.chain, at->path[i], h->holder,
+                        h->holder + " stands on " + V(at->path[i]) + " with no grant or request"};
+          ends = true;
+        }
+        break;
+      }
+      at = next;
+    }
+    if (ends) out.push_back(std::move(stall));
+  }
+  return out;
 }
 
 }  // namespace valet::rules

@@ -1,9 +1,62 @@
 // The ledger's decisions, one function per operation. Each validates first
 // and changes nothing on error; once it starts mutating (through the Txn) it
 // finishes. Single-threaded: only the writer thread calls these.
+//
+// THE RULES, and why each is safe (docs/design.md numbers the invariants).
+//
+// R1 Exclusive holds. A vertex has at most one hold (the holds table's
+//    primary key); every rule that takes a vertex checks it is free or the
+//    taker's own. Safe by construction: the database refuses a second row.
+//
+// R2 Whole paths. Reserve grants path[1:] in one transaction with its audit
+//    rows, or grants nothing. A waiting request holds nothing but the vertex
+//    its car stands on (no hold-and-wait), so waiting can never be part of a
+//    hold cycle that a grant would close.
+//
+// R3 Target booking. A vertex is the target (last vertex) of at most one
+//    waiting request or active grant. Reserve refuses (FAILED_PRECONDITION,
+//    naming who booked it) a target that another car's request or grant ends
+//    at, a blocked target, a lost car's quarantined vertex, and a vertex on
+//    which a car stands with no grant or request taking it away ("car-0 is
+//    parked on 3"). A target whose occupant has a grant or a waiting request
+//    away is accepted: the figure-9 precedence, where the occupant leaves
+//    first. Why: two requests for one spot, or a request for a spot a parked
+//    car will never leave, wait forever — the freeze of the liveness issue.
+//
+// R4 Fairness that cannot freeze. A waiting request W is *live* when every
+//    vertex of W.path[1:] held by another car is held by a car that is moving
+//    (holds a reserved vertex) or whose own waiting request is live (least
+//    fixed point: WaitGraph). A later request L is queued behind an earlier
+//    W that shares a vertex of path[1:] only when W is live and W does not
+//    wait, directly or through other waiters, for L's car (figure 9). A dead
+//    W — blocked by an operator block, a quarantine, a car standing with no
+//    plan, or a ring of standing waiters — holds nobody back; it regains its
+//    FIFO place the moment it becomes live again (its id is its place).
+//    Why no live request starves: the wait-for graph restricted to live
+//    requests is acyclic. Hold edges among live requests are acyclic because
+//    liveness is a least fixed point grounded in moving cars; a queue edge
+//    L → W exists only when W does not reach L's car, so no cycle can return
+//    through it. Its sinks wait only for moving cars, which free what they
+//    pass when their drive ends (no obstruction, no lost car), after which
+//    the sink is granted unless a request ahead of it in FIFO order takes a
+//    shared vertex first — and that one is granted by the same argument. So
+//    a live W is granted after at most the drives of the cars it waits for
+//    plus the grants of the live requests older than W that share its
+//    vertices (each at most one drive); it can only lose this bound by
+//    becoming dead, which is reported (R5).
+//
+// R5 Stalls and deadlocks are reported. After every commit the writer finds
+//    wait-for cycles (FindDeadlocks) and dead requests whose chain of
+//    blockers ends in something no plan will free (FindStalls), and audits
+//    each new one once (`deadlock`, `stall`), so the lot never freezes
+//    silently. The parking manager resolves what it can (make_room).
+//
+// The audit replay (audit_replay.cc) applies R1–R4 again, independently, to
+// every log; the randomized checkers (tests/server/ledger) are the judge.
 #ifndef VALET_SERVER_LEDGER_RULES_H_
 #define VALET_SERVER_LEDGER_RULES_H_
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -114,6 +167,15 @@ void PromoteWaiting(Txn& txn, Granted& granted);
 // Wait-for cycles among cars: a waiting car → the cars holding vertices of
 // its path. Each cycle is rotated to start at its smallest car id.
 std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state);
+
+// What holds each waiting request back now: holders of its path and the
+// earlier live requests it is queued behind (after the exemptions).
+std::map<RequestId, std::vector<Conflict>> WaitingFor(const LedgerState& state);
+
+// Waiting requests that are not live (wait_graph.h) and whose chain of
+// blockers ends in a car with no plan to move, an operator block or a lost
+// car's quarantine. Chains that loop are deadlocks (FindDeadlocks).
+std::vector<Stall> FindStalls(const LedgerState& state);
 
 // Audit kinds that change holds; Record() refuses them.
 bool IsHoldKind(std::string_view kind);

@@ -3,6 +3,41 @@
 namespace valet {
 
 WaitGraph::WaitGraph(const LedgerState& state) : state_(state) {
+  for (const auto& [vertex, h] : state.holds) {
+    if (h.kind == HoldKind::kReserved) moving_.insert(h.holder);
+  }
+  std::unordered_map<std::string, RequestId> request_of;
+  for (const auto& [id, w] : state.waiting) request_of[w.car_id] = id;
+
+  // Least fixed point: a request becomes live once every foreign holder of
+  // its path is moving or waits with a request already known to be live.
+  // Each pass adds at least one request or ends, so at most |waiting| passes.
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (const auto& [id, w] : state.waiting) {
+      if (live_.count(id) > 0) continue;
+      const HoldRecord* start = state.FindHold(w.path.front());
+      if (start == nullptr || start->holder != w.car_id) continue;  // cannot be granted
+      bool live = true;
+      for (std::size_t i = 1; i < w.path.size() && live; ++i) {
+        const HoldRecord* h = state.FindHold(w.path[i]);
+        if (h == nullptr || h->holder == w.car_id) continue;
+        if (h->kind == HoldKind::kBlocked || h->kind == HoldKind::kQuarantined ||
+            h->holder == kOperatorHolder) {
+          live = false;
+        } else if (moving_.count(h->holder) == 0) {
+          auto r = request_of.find(h->holder);
+          live = r != request_of.end() && live_.count(r->second) > 0;
+        }
+      }
+      if (live) {
+        live_.insert(id);
+        changed = true;
+      }
+    }
+  }
+
   for (const auto& [id, w] : state.waiting) {
     for (std::size_t i = 1; i < w.path.size(); ++i) wanted_[w.path[i]].push_back(id);
   }
@@ -29,7 +64,7 @@ std::vector<RequestId> WaitGraph::EarlierSharing(const std::vector<VertexId>& pa
     if (it == wanted_.end()) continue;
     for (RequestId id : it->second) {
       if (id >= before) break;
-      if (state_.waiting.at(id).car_id != car) found.insert(id);
+      if (live_.count(id) > 0 && state_.waiting.at(id).car_id != car) found.insert(id);
     }
   }
   return {found.begin(), found.end()};

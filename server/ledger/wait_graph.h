@@ -1,10 +1,17 @@
 // Who waits for whom among the waiting requests, built once per decision so
-// that fairness and deadlock checks cost O(requests × path length) rather
-// than comparing every waiter with every other on every commit.
+// that fairness, liveness and deadlock checks cost O(requests × path length)
+// rather than comparing every waiter with every other on every commit.
 //
-// Edges (before any exemption): a waiting car → every car holding a vertex
-// of its path, and → every car with an earlier waiting request that needs a
-// vertex of its path.
+// Liveness (rules.h, "Fairness that cannot freeze"): a waiting request is
+// *live* when every vertex of its path[1:] held by someone else is held by a
+// car that is moving (it holds a reserved vertex: its grant is in progress)
+// or by a car whose own waiting request is live — the least fixed point, so
+// a ring of standing cars waiting for each other is not live. Blocks,
+// quarantines and cars standing with no request make a request dead.
+//
+// Edges (used by Reaches, the figure-9 exemption): a waiting car → every car
+// holding a vertex of its path, and → every car with an earlier *live*
+// waiting request that needs a vertex of its path.
 #ifndef VALET_SERVER_LEDGER_WAIT_GRAPH_H_
 #define VALET_SERVER_LEDGER_WAIT_GRAPH_H_
 
@@ -12,6 +19,7 @@
 #include <set>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "server/ledger/ledger_state.h"
@@ -23,17 +31,24 @@ class WaitGraph {
   // REQUIRES: `state` is not changed while this graph is used.
   explicit WaitGraph(const LedgerState& state);
 
-  // Waiting requests with id < `before`, of cars other than `car`, that need
-  // a vertex of path[1:]; ascending id.
+  // Live waiting requests with id < `before`, of cars other than `car`, that
+  // need a vertex of path[1:]; ascending id.
   std::vector<RequestId> EarlierSharing(const std::vector<VertexId>& path, RequestId before,
                                         const std::string& car) const;
 
   // True when `waiter` waits, directly or through other waiting cars, for `car`.
   bool Reaches(const std::string& waiter, const std::string& car) const;
 
+  // The request can still be granted by cars that are moving or about to move.
+  bool Live(RequestId request) const { return live_.count(request) > 0; }
+  // The car holds a reserved vertex: it drives a grant and will free what it passes.
+  bool Moving(const std::string& car) const { return moving_.count(car) > 0; }
+
  private:
   const LedgerState& state_;
   std::unordered_map<VertexId, std::vector<RequestId>> wanted_;  // ascending ids
+  std::unordered_set<std::string> moving_;
+  std::unordered_set<RequestId> live_;
   std::map<std::string, std::set<std::string>> edges_;
   mutable std::map<std::string, std::set<std::string>> reach_;  // memo of Reaches
 };

@@ -26,11 +26,25 @@ struct CarView {
   bool connected = false;          // has an open Drive stream and is not lost
   bool halted = false;             // stands still on its own: obstructed, paused or faulted
   std::vector<VertexId> ahead;     // reserved vertices of its grant not reached yet; empty: at rest
+  std::vector<VertexId> waiting;   // the path of its waiting request; empty: none
+};
+
+// A waiting request no moving car will unblock (the ledger's stall): its
+// chain of blockers ends at `blocker` — a car standing with no plan, an
+// operator block or a lost car.
+struct StallView {
+  std::string car_id;              // the waiter
+  std::vector<VertexId> path;      // what it waits for
+  std::string blocker;             // a car id, or the operator holder
+  VertexId at = 0;                 // the vertex the blocker holds
 };
 
 struct LotView {
   std::set<VertexId> held;                 // every vertex someone holds (any kind)
+  std::set<VertexId> booked;               // targets of waiting requests and active grants
   std::map<std::string, CarView> cars;     // by car id
+  std::vector<StallView> stalls;
+  std::vector<std::vector<std::string>> deadlocks;  // wait-for cycles of cars
   const CarView* Find(const std::string& car_id) const {
     auto it = cars.find(car_id);
     return it == cars.end() ? nullptr : &it->second;
@@ -50,6 +64,8 @@ class FleetPort {
   // granted. Errors: the car cannot be dispatched (not connected, no path,
   // the lot shut down…); nothing was reserved.
   virtual Status Dispatch(const std::string& car_id, VertexId target, const std::string& reason) = 0;
+  // Gives up the car's waiting request, if it has one (a deadlock's way out).
+  virtual Status Withdraw(const std::string& car_id, const std::string& reason) = 0;
   // False when the car has no open stream.
   virtual bool Tell(const std::string& car_id, CarCommand command, const std::string& reason) = 0;
   // The car leaves the active fleet (Ledger::Leave): every hold ends.

@@ -151,6 +151,7 @@ void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
       StartCharging(car_id, car);
       return;
     case Phase::kToParking:
+      if (car.resume_target) return Resume(car_id, car);
       SetPhase(car_id, car, Phase::kParked, 0);
       Audit("mission_done", car_id, at, done);
       return;
@@ -424,6 +425,7 @@ Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::str
 
 void ParkingManager::Reconcile() {
   if (shutdown_ || stopped_ || draining_) return;
+  if (!unresolved_.empty()) ResolveBlockages(port_.View());  // a spot may have freed
   const bool waiting = std::any_of(cars_.begin(), cars_.end(), [](const auto& entry) {
     return entry.second.phase == Phase::kAwaitingSpace || entry.second.phase == Phase::kCharged;
   });
@@ -476,6 +478,126 @@ void ParkingManager::ServeAwaitingSpace(const LotView& view) {
   }
 }
 
+// ---- Stalls and deadlocks
+
+void ParkingManager::OnStall() {
+  if (shutdown_ || stopped_) return;
+  ResolveBlockages(port_.View());
+}
+
+void ParkingManager::ResolveBlockages(const LotView& view) {
+  std::set<std::string> still;
+  // A stall behind a car that stands with no plan: move that car aside.
+  for (const StallView& stall : view.stalls) {
+    auto it = cars_.find(stall.blocker);
+    if (it == cars_.end()) continue;  // an operator block, or a lost car: the operator's
+    Car& car = it->second;
+    const CarView* seen = view.Find(stall.blocker);
+    const bool movable = seen != nullptr && seen->connected && !seen->halted &&
+                         seen->ahead.empty() && seen->waiting.empty() &&
+                         (Ready(car.phase) || car.phase == Phase::kIdle);
+    if (!movable) continue;  // charging, awaiting space, handed over: not moved for others
+    const std::string key = "stall " + stall.car_id + " " + stall.blocker;
+    std::set<VertexId> clear(stall.path.begin(), stall.path.end());
+    const std::string why = "make room for " + stall.car_id + ", whose request waits for vertex " +
+                            std::to_string(stall.at);
+    if (!MakeRoom(stall.blocker, car, clear, why, false, view)) {
+      still.insert(key);
+      if (unresolved_.count(key) == 0) {
+        Audit("make_room_failed", stall.blocker, stall.at,
+              "for=" + stall.car_id + " why=no free parking spot off the waiting path; the "
+              "operator must move a car");
+      }
+    }
+  }
+  // A ring of standing cars waiting for each other (e.g. two cars sent to
+  // each other's spot): one gives up its request, goes aside, asks again.
+  for (const std::vector<std::string>& cycle : view.deadlocks) {
+    std::set<VertexId> clear;
+    for (const std::string& id : cycle) {
+      if (const CarView* seen = view.Find(id)) {
+        clear.insert(seen->vertex);
+        clear.insert(seen->waiting.begin(), seen->waiting.end());
+      }
+    }
+    std::string ring;
+    for (const std::string& id : cycle) ring += (ring.empty() ? "" : " -> ") + id;
+    bool moved = false;
+    for (const std::string& id : cycle) {
+      auto it = cars_.find(id);
+      const CarView* seen = view.Find(id);
+      if (it == cars_.end() || seen == nullptr || !seen->connected || seen->halted ||
+          !seen->ahead.empty() || seen->waiting.empty()) {
+        continue;
+      }
+      if (MakeRoom(id, it->second, clear, "break the deadlock " + ring, true, view)) {
+        moved = true;
+        break;
+      }
+    }
+    const std::string key = "deadlock " + ring;
+    if (!moved) {
+      still.insert(key);
+      if (unresolved_.count(key) == 0) {
+        Audit("make_room_failed", cycle.front(), std::nullopt,
+              "cycle=" + ring + " why=no car of the cycle can be moved to a free parking spot; "
+              "the operator must move a car");
+      }
+    }
+  }
+  unresolved_ = std::move(still);
+}
+
+bool ParkingManager::MakeRoom(const std::string& car_id, Car& car,
+                              const std::set<VertexId>& keep_clear, const std::string& why,
+                              bool withdraw, const LotView& view) {
+  const CarView* seen = view.Find(car_id);
+  if (seen == nullptr) return false;
+  car.vertex = seen->vertex;
+  const std::optional<VertexId> spot = FreeTarget(Role::kParking, car.vertex, view, keep_clear);
+  if (!spot) return false;
+  std::optional<VertexId> resume;
+  const Phase resume_phase = car.phase;
+  if (withdraw) {
+    resume = seen->waiting.back();
+    if (Status given_up = port_.Withdraw(car_id, "make_room: " + why); !given_up.ok()) {
+      Audit("make_room_failed", car_id, car.vertex, "why=" + given_up.message());
+      return false;
+    }
+  }
+  Audit("make_room", car_id, *spot,
+        "from=" + std::to_string(car.vertex) + " reason=" + why +
+            (resume ? " then=" + std::to_string(*resume) : std::string()));
+  if (!Send(car_id, car, Phase::kToParking, *spot, why).ok()) {
+    if (resume) {
+      (void)port_.Dispatch(car_id, *resume, "asked again: make_room failed");
+    }
+    return false;
+  }
+  car.resume_target = resume;
+  car.resume_phase = resume_phase;
+  return true;
+}
+
+// Arrived aside after a make_room out of a deadlock: ask for the old target again.
+void ParkingManager::Resume(const std::string& car_id, Car& car) {
+  const VertexId target = *car.resume_target;
+  const Phase phase = car.resume_phase;
+  car.resume_target.reset();
+  const std::string why = "resumed after make_room";
+  if (OnTheWay(phase)) {
+    if (!Send(car_id, car, phase, target, why).ok()) SetPhase(car_id, car, Phase::kIdle, 0);
+    return;
+  }
+  // It was driven by an operator (no mission): its target is asked for it again.
+  SetPhase(car_id, car, Phase::kIdle, 0);
+  if (Status sent = port_.Dispatch(car_id, target, why); !sent.ok()) {
+    Audit("dispatch_failed", car_id, target, "mission=resume why=" + sent.message());
+  } else {
+    Audit("dispatch", car_id, target, "mission=resume reason=" + why);
+  }
+}
+
 // ---- Targets
 
 bool ParkingManager::Targeted(VertexId vertex) const {
@@ -485,11 +607,15 @@ bool ParkingManager::Targeted(VertexId vertex) const {
 }
 
 std::optional<VertexId> ParkingManager::FreeTarget(Role role, VertexId from,
-                                                   const LotView& view) const {
+                                                   const LotView& view,
+                                                   const std::set<VertexId>& avoid) const {
   std::optional<VertexId> best;
   double best_distance = std::numeric_limits<double>::infinity();
   for (VertexId v : lot_.WithRole(role)) {
-    if (view.held.count(v) != 0 || Targeted(v)) continue;
+    if (view.held.count(v) != 0 || view.booked.count(v) != 0 || Targeted(v) ||
+        avoid.count(v) != 0) {
+      continue;
+    }
     double d = lot_.Distance(from, v);
     if (!std::isfinite(d)) d = std::numeric_limits<double>::max();
     if (!best || d < best_distance) {  // ties: the lower id (WithRole is sorted)

@@ -10,8 +10,15 @@
 // tested without sleeping. It acts only through the FleetPort, and audits
 // every decision there.
 //
-// A target vertex is "free" when nobody holds it (ledger) and no other
-// mission is heading for it.
+// A target vertex is "free" when nobody holds it (ledger), no request or
+// grant has booked it (the ledger's target booking) and no other mission is
+// heading for it.
+//
+// Stalls and deadlocks (the ledger reports them) are resolved where they can
+// be: a car parked or resting in the way of a stalled request, or one car of
+// a ring of standing cars waiting for each other (a swap), is first moved
+// aside to the nearest free parking spot off the blocked paths (`make_room`);
+// a car of a ring then asks again for its own target from there.
 #ifndef VALET_SERVER_MANAGER_PARKING_MANAGER_H_
 #define VALET_SERVER_MANAGER_PARKING_MANAGER_H_
 
@@ -19,6 +26,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -89,6 +97,9 @@ class ParkingManager {
   void OnStopping(const std::string& car_id, VertexId vertex);
   // Its stream closed or it missed its heartbeat.
   void OnSessionEnded(const std::string& car_id, Epoch epoch, const std::string& why);
+  // The ledger reported a new stall or deadlock: move a blocker aside if a
+  // spot is free (make_room); otherwise audit once that the operator must act.
+  void OnStall();
   // An operator sent the car somewhere (Admin.SendCar): its mission, if any, ends.
   void OnOperatorDispatch(const std::string& car_id, VertexId target);
 
@@ -148,6 +159,9 @@ class ParkingManager {
     };
     std::optional<Retry> retry;
     bool restored = false;  // from the database, and not reconnected since
+    // Moved aside out of a deadlock: where it was going, asked again on arrival.
+    std::optional<VertexId> resume_target;
+    Phase resume_phase = Phase::kIdle;
   };
   // Saves, when the outermost public call returns, what it changed in the
   // durable state that no audit row took along (parking_manager_durable.cc).
@@ -204,8 +218,15 @@ class ParkingManager {
   bool ServePickups(const LotView& view);
   void ServeAwaitingSpace(const LotView& view);
 
+  // Stalls and deadlocks.
+  void ResolveBlockages(const LotView& view);
+  bool MakeRoom(const std::string& car_id, Car& car, const std::set<VertexId>& keep_clear,
+                const std::string& why, bool withdraw, const LotView& view);
+  void Resume(const std::string& car_id, Car& car);
+
   // Targets.
-  std::optional<VertexId> FreeTarget(Role role, VertexId from, const LotView& view) const;
+  std::optional<VertexId> FreeTarget(Role role, VertexId from, const LotView& view,
+                                     const std::set<VertexId>& avoid = {}) const;
   bool Targeted(VertexId vertex) const;
   std::optional<std::string> ReadyCarFor(const PickupRequest& request, const LotView& view) const;
 
@@ -226,6 +247,7 @@ class ParkingManager {
   std::map<std::string, Car> cars_;  // by car id; cars that left are forgotten
   PickupQueue pickups_;
   std::optional<ShutdownState> shutdown_;
+  std::set<std::string> unresolved_;  // blockages audited as make_room_failed, until they end
   bool stopped_ = false;
   bool draining_ = false;
   // The durable state as last handed to the port.

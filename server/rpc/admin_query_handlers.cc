@@ -79,11 +79,23 @@ grpc::Status HandleListCars(RpcCore& core, const v1::ListCarsRequest& /*request*
     for (const GrantRecord& g : snap.active_grants) {
       if (g.car_id == car.car_id) grant = &g;
     }
-    bool waiting = false;
-    for (const RequestRecord& r : snap.waiting) waiting = waiting || r.car_id == car.car_id;
+    const RequestRecord* waiting = nullptr;
+    for (const RequestRecord& r : snap.waiting) {
+      if (r.car_id == car.car_id) waiting = &r;
+    }
     v1::CarInfo* info = reply->add_cars();
+    if (waiting != nullptr) {
+      info->set_waiting_request_id(static_cast<std::int64_t>(waiting->request_id));
+      info->set_waiting_target(static_cast<std::int32_t>(waiting->path.back()));
+      if (auto it = snap.waiting_for.find(waiting->request_id); it != snap.waiting_for.end()) {
+        info->set_waiting_for(it->second);
+      }
+      for (const Stall& stall : snap.stalls) {
+        if (stall.request_id == waiting->request_id) info->set_stalled(stall.Describe());
+      }
+    }
     info->set_car_id(car.car_id);
-    info->set_state(StateOf(car, session, waiting, grant != nullptr));
+    info->set_state(StateOf(car, session, waiting != nullptr, grant != nullptr));
     info->set_epoch(car.epoch);
     VertexId occupied = 0;
     for (const HoldRecord& h : snap.holds) {

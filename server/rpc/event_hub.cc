@@ -6,6 +6,7 @@ namespace {
 const std::string* EventCar(const v1::Event& e) {
   if (e.has_audit()) return &e.audit().car_id();
   if (e.has_car()) return &e.car().car_id();
+  if (e.has_stall()) return &e.stall().car_id();
   return nullptr;  // a deadlock concerns several cars: everyone sees it
 }
 

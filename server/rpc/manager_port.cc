@@ -17,6 +17,12 @@ LotView ManagerPort::View() {
     view.held.insert(h.vertex_id);
     holds[h.vertex_id] = &h;
   }
+  for (const GrantRecord& g : snap.active_grants) view.booked.insert(g.path.back());
+  for (const RequestRecord& r : snap.waiting) view.booked.insert(r.path.back());
+  for (const Stall& s : snap.stalls) {
+    view.stalls.push_back(StallView{s.car_id, s.path, s.blocker, s.at});
+  }
+  view.deadlocks = snap.deadlocks;
   for (const CarRecord& c : snap.cars) {
     if (!c.active) continue;
     CarView car;
@@ -38,6 +44,9 @@ LotView ManagerPort::View() {
         }
       }
     }
+    for (const RequestRecord& r : snap.waiting) {
+      if (r.car_id == c.car_id) car.waiting = r.path;
+    }
     view.cars[c.car_id] = std::move(car);
   }
   return view;
@@ -47,6 +56,19 @@ Status ManagerPort::Dispatch(const std::string& car_id, VertexId target,
                              const std::string& reason) {
   auto outcome = DispatchCar(core_, car_id, target, "parking manager: " + reason);
   return outcome.ok() ? Status::Ok() : outcome.status();
+}
+
+Status ManagerPort::Withdraw(const std::string& car_id, const std::string& reason) {
+  const LedgerSnapshot snap = core_.ledger().Snapshot();
+  for (const RequestRecord& r : snap.waiting) {
+    if (r.car_id != car_id) continue;
+    for (const CarRecord& c : snap.cars) {
+      if (c.car_id != car_id) continue;
+      core_.board().Forget(r.request_id);
+      return core_.ledger().Withdraw(car_id, c.epoch, r.request_id, reason);
+    }
+  }
+  return Status::Ok();
 }
 
 bool ManagerPort::Tell(const std::string& car_id, CarCommand command, const std::string& reason) {

@@ -15,6 +15,7 @@ class ManagerPort final : public FleetPort {
 
   LotView View() override;
   Status Dispatch(const std::string& car_id, VertexId target, const std::string& reason) override;
+  Status Withdraw(const std::string& car_id, const std::string& reason) override;
   bool Tell(const std::string& car_id, CarCommand command, const std::string& reason) override;
   Status Leave(const std::string& car_id, Epoch epoch, const std::string& reason) override;
   void Audit(const std::string& kind, const std::optional<std::string>& car_id,

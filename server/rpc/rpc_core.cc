@@ -32,6 +32,22 @@ LedgerListener RpcCore::Listener() {
     v1::Event e;
     for (const std::string& car : cycle) e.mutable_deadlock()->add_cars(car);
     events_.Publish(e);
+    ToManager([](ParkingManager& m) { m.OnStall(); });  // a ring is broken by make_room
+  };
+  l.on_stall = [this](const Stall& stall) {
+    spdlog::warn("event=stall car={} request={} chain=\"{}\"", stall.car_id, stall.request_id,
+                 stall.Describe());
+    v1::Event e;
+    v1::StallEvent* out = e.mutable_stall();
+    out->set_car_id(stall.car_id);
+    out->set_request_id(static_cast<std::int64_t>(stall.request_id));
+    for (const std::string& car : stall.chain) out->add_chain(car);
+    out->set_vertex_id(static_cast<std::int32_t>(stall.at));
+    out->set_blocker(stall.blocker);
+    out->set_why(stall.why);
+    events_.Publish(e);
+    // The manager moves a parked blocker aside when it can (make_room).
+    ToManager([](ParkingManager& m) { m.OnStall(); });
   };
   return l;
 }

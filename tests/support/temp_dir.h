@@ -14,8 +14,11 @@ namespace valet::testing {
 
 class TempDir {
  public:
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "valet-test-XXXXXX").string();
+  // Under `parent` when given, else the system's temporary directory.
+  explicit TempDir(const std::filesystem::path& parent = {}) {
+    const std::filesystem::path base =
+        parent.empty() ? std::filesystem::temp_directory_path() : parent;
+    std::string pattern = (base / "valet-test-XXXXXX").string();
     char* made = mkdtemp(pattern.data());
     path_ = made != nullptr ? made : pattern;
   }

@@ -86,7 +86,8 @@ Record VertexRecord(const v1::VertexInfo& v) {
 
 std::vector<Column> CarColumns() {
   return {{"car"},   {"state"}, {"vertex"}, {"battery"}, {"robot"},       {"epoch"},
-          {"grant"}, {"ahead"}, {"holds"},  {"session", false}, {"last_report"}};
+          {"grant"}, {"ahead"}, {"holds"},  {"session", false}, {"last_report"},
+          {"waits_for_target"}, {"waits_for"}, {"stalled"}};
 }
 
 Record CarRecord(const v1::CarInfo& car) {
@@ -101,7 +102,10 @@ Record CarRecord(const v1::CarInfo& car) {
           has_grant ? Cell::Ids(Ids(car.grant().ahead())) : Cell::Ids({}),
           Cell::Ids(Ids(car.holds())),
           Cell::StrOrNull(car.session_id()),
-          Cell::Time(car.last_report_ms())};
+          Cell::Time(car.last_report_ms()),
+          Cell::IdOrNull(car.waiting_target()),
+          Cell::StrOrNull(car.waiting_for()),
+          Cell::StrOrNull(car.stalled())};
 }
 
 std::vector<Column> GrantColumns() {
@@ -165,6 +169,14 @@ Record EventRecord(const v1::Event& event, std::int64_t received_ms) {
     if (!cars.empty()) cycle += " -> " + cars.front();
     return {Cell::Time(received_ms), Cell::Str("deadlock"), Cell::Null(), Cell::Str("deadlock"),
             Cell::Strings(cars), Cell::Null(), Cell::Str("waits: " + cycle)};
+  }
+  if (event.has_stall()) {
+    const v1::StallEvent& st = event.stall();
+    std::string chain;
+    for (const std::string& c : st.chain()) chain += (chain.empty() ? "" : " -> ") + c;
+    return {Cell::Time(received_ms), Cell::Str("stall"), Cell::Null(), Cell::Str("stall"),
+            Cell::StrOrNull(st.car_id()), Cell::Int(st.vertex_id()),
+            Cell::Str("waits: " + chain + ": " + st.why())};
   }
   const v1::CarEvent& c = event.car();
   return {Cell::Time(received_ms), Cell::Str("car"), Cell::Null(), Cell::Str(c.what()),

@@ -25,3 +25,8 @@ valet_add_test(NAME ledger_fault_test LABEL unit TIMEOUT 600
   SOURCES ledger_fault_test.cc ../store/fault_vfs.cc
   LIBS valet_ledger SQLite::SQLite3)
 target_include_directories(ledger_fault_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+valet_add_test(NAME ledger_liveness_rules_test LABEL unit
+  SOURCES liveness_rules_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_liveness_rules_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -62,6 +62,7 @@ class CarDriver {
                           ": " + path.status().ToString();
     const bool wait = Chance(0.5);
     auto out = ledger_.Reserve({car_, epoch_, *path, wait});
+    if (!out.ok() && IsBookingRefusal(out.status())) return std::nullopt;  // rules.h R3
     if (!out.ok()) return Fail("reserve", out.status());
     switch (out->kind) {
       case ReserveOutcome::Kind::kGranted:
@@ -176,6 +177,16 @@ class CarDriver {
       if (g.car_id == car_) out += " grant " + std::to_string(g.grant_id) + " " + FormatPath(g.path);
     }
     return out + " | " + history_;
+  }
+  // Target booking refuses a target that another car's request or grant ends
+  // at, or that a car stands on with no plan to leave: random targets meet it.
+  static bool IsBookingRefusal(const Status& s) {
+    const std::string& m = s.message();
+    return s.code() == Code::kFailedPrecondition &&
+           (m.find(" is booked by ") != std::string::npos ||
+            m.find(" is parked on ") != std::string::npos ||
+            m.find(" is blocked by an operator") != std::string::npos ||
+            m.find(", which is lost (quarantined)") != std::string::npos);
   }
   std::size_t Pick(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
   bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }

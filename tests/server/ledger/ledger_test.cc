@@ -92,20 +92,22 @@ TEST_F(LedgerTest, Reserve_FailFastDeniesNamesTheHolderAndTakesNothing) {
 }
 
 TEST_F(LedgerTest, Reserve_TargetOccupiedByAnotherCarIsNotGrantedUntilItLeaves) {
+  // Target booking (rules.h R3) accepts an occupied target only from an
+  // occupant that is leaving: here car-b drives away from 5 on its grant.
   const Epoch a = Enter("car-a", 1);
   const Epoch b = Enter("car-b", 5);
+  Enter("car-c", 2);  // keeps car-b's grant from ending on 2
+  auto leaving = Reserve("car-b", b, {5, 6, 7, 8});
+  ASSERT_EQ(leaving.kind, Kind::kGranted);
   auto waiting = Reserve("car-a", a, {1, 6, 5}, /*wait=*/true);
   ASSERT_EQ(waiting.kind, Kind::kWaiting);
-  EXPECT_EQ(waiting.conflicts[0].Describe(), "vertex 5 occupied by car-b");
+  EXPECT_EQ(DescribeConflicts(waiting.conflicts),
+            "vertex 6 reserved by car-b; vertex 5 occupied by car-b");
   EXPECT_EQ(KindsOf("car-a").size(), 1u);  // invariant 3: holds only where it stands
-  // car-b must be able to leave through 6 although car-a asked for 6 first:
-  // car-a waits for car-b itself (figure 9).
-  auto leaving = Reserve("car-b", b, {5, 6, 2});
-  ASSERT_EQ(leaving.kind, Kind::kGranted);
   ASSERT_TRUE(ledger().Arrive("car-b", b, 6).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 5).ok());
   EXPECT_FALSE(board().WaitFor(waiting.request_id, milliseconds(50)));  // 6 still car-b's
-  ASSERT_TRUE(ledger().Arrive("car-b", b, 2).ok());
+  ASSERT_TRUE(ledger().Arrive("car-b", b, 7).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 6).ok());
   auto granted = board().WaitFor(waiting.request_id, milliseconds(5000));
   ASSERT_TRUE(granted);
@@ -113,21 +115,32 @@ TEST_F(LedgerTest, Reserve_TargetOccupiedByAnotherCarIsNotGrantedUntilItLeaves) 
 }
 
 TEST_F(LedgerTest, Reserve_AQueueThatWaitsForACarDoesNotHoldThatCarBack) {
+  // The occupant of car-a's target asked to leave first (booking accepts
+  // car-a's request only because it did); car-b queues behind car-a. When
+  // the way opens, car-x leaves first, then car-a, then car-b: nobody is
+  // held behind a request that waits for them.
+  const Epoch m = Enter("car-m", 8);
   const Epoch x = Enter("car-x", 5);
   const Epoch a = Enter("car-a", 1);
   const Epoch b = Enter("car-b", 2);
-  auto first = Reserve("car-a", a, {1, 6, 5}, true);  // waits for car-x to leave 5
+  ASSERT_EQ(Reserve("car-m", m, {8, 7, 4}).kind, Kind::kGranted);  // drives through 7
+  auto leaving = Reserve("car-x", x, {5, 6, 7, 3}, true);         // waits for car-m
+  ASSERT_EQ(leaving.kind, Kind::kWaiting);
+  auto first = Reserve("car-a", a, {1, 6, 5}, true);  // car-x means to leave 5 (figure 9)
   ASSERT_EQ(first.kind, Kind::kWaiting);
-  auto second = Reserve("car-b", b, {2, 6, 7, 8}, true);  // queued behind car-a on 6
+  auto second = Reserve("car-b", b, {2, 6, 7, 8}, true);
   ASSERT_EQ(second.kind, Kind::kWaiting);
-  // car-b waits for car-a, which waits for car-x: holding car-x behind car-b
-  // would freeze all three.
-  auto leaving = Reserve("car-x", x, {5, 6, 7, 3});
-  ASSERT_EQ(leaving.kind, Kind::kGranted);
   EXPECT_TRUE(ledger().Snapshot().deadlocks.empty());
-  for (VertexId v : {6, 7}) ASSERT_TRUE(ledger().Arrive("car-x", x, v).ok());
-  for (VertexId v : {5, 6}) ASSERT_TRUE(ledger().Release("car-x", x, v).ok());
-  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));  // FIFO: car-a first
+  ASSERT_TRUE(ledger().Arrive("car-m", m, 7).ok());
+  ASSERT_TRUE(ledger().Release("car-m", m, 8).ok());
+  ASSERT_TRUE(ledger().Arrive("car-m", m, 4).ok());
+  ASSERT_TRUE(ledger().Release("car-m", m, 7).ok());
+  ASSERT_TRUE(board().WaitFor(leaving.request_id, milliseconds(5000)));  // car-x first
+  EXPECT_FALSE(board().WaitFor(first.request_id, milliseconds(20)));
+  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+  for (VertexId v : {6, 7, 3}) ASSERT_TRUE(ledger().Arrive("car-x", x, v).ok());
+  for (VertexId v : {5, 6, 7}) ASSERT_TRUE(ledger().Release("car-x", x, v).ok());
+  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));  // FIFO: car-a next
   EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
 }
 
@@ -136,6 +149,8 @@ TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
   const Epoch b = Enter("car-b", 2);
   const Epoch c = Enter("car-c", 9);
   const Epoch d = Enter("car-d", 12);
+  // car-a is driving away from 6: car-b's request below is live (rules.h R4).
+  EXPECT_EQ(Reserve("car-a", a, {6, 7, 8}).kind, Kind::kGranted);
   auto first = Reserve("car-b", b, {2, 6, 10, 14}, true);
   ASSERT_EQ(first.kind, Kind::kWaiting);
   // car-c's path is free but shares 10 with car-b's earlier request.
@@ -148,7 +163,6 @@ TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
   ASSERT_EQ(second.kind, Kind::kWaiting);
   // A request sharing nothing with the waiters goes straight through.
   EXPECT_EQ(Reserve("car-d", d, {12, 11, 16}).kind, Kind::kGranted);
-  EXPECT_EQ(Reserve("car-a", a, {6, 7, 8}).kind, Kind::kGranted);
   ASSERT_TRUE(ledger().Arrive("car-a", a, 7).ok());
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
   ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));
@@ -444,7 +458,8 @@ TEST_F(LedgerTest, RobotIdSurvivesARestartOfTheLedger) {
 }
 
 TEST_F(LedgerTest, WithdrawnRequestStopsHoldingOthersBack) {
-  Enter("car-a", 6);
+  const Epoch a = Enter("car-a", 6);
+  EXPECT_EQ(Reserve("car-a", a, {6, 7, 8}).kind, Kind::kGranted);  // leaving: car-b's wait is live
   const Epoch b = Enter("car-b", 2);
   const Epoch c = Enter("car-c", 9);
   auto first = Reserve("car-b", b, {2, 6, 10, 14}, true);
@@ -457,10 +472,11 @@ TEST_F(LedgerTest, WithdrawnRequestStopsHoldingOthersBack) {
 }
 
 TEST_F(LedgerTest, DeadlockIsReportedOnceAndAudited) {
-  const Epoch a = Enter("car-a", 1);
-  const Epoch b = Enter("car-b", 2);
-  ASSERT_EQ(Reserve("car-a", a, {1, 6, 2}, true).kind, Kind::kWaiting);
-  ASSERT_EQ(Reserve("car-b", b, {2, 6, 1}, true).kind, Kind::kWaiting);
+  // Two cars standing on intersections, each asking through the other's.
+  const Epoch a = Enter("car-a", 6);
+  const Epoch b = Enter("car-b", 10);
+  ASSERT_EQ(Reserve("car-a", a, {6, 10, 14}, true).kind, Kind::kWaiting);
+  ASSERT_EQ(Reserve("car-b", b, {10, 6, 2}, true).kind, Kind::kWaiting);
   const auto snapshot = ledger().Snapshot();
   ASSERT_EQ(snapshot.deadlocks.size(), 1u);
   EXPECT_EQ(snapshot.deadlocks[0], (std::vector<std::string>{"car-a", "car-b"}));

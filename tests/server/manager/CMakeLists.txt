@@ -3,3 +3,9 @@ valet_add_test(NAME parking_manager_test LABEL unit
     durable_state_test.cc
   LIBS valet_manager GTest::gmock)
 target_include_directories(parking_manager_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# Ledger + manager together in simulated time: thousands of lot-days.
+valet_add_test(NAME liveness_test LABEL unit TIMEOUT 900
+  SOURCES liveness_test.cc sim_fleet.cc
+  LIBS valet_manager valet_ledger valet_planner)
+target_include_directories(liveness_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -67,6 +67,7 @@ class FakeFleet final : public FleetPort {
 
   // ---- What the manager did.
   std::vector<std::pair<std::string, VertexId>> dispatched;
+  std::vector<std::string> withdrawn;
   std::vector<Told> told;
   std::vector<AuditRow> audit;
   std::vector<std::string> left;
@@ -111,6 +112,13 @@ class FakeFleet final : public FleetPort {
     c.ahead = {target};
     view_.held.insert(target);
     dispatched.emplace_back(car_id, target);
+    return Status::Ok();
+  }
+  Status Withdraw(const std::string& car_id, const std::string&) override {
+    CarView& c = view_.cars.at(car_id);
+    if (!c.waiting.empty()) view_.booked.erase(c.waiting.back());
+    c.waiting.clear();
+    withdrawn.push_back(car_id);
     return Status::Ok();
   }
   bool Tell(const std::string& car_id, CarCommand command, const std::string&) override {
