@@ -277,6 +277,8 @@ void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId targ
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return;
   Car& car = it->second;
+  car.operator_target = target;
+  car.resume_target.reset();
   if (car.phase == Phase::kIdle) return;
   const Phase was = car.phase;
   const VertexId was_target = car.target;
@@ -493,10 +495,12 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     if (it == cars_.end()) continue;  // an operator block, or a lost car: the operator's
     Car& car = it->second;
     const CarView* seen = view.Find(stall.blocker);
+    // Only cars the manager parked (parked, or charged and resting): a car
+    // charging, awaiting space or driven by its own client is not moved for
+    // others; the stall row tells the operator.
     const bool movable = seen != nullptr && seen->connected && !seen->halted &&
-                         seen->ahead.empty() && seen->waiting.empty() &&
-                         (Ready(car.phase) || car.phase == Phase::kIdle);
-    if (!movable) continue;  // charging, awaiting space, handed over: not moved for others
+                         seen->ahead.empty() && seen->waiting.empty() && Ready(car.phase);
+    if (!movable) continue;
     const std::string key = "stall " + stall.car_id + " " + stall.blocker;
     std::set<VertexId> clear(stall.path.begin(), stall.path.end());
     const std::string why = "make room for " + stall.car_id + ", whose request waits for vertex " +
@@ -530,6 +534,11 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
           !seen->ahead.empty() || seen->waiting.empty()) {
         continue;
       }
+      // Only a request the server made for it (a mission, or an operator's
+      // SendCar) is given up; a car's own ReservePath is its client's to withdraw.
+      const Car& c = it->second;
+      const VertexId wants = seen->waiting.back();
+      if (!(OnTheWay(c.phase) && c.target == wants) && c.operator_target != wants) continue;
       if (MakeRoom(id, it->second, clear, "break the deadlock " + ring, true, view)) {
         moved = true;
         break;

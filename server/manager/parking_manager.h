@@ -15,10 +15,11 @@
 // heading for it.
 //
 // Stalls and deadlocks (the ledger reports them) are resolved where they can
-// be: a car parked or resting in the way of a stalled request, or one car of
-// a ring of standing cars waiting for each other (a swap), is first moved
-// aside to the nearest free parking spot off the blocked paths (`make_room`);
-// a car of a ring then asks again for its own target from there.
+// be: a car parked or resting (charged) in the way of a stalled request, or
+// one car of a ring of standing cars waiting for each other (a swap) whose
+// request the server made (a mission or an operator's SendCar), is first
+// moved aside to the nearest free parking spot off the blocked paths
+// (`make_room`); a car of a ring then asks again for its own target.
 #ifndef VALET_SERVER_MANAGER_PARKING_MANAGER_H_
 #define VALET_SERVER_MANAGER_PARKING_MANAGER_H_
 
@@ -162,6 +163,7 @@ class ParkingManager {
     // Moved aside out of a deadlock: where it was going, asked again on arrival.
     std::optional<VertexId> resume_target;
     Phase resume_phase = Phase::kIdle;
+    VertexId operator_target = 0;  // the last Admin.SendCar target; 0 none
   };
   // Saves, when the outermost public call returns, what it changed in the
   // durable state that no audit row took along (parking_manager_durable.cc).

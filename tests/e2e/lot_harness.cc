@@ -318,6 +318,26 @@ grpc::Status LotHarness::SendCar(const std::string& car, int target, v1::SendCar
   }, reply != nullptr ? reply : &ignored);
 }
 
+grpc::Status LotHarness::BlockVertex(int vertex, const std::string& reason) {
+  v1::BlockVertexRequest request;
+  request.set_vertex_id(vertex);
+  request.set_reason(reason);
+  v1::BlockVertexReply reply;
+  return Unary([&](grpc::ClientContext* c, v1::BlockVertexReply* r) {
+    return admin_->BlockVertex(c, request, r);
+  }, &reply);
+}
+
+grpc::Status LotHarness::UnblockVertex(int vertex, const std::string& reason) {
+  v1::UnblockVertexRequest request;
+  request.set_vertex_id(vertex);
+  request.set_reason(reason);
+  v1::UnblockVertexReply reply;
+  return Unary([&](grpc::ClientContext* c, v1::UnblockVertexReply* r) {
+    return admin_->UnblockVertex(c, request, r);
+  }, &reply);
+}
+
 grpc::Status LotHarness::RequestPickup(const std::string& car, v1::RequestPickupReply* reply) {
   v1::RequestPickupReply ignored;
   v1::RequestPickupRequest request;

@@ -62,13 +62,23 @@ TEST_F(PrecedenceTest, Figure9TargetOccupiedIsNotGrantedUntilItsCarHasLeft) {
   StartLot({OnVertex(1, 0.785), OnVertex(5, 0)});
   StartCar(0, {"car-a"});
   StartCar(1, {"car-b"});
+  // A target a car is parked on, with no plan to leave, is refused (rules.h R3).
+  v1::SendCarReply refused;
+  const grpc::Status parked = SendCar("car-a", 5, &refused);
+  EXPECT_EQ(parked.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << parked.error_message();
+  EXPECT_NE(parked.error_message().find("car-b is parked on 5"), std::string::npos)
+      << parked.error_message();
+  // car-b asks to leave for 2 but waits: intersection 6 is closed. Now its
+  // spot may be asked for, and car-a waits for car-b to have left it.
+  ASSERT_TRUE(BlockVertex(6, "e2e: lane closed").ok());
+  v1::SendCarReply leaving;
+  ASSERT_TRUE(SendCar("car-b", 2, &leaving).ok());
+  EXPECT_TRUE(leaving.waiting());
   v1::SendCarReply waiting;
   ASSERT_TRUE(SendCar("car-a", 5, &waiting).ok());
   EXPECT_TRUE(waiting.waiting()) << "granted onto an occupied target";
   ASSERT_TRUE(events().WaitAudit("wait", "car-a")) << Logs();
-  // Nothing moves car-a while car-b stands there.
-  EXPECT_FALSE(events().WaitAudit("grant", "car-a", 1500ms)) << Logs();
-  ASSERT_TRUE(SendCar("car-b", 2).ok());
+  ASSERT_TRUE(UnblockVertex(6, "e2e: lane open").ok());
   EXPECT_TRUE(RestsAt("car-b", 2)) << Logs();
   EXPECT_TRUE(RestsAt("car-a", 5)) << Logs();
   const auto rows = events().Audit();

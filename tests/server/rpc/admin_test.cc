@@ -123,18 +123,44 @@ TEST_F(AdminTest, SendCar_ReservesAndPushesNavigateToTheCar) {
 TEST_F(AdminTest, SendCar_ToAnOccupiedTargetWaitsAndNavigatesOnceItIsFree) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 14);
+  // car-b is granted its way out of 14 but has not moved yet: its spot may
+  // be asked for (figure-9 precedence), and car-a waits for it to leave.
+  v1::ReservePathReply away;
+  ASSERT_TRUE(b->ReservePath({14, 10, 9}, false, &away).ok());
   v1::SendCarReply reply;
   ASSERT_TRUE(SendCar("car-a", 14, &reply).ok());
   EXPECT_TRUE(reply.waiting());
   ASSERT_GE(reply.waiting_for_size(), 1);
   EXPECT_EQ(reply.waiting_for(0).holder(), "car-b");
-  // car-b drives away (its request overtakes car-a's: car-a waits for it).
-  v1::ReservePathReply away;
-  ASSERT_TRUE(b->ReservePath({14, 10, 9}, false, &away).ok());
+  const auto cars = Cars();
+  EXPECT_EQ(cars.at("car-a").waiting_target(), 14);
+  EXPECT_EQ(cars.at("car-a").waiting_for(), "vertex 10 reserved by car-b; vertex 14 occupied by car-b");
   ASSERT_TRUE(b->Drive(away.grant()).ok());
   auto nav = a->Await([](const v1::ServerCommand& c) { return c.has_navigate(); });
   ASSERT_TRUE(nav) << "car-a never got navigate";
   EXPECT_EQ(nav->navigate().grant().path(3), 14);
+}
+
+TEST_F(AdminTest, SendCar_ToABookedOrParkedTargetIsRefusedNamingTheCar) {
+  auto a = Car("car-a", 1);
+  auto b = Car("car-b", 14);
+  auto c = Car("car-c", 2);
+  v1::SendCarReply reply;
+  EXPECT_RPC_ERROR(SendCar("car-a", 14, &reply), FAILED_PRECONDITION,
+                   "car-b is parked on 14 with no grant or request taking it away; send it "
+                   "elsewhere first");
+  // car-a's request for 13 waits behind car-c's grant through 6 and 10; car-b
+  // may not book 13 as well.
+  v1::ReservePathReply through;
+  ASSERT_TRUE(c->ReservePath({2, 6, 10, 9}, false, &through).ok());
+  ASSERT_TRUE(SendCar("car-a", 13, &reply).ok());
+  ASSERT_TRUE(reply.waiting());
+  v1::QueryAuditRequest q;
+  q.set_kind("request");
+  const std::size_t requests = Audit(q).size();
+  EXPECT_RPC_ERROR(SendCar("car-b", 13, &reply), FAILED_PRECONDITION,
+                   "target 13 is booked by car-a (waiting request");
+  EXPECT_EQ(Audit(q).size(), requests);  // a refusal writes nothing
 }
 
 TEST_F(AdminTest, SendCar_ErrorsSayWhatIsWrong) {
@@ -238,7 +264,7 @@ TEST_F(AdminTest, Shutdown_StopsNewGrantsStopsCarsInMotionThenTellsEveryCarAndEx
   ASSERT_TRUE(a->ReservePath({1, 6, 5}, false, &r).ok());
   auto waiting = std::async(std::launch::async, [&] {
     v1::ReservePathReply w;
-    return b->ReserveTarget(14, true, &w, 30s);
+    return b->ReserveTarget(13, true, &w, 30s);  // waits for car-a on 6
   });
   ASSERT_TRUE(Eventually([&] { return Cars()["car-b"].state() == v1::CAR_WAITING; }));
   v1::ShutdownRequest req;
@@ -374,17 +400,18 @@ TEST_F(AdminTest, Deadlock_IsPublishedOnWatchEventsAndAudited) {
   grpc::ClientContext ctx;
   auto watch = admin_->WatchEvents(&ctx, v1::WatchEventsRequest{});
   watch->WaitForInitialMetadata();
-  auto a = Car("car-a", 5);
-  auto b = Car("car-b", 2);
-  // Each waits for the vertex the other stands on.
+  // Two cars standing on intersections; each waits for the vertex the other
+  // stands on (targets a parked car stands on are refused: rules.h R3).
+  auto a = Car("car-a", 6);
+  auto b = Car("car-b", 10);
   auto wa = std::async(std::launch::async, [&] {
     v1::ReservePathReply r;
-    return a->ReservePath({5, 6, 2}, true, &r, 5s);
+    return a->ReservePath({6, 10, 14}, true, &r, 5s);
   });
   ASSERT_TRUE(Eventually([&] { return Cars()["car-a"].state() == v1::CAR_WAITING; }));
   auto wb = std::async(std::launch::async, [&] {
     v1::ReservePathReply r;
-    return b->ReservePath({2, 6, 5}, true, &r, 5s);
+    return b->ReservePath({10, 6, 2}, true, &r, 5s);
   });
   v1::Event e;
   bool found = false;
