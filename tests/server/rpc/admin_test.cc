@@ -231,8 +231,9 @@ TEST_F(AdminTest, BlockUnblockForceRelease_OverrideTheLedgerWithAReason) {
   ASSERT_TRUE(Block(14, "oil spill").ok());
   EXPECT_EQ(Vertices()[14].state(), v1::VERTEX_BLOCKED);
   v1::ReservePathReply r;
+  // A blocked target is refused at the door (rules.h R3), before any conflict.
   EXPECT_RPC_ERROR(a->ReservePath({1, 6, 10, 14}, false, &r), FAILED_PRECONDITION,
-                   "vertex 14 blocked by an operator block");
+                   "target 14 is blocked by an operator; unblock it first");
   EXPECT_RPC_ERROR(Block(14, "again"), FAILED_PRECONDITION, "already blocked");
   EXPECT_RPC_ERROR(Block(1, "x"), FAILED_PRECONDITION, "occupied by car-a");
   EXPECT_RPC_ERROR(Block(99, "x"), INVALID_ARGUMENT, "unknown vertex 99");

@@ -371,17 +371,20 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
        "most once"},
       {S, "path", "over the 1 MiB message limit", reserve(over_limit),
        StatusCode::RESOURCE_EXHAUSTED, "larger than max"},
-      {S, "path", "another car's reserved vertices (fail fast)", reserve(ReservePathB({2, 6, 5})),
+      {S, "path", "another car's reserved vertex (fail fast)",
+       reserve(ReservePathB({2, 6, 10, 14})), StatusCode::FAILED_PRECONDITION,
+       "path 2,6,10,14 not granted: vertex 6 reserved by car-a; retry later, or set wait to "
+       "queue for it",
+       {{"request", "car-b", "path=2,6,10,14 wait=0"},
+        {"deny", "car-b", "blocked_by=vertex 6 reserved by car-a"}}},
+      // Target booking (rules.h R3): refused before the request is recorded.
+      {S, "path", "a target another car's grant ends at", reserve(ReservePathB({2, 6, 5})),
+       StatusCode::FAILED_PRECONDITION, "target 5 is booked by car-a (grant "},
+      {S, "path", "a blocked target", reserve(ReservePathB({2, 6, 10, 11, 15})),
        StatusCode::FAILED_PRECONDITION,
-       "path 2,6,5 not granted: vertex 6 reserved by car-a; vertex 5 reserved by car-a; retry "
-       "later, or set wait to queue for it",
-       {{"request", "car-b", "path=2,6,5 wait=0"},
-        {"deny", "car-b", "blocked_by=vertex 6 reserved by car-a; vertex 5 reserved by car-a"}}},
-      {S, "path", "through a blocked and a quarantined vertex (fail fast)",
-       reserve(ReservePathB({2, 6, 10, 11, 15})), StatusCode::FAILED_PRECONDITION,
-       "vertex 6 reserved by car-a; vertex 15 blocked by an operator block",
-       {{"request", "car-b", "path=2,6,10,11,15 wait=0"},
-        {"deny", "car-b", "blocked_by=vertex 6 reserved by car-a; vertex 15 blocked by an operator block"}}},
+       "target 15 is blocked by an operator; unblock it first or choose another target"},
+      {S, "path", "a lost car's quarantined target", reserve(ReservePathB({2, 6, 10, 9})),
+       StatusCode::FAILED_PRECONDITION, "target 9 is held by car-c, which is lost (quarantined)"},
       {S, "session", "a car that already has a grant",
        [this] {
          RP r;
@@ -931,7 +934,9 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
   ASSERT_TRUE(Admin(&v1::Admin::Stub::RequestPickup, pickup, &queued).ok());
   ASSERT_TRUE(queued.queued());
   const DbDump queued_start = Dump();
-  ASSERT_EQ(queued_start.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 6);
+  // Rows the plays wrote by design: the fail-fast request and its deny (2),
+  // then this pick-up's request and queued rows (2); refusals write none.
+  ASSERT_EQ(queued_start.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 4);
   Play({{"Admin.RequestPickup", "car_id", "a car whose pick-up is already queued",
          [&] {
            v1::RequestPickupReply again;

@@ -150,8 +150,11 @@ TEST_F(FleetTest, ReservePath_TargetOccupiedByAnotherCarIsNotGrantedFailFast) {
   auto a = Car("car-a", 14);
   auto b = Car("car-b", 1);
   v1::ReservePathReply r;
+  // Refused at the door whether or not it would wait (rules.h R3, target booking).
   EXPECT_RPC_ERROR(b->ReserveTarget(14, false, &r), FAILED_PRECONDITION,
-                   "vertex 14 occupied by car-a");
+                   "car-a is parked on 14 with no grant or request taking it away");
+  EXPECT_RPC_ERROR(b->ReserveTarget(14, true, &r), FAILED_PRECONDITION,
+                   "car-a is parked on 14");
 }
 
 TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderHasLeft) {
@@ -177,10 +180,11 @@ TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderHasLeft) {
 }
 
 TEST_F(FleetTest, ReservePath_WaitPastItsDeadlineIsDeadlineExceededAndWithdrawn) {
-  auto a = Car("car-a", 14);
-  auto b = Car("car-b", 1);
+  auto a = Car("car-a", 1);
+  auto b = Car("car-b", 2);
+  Reserve(*a, {1, 6, 5});  // granted, and car-a never drives it: 6 stays reserved
   v1::ReservePathReply r;
-  const grpc::Status s = b->ReserveTarget(14, true, &r, 700ms);
+  const grpc::Status s = b->ReservePath({2, 6, 10, 14}, true, &r, 700ms);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << s.error_message();
   // The server withdraws it once the deadline passes; the audit says why.
   v1::QueryAuditRequest q;
@@ -190,7 +194,8 @@ TEST_F(FleetTest, ReservePath_WaitPastItsDeadlineIsDeadlineExceededAndWithdrawn)
   ASSERT_TRUE(Eventually([&] { return !(rows = Audit(q)).empty(); }));
   EXPECT_EQ(rows[0].detail(), "reason=DEADLINE_EXCEEDED");
   EXPECT_NE(Cars()["car-b"].state(), v1::CAR_WAITING);
-  EXPECT_EQ(Vertices()[6].state(), v1::VERTEX_FREE);
+  EXPECT_EQ(Vertices()[10].state(), v1::VERTEX_FREE);
+  EXPECT_EQ(Vertices()[14].state(), v1::VERTEX_FREE);
 }
 
 TEST_F(FleetTest, ReleaseVertex_AnotherCarsVertexIsPermissionDenied) {
