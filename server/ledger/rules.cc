@@ -176,10 +176,17 @@ Status CheckTarget(const LedgerState& s, const std::string& car, VertexId target
       return Status::FailedPrecondition("target " + V(target) +
                                         " is blocked by an operator; unblock it first or "
                                         "choose another target");
-    case HoldKind::kQuarantined:
+    case HoldKind::kQuarantined: {
+      const CarRecord* holder = s.FindCar(h->holder);
+      if (holder != nullptr && !holder->lost) {
+        return Status::FailedPrecondition("target " + V(target) + " is held by " + h->holder +
+                                          ", whose position is in doubt (quarantined); an "
+                                          "operator must force-release the vertex first");
+      }
       return Status::FailedPrecondition("target " + V(target) + " is held by " + h->holder +
                                         ", which is lost (quarantined); it must resync, or an "
                                         "operator must force-release the vertex, first");
+    }
     case HoldKind::kOccupied:
     case HoldKind::kReserved:
       if (s.ActiveGrantOf(h->holder) == nullptr && s.WaitingOf(h->holder) == nullptr) {
@@ -865,9 +872,15 @@ std::vector<Stall> FindStalls(const LedgerState& state) {
                         "vertex " + V(at->path[i]) + " is blocked by an operator"};
           ends = true;
         } else if (h->kind == HoldKind::kQuarantined) {
+          const CarRecord* holder = state.FindCar(h->holder);
+          const bool lost = holder == nullptr || holder->lost;
           stall = Stall{id, w.car_id, w.path, stall.chain, at->path[i], h->holder,
-                        h->holder + " is lost; its vertex " + V(at->path[i]) +
-                            " stays quarantined until it resyncs or an operator force-releases it"};
+                        lost ? h->holder + " is lost; its vertex " + V(at->path[i]) +
+                                   " stays quarantined until it resyncs or an operator "
+                                   "force-releases it"
+                             : h->holder + "'s position is in doubt; its vertex " +
+                                   V(at->path[i]) +
+                                   " stays quarantined until an operator force-releases it"};
           ends = true;
         } else if (graph.Moving(h->holder)) {
           continue;

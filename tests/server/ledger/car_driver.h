@@ -186,7 +186,8 @@ class CarDriver {
            (m.find(" is booked by ") != std::string::npos ||
             m.find(" is parked on ") != std::string::npos ||
             m.find(" is blocked by an operator") != std::string::npos ||
-            m.find(", which is lost (quarantined)") != std::string::npos);
+            m.find(", which is lost (quarantined)") != std::string::npos ||
+            m.find(", whose position is in doubt") != std::string::npos);
   }
   std::size_t Pick(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
   bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
