@@ -945,16 +945,17 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
          StatusCode::FAILED_PRECONDITION, "a pick-up of car-a is already queued"}});
   Barrier();
 
-  // The whole table together: the scene is as it was, but for the two
-  // denied requests' four audit rows and the queued pick-up, which the
-  // parking manager keeps durable (issue 16: its pickup_queue row and the
-  // last pick-up id) — the refused second request changed nothing at all.
+  // The whole table together: the scene is as it was, but for the denied
+  // request's two audit rows (booking refusals write none) and the queued
+  // pick-up, which the parking manager keeps durable (issue 16: its
+  // pickup_queue row and the last pick-up id) — the refused second request
+  // changed nothing at all.
   const DbDump end = Dump();
   EXPECT_EQ(DiffDumps(queued_start, end, {"audit"}), "");
   EXPECT_EQ(DiffDumps(start, end, {"audit", "pickup_queue", "manager_counters"}), "");
   EXPECT_EQ(end.tables.at("pickup_queue").rows.size(), 1u);
   // (and the queued pick-up's two).
-  EXPECT_EQ(end.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 6);
+  EXPECT_EQ(end.tables.at("audit").rows.size(), start.tables.at("audit").rows.size() + 4);
   // The cars are where they were and still connected: no row cost a session.
   auto cars = Cars();
   EXPECT_EQ(cars["car-a"].state(), v1::CAR_DRIVING);
