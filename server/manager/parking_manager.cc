@@ -483,7 +483,8 @@ void ParkingManager::ServeAwaitingSpace(const LotView& view) {
 // ---- Stalls and deadlocks
 
 void ParkingManager::OnStall() {
-  if (shutdown_ || stopped_) return;
+  const SaveOnReturn save(*this);
+  if (shutdown_ || stopped_ || draining_) return;
   ResolveBlockages(port_.View());
 }
 

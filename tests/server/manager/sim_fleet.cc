@@ -209,9 +209,17 @@ Status SimFleet::Leave(const std::string& car_id, Epoch epoch, const std::string
 }
 
 void SimFleet::Audit(const std::string& kind, const std::optional<std::string>& car_id,
-                     std::optional<VertexId> vertex, const std::string& detail) {
-  Status s = ledger_->Record(kind, car_id, vertex, detail);
+                     std::optional<VertexId> vertex, const std::string& detail,
+                     const ManagerChange& state) {
+  // As the server's port: the manager's durable state goes in the same
+  // transaction as its audit row.
+  Status s = ledger_->Record(kind, car_id, vertex, detail, state);
   EXPECT_TRUE(s.ok()) << kind << ": " << s.ToString();
+}
+
+void SimFleet::SaveState(const ManagerChange& state) {
+  Status s = ledger_->SaveManager(state);
+  EXPECT_TRUE(s.ok()) << "save manager state: " << s.ToString();
 }
 
 int SimFleet::StopNewGrants(const std::string& reason) {

@@ -56,7 +56,9 @@ class SimFleet final : public FleetPort {
   bool Tell(const std::string& car_id, CarCommand command, const std::string& reason) override;
   Status Leave(const std::string& car_id, Epoch epoch, const std::string& reason) override;
   void Audit(const std::string& kind, const std::optional<std::string>& car_id,
-             std::optional<VertexId> vertex, const std::string& detail) override;
+             std::optional<VertexId> vertex, const std::string& detail,
+             const ManagerChange& state) override;
+  void SaveState(const ManagerChange& state) override;
   int StopNewGrants(const std::string& reason) override;
   void LotStopped() override {}
 
