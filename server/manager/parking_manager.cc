@@ -496,6 +496,12 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     if (it == cars_.end()) continue;  // an operator block, or a lost car: the operator's
     Car& car = it->second;
     const CarView* seen = view.Find(stall.blocker);
+    if (car.phase == Phase::kIdle && seen != nullptr && seen->ahead.empty() &&
+        seen->waiting.empty()) {
+      // At rest on no mission (an operator's request for it was given up):
+      // its place says what it is, as when it enters there.
+      Adopt(stall.blocker, car, seen->vertex, view);
+    }
     // Only cars the manager parked (parked, or charged and resting): a car
     // charging, awaiting space or driven by its own client is not moved for
     // others; the stall row tells the operator.

@@ -253,7 +253,14 @@ class Day {
     std::string out;
     for (const RequestRecord& r : snap.waiting) {
       out += "request " + std::to_string(r.request_id) + " of " + r.car_id + " still waits (" +
-             snap.waiting_for.at(r.request_id) + ")\n";
+             snap.waiting_for.at(r.request_id) + ")";
+      for (const Stall& s : snap.stalls) {
+        if (s.request_id != r.request_id) continue;
+        const auto phase = fleet_.manager().PhaseOf(s.blocker);
+        out += "; stalled: " + s.Describe() + "; blocker phase " +
+               (phase ? std::string(PhaseName(*phase)) : std::string("unknown"));
+      }
+      out += "\n";
     }
     for (const GrantRecord& g : snap.active_grants) {
       out += "grant " + std::to_string(g.grant_id) + " of " + g.car_id + " never finished\n";
