@@ -112,9 +112,13 @@ std::optional<OffPath> CorridorWatch::Check(const LotMap& lot, const Eigen::Vect
   }
   const double radius = lot.policy.vertex_radius * (1 + config_.hold_fraction);
   if (b == nullptr) {
+    // Standing, or just told to stop inside the vertex it is leaving (the
+    // navigator's stop-right-here): the robot coasts for the tick already
+    // commanded, at most one tick at the wheel limit, before it stands.
+    const double coast = lot.policy.max_wheel_speed * config_.tick_s;
     off.deviation = (p - a->position).norm();
-    off.limit = radius;
-    if (off.deviation <= radius) return std::nullopt;
+    off.limit = radius + coast;
+    if (off.deviation <= off.limit) return std::nullopt;
   } else {
     if (InEdgeCorridor(p, a->position, b->position, lot.policy.max_deviation, radius)) {
       return std::nullopt;

@@ -176,17 +176,11 @@ Status CheckTarget(const LedgerState& s, const std::string& car, VertexId target
       return Status::FailedPrecondition("target " + V(target) +
                                         " is blocked by an operator; unblock it first or "
                                         "choose another target");
-    case HoldKind::kQuarantined: {
-      const CarRecord* holder = s.FindCar(h->holder);
-      if (holder != nullptr && !holder->lost) {
-        return Status::FailedPrecondition("target " + V(target) + " is held by " + h->holder +
-                                          ", whose position is in doubt (quarantined); an "
-                                          "operator must force-release the vertex first");
-      }
-      return Status::FailedPrecondition("target " + V(target) + " is held by " + h->holder +
-                                        ", which is lost (quarantined); it must resync, or an "
-                                        "operator must force-release the vertex, first");
-    }
+    case HoldKind::kQuarantined:
+      // A lost car or one in doubt: the request may wait (it is dead, so it
+      // holds nobody back, and is reported as a stall) until the car resyncs
+      // elsewhere or an operator force-releases the vertex.
+      return Status::Ok();
     case HoldKind::kOccupied:
     case HoldKind::kReserved:
       if (s.ActiveGrantOf(h->holder) == nullptr && s.WaitingOf(h->holder) == nullptr) {

@@ -16,7 +16,7 @@
 // R3 Target booking. A vertex is the target (last vertex) of at most one
 //    waiting request or active grant. Reserve refuses (FAILED_PRECONDITION,
 //    naming who booked it) a target that another car's request or grant ends
-//    at, a blocked target, a lost car's quarantined vertex, and a vertex on
+//    at, a blocked target, and a vertex on
 //    which a car stands with no grant or request taking it away ("car-0 is
 //    parked on 3"). A target whose occupant has a grant or a waiting request
 //    away is accepted: the figure-9 precedence, where the occupant leaves

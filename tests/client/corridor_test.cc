@@ -103,18 +103,19 @@ TEST(CorridorWatch, StandingIsWithinTheVertexRadius) {
   const LotMap lot = Lot();
   auto watch = CorridorWatch::Create({.tick_s = 0.1});
   ASSERT_TRUE(watch.ok());
-  EXPECT_FALSE(watch->Check(lot, {40, 43.9}, 1, 6, std::nullopt));
-  const auto off = watch->Check(lot, {40, 44.1}, 2, 6, std::nullopt);
+  // The radius (4) plus one tick of coasting at the wheel limit (20 × 0.1).
+  EXPECT_FALSE(watch->Check(lot, {40, 45.9}, 1, 6, std::nullopt));
+  const auto off = watch->Check(lot, {40, 46.1}, 2, 6, std::nullopt);
   ASSERT_TRUE(off);
-  EXPECT_EQ(off->Describe(lot).substr(0, 47), "pose (40.0, 44.1) is 4.1 from vertex 6 (allowed");
+  EXPECT_EQ(off->Describe(lot).substr(0, 47), "pose (40.0, 46.1) is 6.1 from vertex 6 (allowed");
 }
 
 TEST(CorridorWatch, HoldFractionWidensOnlyTheVertices) {
   const LotMap lot = Lot();
   auto watch = CorridorWatch::Create({.tick_s = 0.1, .hold_fraction = 0.25});
   ASSERT_TRUE(watch.ok());
-  EXPECT_FALSE(watch->Check(lot, {40, 44.9}, 1, 6, std::nullopt));   // within 5
-  EXPECT_TRUE(watch->Check(lot, {40, 45.1}, 2, 6, std::nullopt));
+  EXPECT_FALSE(watch->Check(lot, {40, 46.9}, 1, 6, std::nullopt));   // within 5 + 2 coasting
+  EXPECT_TRUE(watch->Check(lot, {40, 47.1}, 2, 6, std::nullopt));
   auto lane = CorridorWatch::Create({.tick_s = 0.1, .hold_fraction = 0.25});
   EXPECT_TRUE(lane->Check(lot, {30, 44.5}, 1, 5, 6));                // the lane stays 4
 }

@@ -2,9 +2,11 @@
 // `place` stands in for a localisation jump or a push mid-edge, and a killed
 // and restarted valet-sim for a new world. The car must stop on the tick it
 // sees the pose, say OFF_PATH, and not drive on an old belief.
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <set>
+#include <thread>
 
 #include "tests/e2e/lot_harness.h"
 
@@ -74,12 +76,17 @@ TEST_F(OffPathTest, PlacedMidEdge_StopsAtOnceAndSaysOffPath) {
   EXPECT_NE(off->detail().find(" y=3"), std::string::npos) << off->detail();
   EXPECT_NE(off->detail().find("nearest="), std::string::npos) << off->detail();
   // The operator's stream has it as a car event too.
+  // (Published beside the audit row, not before it: wait for it.)
   bool car_event = false;
-  for (const v1::Event& e : events().Events()) {
-    car_event |= e.has_car() && e.car().car_id() == "car-0" &&
-                 e.car().detail().find("kind=OFF_PATH") != std::string::npos;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!car_event && std::chrono::steady_clock::now() < until) {
+    for (const v1::Event& e : events().Events()) {
+      car_event |= e.has_car() && e.car().car_id() == "car-0" &&
+                   e.car().detail().find("kind=OFF_PATH") != std::string::npos;
+    }
+    if (!car_event) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  EXPECT_TRUE(car_event);
+  EXPECT_TRUE(car_event) << Logs();
 
   // Stopped where it was put: the tick it saw the pose zeroed its wheels;
   // at most the old command's tick or two (4x real time on a loaded

@@ -380,11 +380,13 @@ TEST_F(CarSigstopTest, FrozenWhileStandingKeepsItsVertexAndResyncsOnIt) {
   EXPECT_EQ(probe.Release(9, before->session_id(), before->epoch()).error_code(),
             grpc::StatusCode::ABORTED);
 
-  // car-b still waits: 9 is a target another car stands on. Sent away, car-a
-  // goes first (car-b waits for it), and car-b follows once 9 is free.
-  EXPECT_EQ(FindCar("car-b")->state(), v1::CAR_WAITING) << Logs();
-  ASSERT_TRUE(SendCar("car-a", 16).ok()) << Logs();
-  EXPECT_TRUE(RestsAt("car-a", 16)) << Logs() << CarProcess("car-a")->Log();
+  // car-b's request for 9 is now stalled behind car-a, parked there with no
+  // plan: the parking manager moves car-a aside (make_room, rules.h R5),
+  // and car-b follows once 9 is free.
+  const auto aside = events().WaitAudit("make_room", "car-a");
+  ASSERT_TRUE(aside) << Logs();
+  EXPECT_TRUE(RestsAt("car-a", static_cast<int>(aside->vertex_id())))
+      << Logs() << CarProcess("car-a")->Log();
   EXPECT_TRUE(RestsAt("car-b", 9)) << Logs();
   std::int64_t a_left_9 = 0, b_grant = 0;
   for (const auto& e : events().Audit()) {

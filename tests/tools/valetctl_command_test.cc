@@ -23,8 +23,12 @@ TEST_F(CommandTest, Send_GrantsAtOnceOrWaitsAndTheCarIsTold) {
   EXPECT_EQ(nav->navigate().grant().grant_id(), granted["grant"].get<std::int64_t>());
   EXPECT_NE(nav->navigate().reason().find("low battery"), std::string::npos);
 
-  // 13 is reserved for car-1: car-2 queues behind it.
-  auto table = Ctl({"send", "car-2", "13"});
+  // 13 is booked by car-1's grant: car-2 is refused, naming it (rules.h R3).
+  auto booked = Ctl({"send", "car-2", "13"});
+  EXPECT_EQ(booked.exit_code, 1);
+  EXPECT_NE(booked.err.find("target 13 is booked by car-1"), std::string::npos) << booked.err;
+  // 10 is on car-1's way: car-2 queues behind it for 14.
+  auto table = Ctl({"send", "car-2", "14"});
   ASSERT_CTL_OK(table);
   EXPECT_NE(table.out.find("outcome      waiting\n"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("waiting_for  "), std::string::npos) << table.out;
@@ -140,15 +144,18 @@ TEST_F(CommandTest, BlockUnblockRelease_OverrideTheLedgerWithAReason) {
   EXPECT_EQ(JsonLines(unblock.out).at(0)["state"], "free");
 
   auto car = CarWithGrant("car-1", {5, 6, 10, 13});
+  // car-1 is connected and 13 lies ahead on its grant: refused (issue 23),
+  // naming the car; only a lost car's vertex, or a takeover, may be released.
   auto release = Ctl({"release", "13", "--reason", "car-1 towed", "--format", "csv"});
-  ASSERT_CTL_OK(release);
-  EXPECT_EQ(release.out, "vertex,was_holder,reason\n13,car-1,car-1 towed\n");
+  EXPECT_EQ(release.exit_code, 1);
+  EXPECT_NE(release.err.find("car-1"), std::string::npos) << release.err;
 
   auto vertices = Ctl({"vertices", "--format", "csv"});
   ASSERT_CTL_OK(vertices);
   const auto rows = Lines(vertices.out);
   EXPECT_EQ(rows.at(9), "9,parking,20.0,60.0,free,,,10");
-  EXPECT_EQ(rows.at(13), "13,charging,20.0,80.0,free,,,10");
+  EXPECT_NE(rows.at(13).find("13,charging,20.0,80.0,reserved,car-1,"), std::string::npos)
+      << rows.at(13);
 
   auto audit = Ctl({"audit", "--vertex", "9", "--format", "csv"});
   ASSERT_CTL_OK(audit);

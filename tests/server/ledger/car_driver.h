@@ -139,6 +139,12 @@ class CarDriver {
   std::optional<std::string> Resync(VertexId vertex) {
     auto session = ledger_.Attach(car_, vertex);
     if (!session.ok()) return Fail("attach at " + std::to_string(vertex), session.status());
+    // What it held elsewhere stays in doubt (rules.h P1) until an operator
+    // confirms no robot is there: the model car's operator does at once.
+    for (VertexId v : session->in_doubt) {
+      Status confirmed = ledger_.ForceRelease(v, "test: operator confirms " + car_ + " left it");
+      if (!confirmed.ok()) return Fail("force-release " + std::to_string(v), confirmed);
+    }
     epoch_ = session->epoch;
     vertex_ = vertex;
     history_ = "resynced at " + std::to_string(vertex);

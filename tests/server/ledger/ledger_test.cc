@@ -400,12 +400,7 @@ TEST_F(LedgerTest, Resync_OffItsGrantKeepsTheOldVerticesInDoubtUntilAnOperatorCo
                                                              {6, HoldKind::kQuarantined}}));
   // Nobody gets them: not car-b, not car-a itself (P3); car-a's own word
   // does not clear them (P2).
-  EXPECT_EQ(Reserve("car-b", b, {9, 10, 6, 7, 8}).kind, Kind::kDenied);
-  // ... nor as a target (booking, rules.h R3).
-  auto as_target = ledger().Reserve({"car-b", b, {9, 10, 6, 1}, false});
-  EXPECT_EQ(as_target.status().code(), Code::kFailedPrecondition);
-  EXPECT_NE(as_target.status().message().find("whose position is in doubt"), std::string::npos)
-      << as_target.status().message();
+  EXPECT_EQ(Reserve("car-b", b, {9, 10, 6, 1}).kind, Kind::kDenied);
   auto own = ledger().Reserve({"car-a", back->epoch, {2, 6, 5}, false});
   EXPECT_EQ(own.status().code(), Code::kFailedPrecondition);
   EXPECT_NE(own.status().message().find("vertex 6 is in doubt"), std::string::npos)

@@ -383,8 +383,6 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
       {S, "path", "a blocked target", reserve(ReservePathB({2, 6, 10, 11, 15})),
        StatusCode::FAILED_PRECONDITION,
        "target 15 is blocked by an operator; unblock it first or choose another target"},
-      {S, "path", "a lost car's quarantined target", reserve(ReservePathB({2, 6, 10, 9})),
-       StatusCode::FAILED_PRECONDITION, "target 9 is held by car-c, which is lost (quarantined)"},
       {S, "session", "a car that already has a grant",
        [this] {
          RP r;
