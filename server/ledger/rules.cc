@@ -193,6 +193,18 @@ Status CheckTarget(const LedgerState& s, const std::string& car, VertexId target
   return Status::Ok();
 }
 
+// Every hold of the car becomes quarantined as of audit row `seq`: a lost
+// car, or one whose position is in doubt, may stand on any of them.
+void QuarantineHolds(Txn& txn, const std::string& car_id, AuditSeq seq) {
+  const std::set<VertexId> held = txn.state().HoldsOf(car_id);
+  for (VertexId v : held) {
+    HoldRecord h = *txn.state().FindHold(v);
+    h.kind = HoldKind::kQuarantined;
+    h.since_seq = seq;
+    txn.UpdateHold(std::move(h));
+  }
+}
+
 // The car's hold of `vertex`, or why it has none.
 Result<const HoldRecord*> OwnHold(const LedgerState& state, const std::string& car,
                                   VertexId vertex) {
@@ -537,13 +549,7 @@ Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason
   const AuditSeq seq = txn.Audit({.kind = "quarantine", .car_id = car_id, .vertex_id = std::nullopt,
                                   .grant_id = std::nullopt, .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
-  const std::set<VertexId> held = s.HoldsOf(car_id);
-  for (VertexId v : held) {
-    HoldRecord h = *s.FindHold(v);
-    h.kind = HoldKind::kQuarantined;
-    h.since_seq = seq;
-    txn.UpdateHold(std::move(h));
-  }
+  QuarantineHolds(txn, car_id, seq);
   lost.lost = true;
   txn.PutCar(std::move(lost));
   PromoteWaiting(txn, granted);
@@ -620,13 +626,7 @@ Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reaso
   const AuditSeq seq = txn.Audit({.kind = "in_doubt", .car_id = car_id, .vertex_id = std::nullopt,
                                   .grant_id = std::nullopt, .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
-  const std::set<VertexId> held = s.HoldsOf(car_id);
-  for (VertexId v : held) {
-    HoldRecord h = *s.FindHold(v);
-    h.kind = HoldKind::kQuarantined;
-    h.since_seq = seq;
-    txn.UpdateHold(std::move(h));
-  }
+  QuarantineHolds(txn, car_id, seq);
   if (const GrantRecord* g = s.ActiveGrantOf(car_id)) EndGrant(txn, *g, GrantState::kRevoked);
   doubted.in_doubt = true;
   txn.PutCar(std::move(doubted));
