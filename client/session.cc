@@ -1,5 +1,7 @@
 #include "client/session.h"
 
+#include "common/random_id.h"
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -13,20 +15,6 @@ using std::chrono::system_clock;
 
 std::string Describe(const grpc::Status& s) {
   return std::to_string(static_cast<int>(s.error_code())) + " " + s.error_message();
-}
-
-std::string NewInstanceId() {
-  std::random_device entropy;
-  std::mt19937_64 rng((static_cast<std::uint64_t>(entropy()) << 32) ^ entropy() ^
-                      static_cast<std::uint64_t>(
-                          std::chrono::steady_clock::now().time_since_epoch().count()));
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id;
-  for (int word = 0; word < 2; ++word) {
-    std::uint64_t bits = rng();
-    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 0xf];
-  }
-  return id;
 }
 
 }  // namespace
@@ -87,7 +75,7 @@ Result<LotMap> FetchLot(const std::shared_ptr<grpc::Channel>& channel, milliseco
 Session::Session(std::shared_ptr<grpc::Channel> channel, SessionOptions options)
     : channel_(std::move(channel)),
       options_(std::move(options)),
-      instance_id_(NewInstanceId()),
+      instance_id_(RandomHexId()),
       fleet_(v1::Fleet::NewStub(channel_)),
       backoff_(options_.initial_backoff) {
   stream_thread_ = std::thread([this] { RunStream(); });

@@ -1,5 +1,7 @@
 #include "server/rpc/session_registry.h"
 
+#include "common/random_id.h"
+
 #include <random>
 
 #include "server/ledger/ledger.h"
@@ -14,18 +16,7 @@ std::int64_t WallMs() {
 }
 }  // namespace
 
-std::string SessionRegistry::NewSessionId() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard lock(mu);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id;
-  for (int word = 0; word < 2; ++word) {
-    std::uint64_t bits = rng();
-    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 0xf];
-  }
-  return id;
-}
+std::string SessionRegistry::NewSessionId() { return RandomHexId(); }
 
 void SessionRegistry::Stamp(CarSession& s) {
   s.last_report = SteadyClock::now();
