@@ -1,10 +1,19 @@
 # Run with cmake -P: writes OUT, a C++ file holding every migrations/NNNN_*.sql
 # as a string, so the binary carries its schema and the .sql files stay its
-# single source. Inputs: OUT, and DIR (the migrations folder).
+# single source. Inputs: OUT, DIR (the migrations folder), and optionally FUNC
+# and HEADER: the function defined (default BundledMigrations, declared in
+# server/store/migrations.h); the PostgreSQL schema in migrations/postgresql/
+# is embedded as BundledPgMigrations (server/store/pg_migrations.h).
+if(NOT FUNC)
+  set(FUNC BundledMigrations)
+endif()
+if(NOT HEADER)
+  set(HEADER server/store/migrations.h)
+endif()
 file(GLOB FILES "${DIR}/[0-9]*.sql")
-set(body "// Generated from migrations/*.sql by cmake/EmbedMigrations.cmake. Do not edit.\n")
-string(APPEND body "#include \"server/store/migrations.h\"\n\nnamespace valet {\n\n")
-string(APPEND body "std::span<const Migration> BundledMigrations() {\n  static const Migration kMigrations[] = {\n")
+set(body "// Generated from the migrations (${FUNC}) by cmake/EmbedMigrations.cmake. Do not edit.\n")
+string(APPEND body "#include \"${HEADER}\"\n\nnamespace valet {\n\n")
+string(APPEND body "std::span<const Migration> ${FUNC}() {\n  static const Migration kMigrations[] = {\n")
 list(SORT FILES)
 foreach(file IN LISTS FILES)
   get_filename_component(name "${file}" NAME_WE)

@@ -1,11 +1,15 @@
-#include "server/store/sqlite_store.h"
-
+// The Store guarantees, one test body per guarantee, run on both backends
+// (SQLite and PostgreSQL): the same records in, the same answers out.
 #include <gtest/gtest.h>
 
-#include "tests/support/temp_dir.h"
+#include "tests/support/store_backends.h"
 
 namespace valet {
 namespace {
+
+// Stops the binary's PostgreSQL cluster after the last test.
+[[maybe_unused]] ::testing::Environment* const kPgCluster =
+    ::testing::AddGlobalTestEnvironment(new testing::PgClusterEnvironment);
 
 AuditRecord Row(AuditSeq seq, std::string kind) {
   AuditRecord a;
@@ -17,10 +21,13 @@ AuditRecord Row(AuditSeq seq, std::string kind) {
   return a;
 }
 
-class SqliteStoreTest : public ::testing::Test {
+template <typename Backend>
+class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto opened = SqliteStore::Open(dir_.File("ledger.db"));
+    std::string why;
+    ASSERT_TRUE(backend_.ready(&why)) << why;
+    auto opened = backend_.OpenStore();
     ASSERT_TRUE(opened.ok()) << opened.status().ToString();
     store_ = std::move(opened).value();
     Change c;
@@ -28,32 +35,36 @@ class SqliteStoreTest : public ::testing::Test {
     c.put_cars.push_back(CarRecord{"car-2", 1, false, true, std::nullopt, false});
     c.insert_holds.push_back(HoldRecord{5, "car-1", HoldKind::kOccupied, std::nullopt, 1});
     c.audit.push_back(Row(1, "enter"));
-    ASSERT_TRUE(store_->Commit({&c, 1}).ok());
+    ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
   }
 
-  testing::TempDir dir_;
-  std::unique_ptr<SqliteStore> store_;
+  Result<std::unique_ptr<AuditSource>> OpenSource() { return OpenAuditSource(backend_.spec()); }
+
+  Backend backend_;
+  std::unique_ptr<Store> store_;
 };
 
-TEST_F(SqliteStoreTest, SchemaRefusesASecondHolderOfAVertex) {
+TYPED_TEST_SUITE(StoreTest, testing::StoreBackends, testing::BackendName);
+
+TYPED_TEST(StoreTest, SchemaRefusesASecondHolderOfAVertex) {
   Change c;
   c.insert_holds.push_back(HoldRecord{5, "car-2", HoldKind::kReserved, std::nullopt, 2});
   c.audit.push_back(Row(2, "grant"));
-  Status s = store_->Commit({&c, 1});
+  Status s = this->store_->Commit({&c, 1});
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("hold of vertex 5 for car-2"), std::string::npos) << s.message();
-  auto image = store_->Load();
+  auto image = this->store_->Load();
   ASSERT_EQ(image->holds.size(), 1u);
   EXPECT_EQ(image->holds[0].holder, "car-1");
   EXPECT_EQ(image->last_audit->seq, 1);  // the audit row went with it: all or nothing
 }
 
-TEST_F(SqliteStoreTest, CarsKeepTheirRobotAndDoubtAcrossALoad) {
+TYPED_TEST(StoreTest, CarsKeepTheirRobotAndDoubtAcrossALoad) {
   Change c;
   c.put_cars.push_back(CarRecord{"car-2", 2, false, true, RobotId{4}, true});
   c.audit.push_back(Row(2, "resync"));
-  ASSERT_TRUE(store_->Commit({&c, 1}).ok());
-  auto image = store_->Load();
+  ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
+  auto image = this->store_->Load();
   ASSERT_TRUE(image.ok());
   ASSERT_EQ(image->cars.size(), 2u);
   EXPECT_EQ(image->cars[0].robot_id, std::nullopt);  // car-1: never said
@@ -61,7 +72,7 @@ TEST_F(SqliteStoreTest, CarsKeepTheirRobotAndDoubtAcrossALoad) {
   EXPECT_EQ(image->cars[1], (CarRecord{"car-2", 2, false, true, RobotId{4}, true}));
 }
 
-TEST_F(SqliteStoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
+TYPED_TEST(StoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
   Change good;
   good.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});
   good.audit.push_back(Row(2, "enter"));
@@ -69,17 +80,17 @@ TEST_F(SqliteStoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
   bad.erase_holds.push_back(HoldRecord{5, "car-2", HoldKind::kOccupied, std::nullopt, 0});
   bad.audit.push_back(Row(3, "release"));
   const Change group[] = {good, bad};
-  Status s = store_->Commit(group);
+  Status s = this->store_->Commit(group);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("expected it held by car-2"), std::string::npos) << s.message();
-  auto image = store_->Load();
+  auto image = this->store_->Load();
   EXPECT_EQ(image->holds.size(), 1u);
   EXPECT_EQ(image->last_audit->seq, 1);
 }
 
 // The parking manager's rows (migration 0004) go with the audit row of their
 // change, all or nothing, and load back in the queue's and the waiters' order.
-TEST_F(SqliteStoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
+TYPED_TEST(StoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
   Change queued;
   queued.audit.push_back(Row(2, "pickup_request"));
   queued.manager.put_pickups = {PickupRecord{2, std::string("car-2")}, PickupRecord{1, std::nullopt}};
@@ -88,8 +99,8 @@ TEST_F(SqliteStoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
       MissionRecord{"car-2", "awaiting_space", std::nullopt, std::nullopt, std::nullopt, 2});
   queued.manager.put_missions.push_back(
       MissionRecord{"car-1", "to_pickup", 4, 7, std::string("car-1"), 1});
-  ASSERT_TRUE(store_->Commit({&queued, 1}).ok());
-  auto image = store_->Load();
+  ASSERT_TRUE(this->store_->Commit({&queued, 1}).ok());
+  auto image = this->store_->Load();
   ASSERT_TRUE(image.ok()) << image.status().ToString();
   ASSERT_EQ(image->manager.pickups.size(), 2u);
   EXPECT_EQ(image->manager.pickups[0], (PickupRecord{1, std::nullopt}));
@@ -106,8 +117,8 @@ TEST_F(SqliteStoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
   broken.audit.push_back(Row(2, "dispatch"));  // seq 2 exists: refused
   broken.manager.erase_pickups = {1};
   broken.manager.erase_missions = {"car-1"};
-  ASSERT_FALSE(store_->Commit({&broken, 1}).ok());
-  image = store_->Load();
+  ASSERT_FALSE(this->store_->Commit({&broken, 1}).ok());
+  image = this->store_->Load();
   EXPECT_EQ(image->manager.pickups.size(), 2u);
   EXPECT_EQ(image->manager.missions.size(), 2u);
 
@@ -115,42 +126,48 @@ TEST_F(SqliteStoreTest, ManagerRowsCommitWithTheirAuditRowAndLoadInOrder) {
   Change parked;
   parked.manager.put_missions.push_back(
       MissionRecord{"car-1", "parked", std::nullopt, std::nullopt, std::nullopt, 3});
-  EXPECT_FALSE(store_->Commit({&parked, 1}).ok());
+  EXPECT_FALSE(this->store_->Commit({&parked, 1}).ok());
 }
 
-TEST_F(SqliteStoreTest, AuditRowsCannotBeUpdatedOrDeleted) {
-  auto db = sqlite::Db::Open(dir_.File("ledger.db"), 1000);
-  Status update = db->Exec("UPDATE audit SET kind = 'forged' WHERE seq = 1");
+TYPED_TEST(StoreTest, AuditRowsCannotBeUpdatedOrDeleted) {
+  Status update = this->backend_.RawExec("UPDATE audit SET kind = 'forged' WHERE seq = 1");
   ASSERT_FALSE(update.ok());
   EXPECT_NE(update.message().find("append-only"), std::string::npos) << update.message();
-  EXPECT_FALSE(db->Exec("DELETE FROM audit").ok());
+  Status erase = this->backend_.RawExec("DELETE FROM audit");
+  ASSERT_FALSE(erase.ok());
+  EXPECT_NE(erase.message().find("append-only"), std::string::npos) << erase.message();
+  auto source = this->OpenSource();
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  int rows = 0;
+  ASSERT_TRUE((*source)->ReadAudit({}, [&](const AuditRecord& r) {
+    EXPECT_EQ(r.kind, "enter");
+    return ++rows, true;
+  }).ok());
+  EXPECT_EQ(rows, 1);
 }
 
-TEST_F(SqliteStoreTest, AnotherProcessHoldingTheWriteLockGivesUnavailable) {
-  store_.reset();
-  SqliteOptions quick;
-  quick.busy_timeout_ms = 50;
-  auto opened = SqliteStore::Open(dir_.File("ledger.db"), quick);
-  ASSERT_TRUE(opened.ok());
-  auto other = sqlite::Db::Open(dir_.File("ledger.db"), 1000);
-  ASSERT_TRUE(other->Exec("BEGIN IMMEDIATE").ok());
+TYPED_TEST(StoreTest, AnotherProcessHoldingTheWriteLockGivesUnavailable) {
+  this->store_.reset();
+  auto opened = this->backend_.OpenStore(/*lock_timeout_ms=*/50);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  ASSERT_TRUE(this->backend_.HoldWriteLock().ok());
   Change c;
   c.audit.push_back(Row(2, "shutdown"));
   Status s = (*opened)->Commit({&c, 1});
   EXPECT_EQ(s.code(), Code::kUnavailable) << s.ToString();
-  ASSERT_TRUE(other->Exec("ROLLBACK").ok());
+  ASSERT_TRUE(this->backend_.ReleaseWriteLock().ok());
   EXPECT_TRUE((*opened)->Commit({&c, 1}).ok());
 }
 
-TEST_F(SqliteStoreTest, AuditSourceFiltersByCarKindAndSeq) {
+TYPED_TEST(StoreTest, AuditSourceFiltersByCarKindAndSeq) {
   Change c;
   for (AuditSeq seq = 2; seq <= 6; ++seq) {
     AuditRecord r = Row(seq, seq % 2 == 0 ? "grant" : "release");
     r.car_id = seq <= 4 ? "car-1" : "car-2";
     c.audit.push_back(r);
   }
-  ASSERT_TRUE(store_->Commit({&c, 1}).ok());
-  auto source = SqliteAuditSource::Open(dir_.File("ledger.db"));
+  ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
+  auto source = this->OpenSource();
   ASSERT_TRUE(source.ok()) << source.status().ToString();
   std::vector<AuditSeq> seen;
   AuditQuery q;
@@ -172,8 +189,8 @@ TEST_F(SqliteStoreTest, AuditSourceFiltersByCarKindAndSeq) {
   EXPECT_EQ(seen, (std::vector<AuditSeq>{5}));
 }
 
-TEST_F(SqliteStoreTest, ReadConsistently_SeesOneCommittedStateWhileTheWriterCommits) {
-  auto source = SqliteAuditSource::Open(dir_.File("ledger.db"));
+TYPED_TEST(StoreTest, ReadConsistently_SeesOneCommittedStateWhileTheWriterCommits) {
+  auto source = this->OpenSource();
   ASSERT_TRUE(source.ok()) << source.status().ToString();
   auto count_rows = [&] {
     int rows = 0;
@@ -190,7 +207,7 @@ TEST_F(SqliteStoreTest, ReadConsistently_SeesOneCommittedStateWhileTheWriterComm
     Change c;  // the writer commits between the two reads
     c.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});
     c.audit.push_back(Row(2, "enter"));
-    EXPECT_TRUE(store_->Commit({&c, 1}).ok());
+    EXPECT_TRUE(this->store_->Commit({&c, 1}).ok());
     EXPECT_EQ(count_holds(), 1u) << "the holds table as of the first read";
     EXPECT_EQ(count_rows(), 1);
     return Status::Ok();
