@@ -20,7 +20,7 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   app.add_option("--listen", o.listen, "address to serve on; port 0 picks a free one and prints it")
       ->capture_default_str();
   std::string db = o.db.string();
-  app.add_option("--db", db, "the ledger's SQLite database (created if missing)")->capture_default_str();
+  app.add_option("--db", db, "the ledger's store: a SQLite file (created if missing) or a PostgreSQL URI postgresql://USER@HOST:PORT/DB")->capture_default_str();
   app.add_option("--log-level", o.log_level, "log verbosity")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();

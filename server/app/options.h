@@ -14,7 +14,7 @@ struct ServerOptions {
   std::filesystem::path lot;  // defaults to the bundled seed-16 lot
   bool check_lot = false;     // validate the lot, print its summary, exit
   std::string listen = "127.0.0.1:50051";  // ADDR:PORT; port 0 picks a free one
-  std::filesystem::path db = "valet.db";   // the ledger's SQLite database
+  std::filesystem::path db = "valet.db";   // a SQLite file, or a postgresql:// URI (open_store.h)
   std::string log_level = "info";          // trace, debug, info, warn, error, off
   std::chrono::milliseconds drain_timeout{5000};  // SIGTERM: calls get this long to finish
   // auto: a car entering (or stopping) on a drop-off vertex is dropped off by

@@ -10,7 +10,7 @@
 #include "grpc/health/v1/health.pb.h"
 #include "server/metrics/process_metrics.h"
 #include "server/rpc/reflection_v1.h"
-#include "server/store/sqlite_store.h"
+#include "server/store/open_store.h"
 
 namespace valet::rpc {
 namespace {
@@ -82,10 +82,13 @@ Status ValetServer::StartMetrics(const Lot& lot) {
     return out;
   });
   const std::string db = config_.db_path;
-  r.AddCollectedGauge("valet_database_size_bytes", "size of the ledger's SQLite database file",
-                      [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db)}}; });
-  r.AddCollectedGauge("valet_database_wal_size_bytes", "size of its write-ahead log",
-                      [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db + "-wal")}}; });
+  // A SQLite file's size; PostgreSQL reports its own (pg_database_size).
+  if (!IsPostgresSpec(db)) {
+    r.AddCollectedGauge("valet_database_size_bytes", "size of the ledger's SQLite database file",
+                        [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db)}}; });
+    r.AddCollectedGauge("valet_database_wal_size_bytes", "size of its write-ahead log",
+                        [db] { return std::vector<metrics::Sample>{{{}, FileBytes(db + "-wal")}}; });
+  }
   metrics::AddProcessMetrics(r);
   const std::string lot_name = lot.name();
   r.AddCollectedGauge("valet_build_info", "always 1; the version and the lot served as labels",
@@ -114,16 +117,15 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   auto credentials = Credentials(security);
   if (!credentials.ok()) return credentials.status();
   s->access_ = AccessPolicy(security);
-  auto store = SqliteStore::Open(s->config_.db_path);
-  if (!store.ok()) return store.status().WithContext(s->config_.db_path);
+  // A postgresql:// URI selects PostgreSQL, anything else a SQLite file.
+  auto store = OpenStore(s->config_.db_path);
+  if (!store.ok()) return store.status().WithContext(DescribeStore(s->config_.db_path));
   const std::string db = s->config_.db_path;
   s->metrics_ = std::make_unique<metrics::ServerMetrics>();
   s->core_ = std::make_unique<RpcCore>(
       lot,
       [db]() -> Result<std::unique_ptr<AuditSource>> {
-        auto source = SqliteAuditSource::Open(db);
-        if (!source.ok()) return source.status();
-        return std::unique_ptr<AuditSource>(std::move(source).value());
+        return OpenAuditSource(db);
       },
       s->config_.limits);
   s->core_->SetMetrics(s->metrics_.get());
@@ -131,7 +133,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   options.listener = s->core_->Listener();
   options.metrics = s->metrics_->ledger();
   auto ledger = Ledger::Open(lot, std::move(store).value(), std::move(options));
-  if (!ledger.ok()) return ledger.status().WithContext(db);
+  if (!ledger.ok()) return ledger.status().WithContext(DescribeStore(db));
   s->ledger_ = std::move(ledger).value();
   s->core_->SetLedger(s->ledger_.get());
   VALET_RETURN_IF_ERROR(s->Resume());
@@ -184,7 +186,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
       static_cast<std::int64_t>(lot.policy().heartbeat_timeout_s * 1000));
   s->watchdog_ = std::make_unique<HeartbeatWatchdog>(*s->core_, timeout);
   spdlog::info("event=serving listen={} port={} lot={} db={} dropoff={} shutdown_deadline_ms={}",
-               s->config_.listen, s->port_, lot.name(), db,
+               s->config_.listen, s->port_, lot.name(), DescribeStore(db),
                s->config_.manager.auto_dropoff ? "auto" : "operator",
                s->config_.manager.shutdown_deadline_ms);
   spdlog::info("{}", DescribeSecurity(s->config_.listen, security));

@@ -9,6 +9,7 @@
 #include "server/ledger/audit_chain.h"
 #include "server/ledger/audit_replay.h"
 #include "tools/valetctl/commands.h"
+#include "server/store/open_store.h"
 #include "tools/valetctl/db_snapshot.h"
 #include "tools/valetctl/proto_rows.h"
 #include "tools/valetctl/time_text.h"
@@ -160,10 +161,10 @@ Outcome VerifyOffline(Ctl& ctl, const std::string& db) {
   auto source = (*snap)->OpenAudit();
   if (!source.ok()) return Outcome::Usage(source.status().message());
   auto verdict = VerifyAudit(**source);
-  if (!verdict.ok()) return Outcome::Refused(db + ": " + verdict.status().message());
+  if (!verdict.ok()) return Outcome::Refused(DescribeStore(db) + ": " + verdict.status().message());
 
   VerifyFindings f;
-  f.checked = db;
+  f.checked = DescribeStore(db);
   f.rows = verdict->rows;
   f.chain_break = verdict->chain_break;
   f.holds_mismatch = verdict->holds_mismatch;
@@ -225,14 +226,14 @@ void AddAuditCommands(CLI::App& app, Ctl& ctl) {
   audit->add_option("--limit", args->limit, "at most this many rows (default 1000)")
       ->check(CLI::Range(1, 100000));
   audit->add_option("--db", args->db,
-                    "read a copy of this database instead of asking the server");
+                    "read a copy of this SQLite file (or this postgresql:// database) instead of asking the server");
 
   auto* verify = audit->add_subcommand(
       "verify",
       "check the hash chain and replay the log against the holds table; live (VerifyAudit) or "
       "offline (--db)");
   verify->add_option("--db", args->db,
-                     "check a copy of this database instead of asking the server");
+                     "check a copy of this SQLite file (or this postgresql:// database) instead of asking the server");
   verify->callback([&ctl, args] { ctl.action = [&ctl, args] { return Verify(ctl, args->db); }; });
   audit->callback([&ctl, args, verify] {
     if (verify->parsed()) return;

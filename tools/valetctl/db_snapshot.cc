@@ -3,6 +3,8 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include "server/store/open_store.h"
+
 namespace valet::ctl {
 namespace {
 
@@ -19,6 +21,9 @@ Status Complaint(const std::string& what, sqlite3* db) {
 }  // namespace
 
 Result<std::unique_ptr<DbSnapshot>> DbSnapshot::Take(const std::filesystem::path& database) {
+  if (IsPostgresSpec(database.string())) {
+    return std::unique_ptr<DbSnapshot>(new DbSnapshot(database, {}));
+  }
   std::error_code ec;
   if (!std::filesystem::is_regular_file(database, ec)) {
     return Status::NotFound(database.string() +
@@ -60,12 +65,14 @@ Result<std::unique_ptr<DbSnapshot>> DbSnapshot::Take(const std::filesystem::path
 }
 
 DbSnapshot::~DbSnapshot() {
+  if (dir_.empty()) return;  // PostgreSQL: nothing was copied
   std::error_code ignored;
   std::filesystem::remove_all(dir_, ignored);
 }
 
-Result<std::unique_ptr<SqliteAuditSource>> DbSnapshot::OpenAudit() const {
-  auto source = SqliteAuditSource::Open(copy_.string());
+Result<std::unique_ptr<AuditSource>> DbSnapshot::OpenAudit() const {
+  if (dir_.empty()) return OpenAuditSource(original_.string());
+  auto source = OpenAuditSource(copy_.string());
   if (!source.ok()) {
     // Name the file the operator gave, not our temp copy.
     std::string message = source.status().message();

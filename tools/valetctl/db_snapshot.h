@@ -3,7 +3,9 @@
 // server then waits on, and could see a half-copied WAL; SQLite's online
 // backup copies one committed state instead, into a temp dir removed with
 // the snapshot. The copy is switched out of WAL so it opens read-only
-// without side files.
+// without side files. A PostgreSQL URI (postgresql://…) is read in place:
+// its audit source reads one committed state in a REPEATABLE READ
+// transaction (ReadConsistently) and takes no lock a live server waits on.
 #ifndef VALET_TOOLS_VALETCTL_DB_SNAPSHOT_H_
 #define VALET_TOOLS_VALETCTL_DB_SNAPSHOT_H_
 
@@ -12,14 +14,14 @@
 #include <string>
 
 #include "common/status.h"
-#include "server/store/sqlite_store.h"
+#include "server/store/store.h"
 
 namespace valet::ctl {
 
 class DbSnapshot {
  public:
   // NOT_FOUND when `database` does not exist; FAILED_PRECONDITION when it is
-  // not a Valet database.
+  // not a Valet database. A PostgreSQL URI is only remembered here.
   static Result<std::unique_ptr<DbSnapshot>> Take(const std::filesystem::path& database);
   ~DbSnapshot();
   DbSnapshot(const DbSnapshot&) = delete;
@@ -27,8 +29,8 @@ class DbSnapshot {
 
   const std::filesystem::path& original() const { return original_; }
   const std::filesystem::path& copy() const { return copy_; }
-  // A read-only audit source over the copy.
-  Result<std::unique_ptr<SqliteAuditSource>> OpenAudit() const;
+  // A read-only audit source over the copy (or over the PostgreSQL database).
+  Result<std::unique_ptr<AuditSource>> OpenAudit() const;
 
  private:
   DbSnapshot(std::filesystem::path original, std::filesystem::path dir)

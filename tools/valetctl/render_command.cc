@@ -229,7 +229,7 @@ void AddRenderCommand(CLI::App& app, Ctl& ctl) {
   cmd->add_option("--png-size", args->png_px, "the PNG's longer side in pixels")
       ->check(CLI::Range(16, 8000))
       ->capture_default_str();
-  cmd->add_option("--db", args->db, "draw from a copy of this database instead of the server");
+  cmd->add_option("--db", args->db, "draw from a copy of this SQLite file (or this postgresql:// database) instead of the server");
   cmd->add_option("--lot", args->lot, "the lot file the server ran with (with --db)")
       ->capture_default_str();
   cmd->add_option("--at", args->at,

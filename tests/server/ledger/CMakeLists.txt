@@ -5,7 +5,7 @@ target_include_directories(ledger_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 valet_add_test(NAME ledger_stress_test LABEL unit TIMEOUT 600
   SOURCES ledger_stress_test.cc
-  LIBS valet_ledger valet_planner)
+  LIBS valet_ledger valet_planner valet_pg_cluster)
 target_include_directories(ledger_stress_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 add_executable(ledger_crash_child ledger_crash_child.cc)

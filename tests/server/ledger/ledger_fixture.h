@@ -1,5 +1,7 @@
-// A ledger on a lot from lots/, over a SQLite database in a temp dir, with
-// the waiting requests it grants collected for the test to wait on.
+// A ledger on a lot from lots/, over a SQLite database in a temp dir (or
+// the store a --db spec names, e.g. a PostgreSQL URI from
+// tests/support/store_backends.h), with the waiting requests it grants
+// collected for the test to wait on.
 #ifndef VALET_TESTS_SERVER_LEDGER_LEDGER_FIXTURE_H_
 #define VALET_TESTS_SERVER_LEDGER_LEDGER_FIXTURE_H_
 
@@ -15,6 +17,7 @@
 #include "server/ledger/audit_replay.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot_file.h"
+#include "server/store/open_store.h"
 #include "server/store/sqlite_store.h"
 #include "tests/support/temp_dir.h"
 
@@ -57,15 +60,18 @@ class GrantBoard {
 
 class LedgerFixture {
  public:
-  explicit LedgerFixture(const std::string& lot_name = "seed-16", std::size_t max_group = 64)
-      : lot_(LoadBundledLot(lot_name)), max_group_(max_group) {
+  // `db_spec`: the store to run on; empty: a SQLite file in a temp dir.
+  explicit LedgerFixture(const std::string& lot_name = "seed-16", std::size_t max_group = 64,
+                         std::string db_spec = "")
+      : lot_(LoadBundledLot(lot_name)), max_group_(max_group),
+        spec_(db_spec.empty() ? db_path() : std::move(db_spec)) {
     Reopen();
   }
 
   // Closes the ledger and opens it again on the same database.
   void Reopen() {
     ledger_.reset();
-    auto store = SqliteStore::Open(db_path());
+    auto store = OpenStore(spec_);
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     LedgerOptions options;
     options.max_group = max_group_;
@@ -80,7 +86,7 @@ class LedgerFixture {
 
   // Hash chain, replay from empty and the holds table must all agree.
   void ExpectAuditConsistent() {
-    auto source = SqliteAuditSource::Open(db_path());
+    auto source = OpenAuditSource(spec_);
     ASSERT_TRUE(source.ok()) << source.status().ToString();
     auto verdict = VerifyAudit(**source);
     ASSERT_TRUE(verdict.ok()) << verdict.status().ToString();
@@ -98,6 +104,7 @@ class LedgerFixture {
   TempDir dir_;
   Lot lot_;
   std::size_t max_group_;
+  std::string spec_;
   GrantBoard board_;
   std::unique_ptr<Ledger> ledger_;
 };

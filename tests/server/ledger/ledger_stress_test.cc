@@ -3,29 +3,42 @@
 // log, replayed from empty by an independent checker, must reproduce the
 // holds table exactly, with no vertex ever given to two holders, no waiter
 // holding anything, no waiter overtaken, and every car holding what its
-// model says.
+// model says. Each lot runs on both backends: SQLite and PostgreSQL.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <thread>
 
 #include "tests/server/ledger/car_driver.h"
+#include "tests/support/store_backends.h"
 
 namespace valet {
 namespace {
+
+[[maybe_unused]] ::testing::Environment* const kPgCluster =
+    ::testing::AddGlobalTestEnvironment(new testing::PgClusterEnvironment);
 
 struct StressCase {
   std::string lot;
   int cars_per_thread;  // seed-16 has 12 role vertices: 8 cars crowd it
   int steps_per_car;
+  bool postgres = false;
 };
 
-void PrintTo(const StressCase& c, std::ostream* os) { *os << c.lot; }
+void PrintTo(const StressCase& c, std::ostream* os) {
+  *os << c.lot << (c.postgres ? " on postgresql" : " on sqlite");
+}
 
 class LedgerStressTest : public ::testing::TestWithParam<StressCase> {};
 
 TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
-  testing::LedgerFixture fx(GetParam().lot);
+  std::optional<testing::PgBackend> pg;
+  if (GetParam().postgres) {
+    pg.emplace();
+    std::string why;
+    ASSERT_TRUE(pg->ready(&why)) << why;
+  }
+  testing::LedgerFixture fx(GetParam().lot, 64, pg ? pg->spec() : "");
   constexpr int kThreads = 8;
   const int kCarsPerThread = GetParam().cars_per_thread;
   std::vector<VertexId> starts;
@@ -87,7 +100,7 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
     EXPECT_EQ(actual[car->car()], car->ExpectedHolds()) << car->car();
   }
   const LedgerStats stats = fx.ledger().Stats();
-  std::cout << "[ stress ] " << GetParam().lot << ": " << operations.load() << " car steps, "
+  std::cout << "[ stress ] " << GetParam().lot << (pg ? " (postgresql)" : " (sqlite)") << ": " << operations.load() << " car steps, "
             << stats.tasks << " ledger tasks in " << stats.commits << " commits, "
             << snap.last_seq << " audit rows\n";
   fx.Close();
@@ -95,12 +108,14 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Lots, LedgerStressTest,
-                         ::testing::Values(StressCase{"seed-16", 1, 300},
-                                           StressCase{"gen-1000", 2, 150}),
+                         ::testing::Values(StressCase{"seed-16", 1, 300, false},
+                                           StressCase{"gen-1000", 2, 150, false},
+                                           StressCase{"seed-16", 1, 300, true},
+                                           StressCase{"gen-1000", 2, 150, true}),
                          [](const auto& param_info) {
                            std::string name = param_info.param.lot;
                            std::replace(name.begin(), name.end(), '-', '_');
-                           return name;
+                           return name + (param_info.param.postgres ? "_postgresql" : "");
                          });
 
 }  // namespace
