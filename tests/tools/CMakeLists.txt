@@ -40,3 +40,10 @@ if(TARGET valet_cert_test_support AND TARGET valet_transport)
     LIBS valetctl_test_support valet_cert_test_support valet_transport)
   add_dependencies(valetctl_security_test valet-server valetctl)
 endif()
+
+# valet-server on PostgreSQL and valetctl's offline commands on its URI (a
+# private cluster per run: tests/support/pg_cluster.h).
+valet_add_test(NAME valetctl_pg_test LABEL integration TIMEOUT 300
+  SOURCES valetctl_pg_test.cc
+  LIBS valetctl_test_support valet_pg_cluster)
+add_dependencies(valetctl_pg_test valet-server valetctl)

@@ -121,9 +121,12 @@ class CtlTest : public ::testing::Test {
     return car;
   }
 
-  std::string db() const { return dir_.File("valet.db"); }
+  // The server's --db: a SQLite file in dir_, unless a test set db_spec_
+  // (a PostgreSQL URI) before StartServer.
+  std::string db() const { return db_spec_.empty() ? dir_.File("valet.db") : db_spec_; }
 
   TempDir dir_;
+  std::string db_spec_;
   std::string lot_;
   std::unique_ptr<ChildProcess> server_;
   std::string address_;
