@@ -52,6 +52,15 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   app.add_option("--metrics-listen", o.metrics_listen,
                  "HOST:PORT to serve Prometheus metrics on (GET /metrics, plain HTTP), e.g. "
                  "127.0.0.1:9464; port 0 picks a free one. Off when not given");
+  app.add_option("--advertise", o.advertise,
+                 "on a postgresql:// --db: the HOST:PORT standbys name to clients while this "
+                 "server is active (default: the bound --listen address)");
+  std::int64_t lease_ms = 0;
+  app.add_option("--lease-ms", lease_ms,
+                 "on a postgresql:// --db: how long the active's lease lasts unrenewed; a "
+                 "standby takes over within it plus a quarter of it (default: the lot's "
+                 "heartbeat timeout)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{600000}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -62,6 +71,7 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   parsed.options.lot = lot;
   parsed.options.db = db;
   parsed.options.drain_timeout = std::chrono::milliseconds(drain_ms);
+  parsed.options.lease = std::chrono::milliseconds(lease_ms);
   parsed.options.shutdown_deadline = std::chrono::milliseconds(shutdown_ms);
   if (!parsed.exit_code && !o.check_lot) {
     rpc::SecurityConfig security;

@@ -32,6 +32,12 @@ struct ServerOptions {
   std::string tls_ca;           // PEM: CA of client certificates; requires them (mTLS)
   std::string operator_tokens;  // file of accepted Admin bearer tokens, mode 0600
   std::string metrics_listen;   // HOST:PORT serving GET /metrics; empty: no metrics endpoint
+  // On PostgreSQL (several servers, one active; docs/operating.md "High
+  // availability"): the address the standbys name for this server when it
+  // is active (empty: its bound --listen address), and the lease's length
+  // (0: the lot's heartbeat timeout).
+  std::string advertise;
+  std::chrono::milliseconds lease{0};
 };
 
 struct ParsedCommandLine {

@@ -3,15 +3,23 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <ctime>
 #include <iostream>
+#include <mutex>
 #include <thread>
 
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "server/lot/lot_file.h"
+#include "server/rpc/standby_server.h"
 #include "server/rpc/valet_server.h"
+#include "server/store/open_store.h"
+#include "server/store/pg_lease.h"
 
 namespace valet {
 namespace {
@@ -22,6 +30,7 @@ sigset_t StopSignals() {
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGUSR1);  // our own: the lot's ordered shutdown is complete
+  sigaddset(&set, SIGUSR2);  // our own: the lease is lost, step down (PostgreSQL)
   return set;
 }
 
@@ -62,6 +71,195 @@ std::string BoundAddress(const std::string& listen, int port) {
   return host + ":" + std::to_string(port);
 }
 
+
+// Renews the active's lease every third of its length from its own thread.
+// When the lease is lost — the database refuses the renewal (another process
+// holds a newer epoch, or the lease lapsed: this process was paused), or the
+// local deadline passed with the database unreachable — it records why and
+// raises SIGUSR2, and the main thread steps down.
+class LeaseKeeper {
+ public:
+  LeaseKeeper(PgLease& lease, Epoch epoch, std::chrono::steady_clock::time_point valid_until)
+      : lease_(lease), epoch_(epoch), valid_until_(valid_until), thread_([this] { Run(); }) {}
+  ~LeaseKeeper() {
+    {
+      std::lock_guard lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  std::string why() {
+    std::lock_guard lock(mu_);
+    return why_;
+  }
+
+ private:
+  void Run() {
+    const auto period = std::max(lease_.ttl() / 3, std::chrono::milliseconds(10));
+    std::unique_lock lock(mu_);
+    while (!stop_) {
+      cv_.wait_for(lock, period, [&] { return stop_; });
+      if (stop_) return;
+      lock.unlock();
+      const auto sent = std::chrono::steady_clock::now();
+      const bool lapsed_here = sent >= valid_until_;
+      std::string lost;
+      // Ask the database even when our own clock says the lease ran out: its
+      // answer (who holds the lease now) is the one to log.
+      Status renewed = lease_.Renew(epoch_);
+      if (renewed.ok()) {
+        valid_until_ = sent + lease_.ttl();
+      } else if (renewed.code() == Code::kAborted) {
+        lost = renewed.message();
+      } else if (lapsed_here) {
+        lost = "the lease lapsed " +
+               std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                  sent - valid_until_).count()) +
+               " ms ago and the database cannot be asked (" + renewed.message() + ")";
+      } else {
+        spdlog::warn("event=lease_renew_failed epoch={} why=\"{}\"", epoch_, renewed.message());
+      }
+      lock.lock();
+      if (!lost.empty()) {
+        why_ = lost;
+        spdlog::error("event=lease_lost epoch={} why=\"{}\"", epoch_, lost);
+        kill(getpid(), SIGUSR2);
+        return;
+      }
+    }
+  }
+
+  PgLease& lease_;
+  const Epoch epoch_;
+  std::chrono::steady_clock::time_point valid_until_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::string why_;
+  std::thread thread_;  // last: starts once the rest is set
+};
+
+// Waits up to `timeout` for a stop signal; 0 when none came.
+int WaitForSignal(const sigset_t& set, std::chrono::milliseconds timeout) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  ts.tv_nsec = static_cast<long>((timeout.count() % 1000) * 1000000);
+  const int signal = sigtimedwait(&set, nullptr, &ts);
+  return signal > 0 ? signal : 0;
+}
+
+// Several valet-server processes on one PostgreSQL database, exactly one
+// active (docs/operating.md, "High availability"). Each binds its address
+// as a standby (StandbyServer), polls the lease every quarter of its length,
+// and when it has lapsed takes it (a new fencing epoch), loads the committed
+// state and serves as the active until told to stop or until the lease is
+// lost; then it steps down to standby again.
+int ServeWithLease(const ServerOptions& options, const Lot& lot, rpc::ServerConfig config) {
+  const auto ttl = options.lease.count() > 0
+                       ? options.lease
+                       : std::chrono::milliseconds(static_cast<std::int64_t>(
+                             lot.policy().heartbeat_timeout_s * 1000));
+  const auto poll = std::max(ttl / 4, std::chrono::milliseconds(10));
+  auto standby = rpc::StandbyServer::Start(config.listen, config.security);
+  if (!standby.ok()) {
+    std::cerr << "valet-server: " << standby.status().ToString() << "\n";
+    return 1;
+  }
+  // The port is fixed from here on: the active serves where the standby did.
+  const std::string bound = BoundAddress(config.listen, (*standby)->port());
+  config.listen = bound;
+  const std::string advertise = options.advertise.empty() ? bound : options.advertise;
+  auto lease = PgLease::Open(config.db_path, advertise, ttl);
+  if (!lease.ok()) {
+    std::cerr << "valet-server: " << DescribeStore(config.db_path) << ": "
+              << lease.status().ToString() << "\n";
+    return 1;
+  }
+  const sigset_t set = StopSignals();
+  bool announced_standby = false;
+  std::unique_ptr<rpc::StandbyServer> idle = std::move(standby).value();
+  while (true) {
+    std::optional<Epoch> epoch;
+    std::chrono::steady_clock::time_point asked;
+    std::string active_seen = "-";
+    while (!epoch) {
+      asked = std::chrono::steady_clock::now();
+      auto got = (*lease)->TryAcquire();
+      if (!got.ok()) {
+        spdlog::warn("event=lease_check_failed why=\"{}\"", got.status().message());
+      } else if (*got) {
+        epoch = **got;
+        break;
+      } else {
+        const LeaseView& view = (*lease)->view();
+        const std::string active = view.live ? view.holder : "";
+        idle->SetActive(active);
+        if (active != active_seen) {
+          spdlog::info("event=standby listen={} active={} epoch={} lease_ms={}", bound,
+                       active.empty() ? "none" : active, view.epoch, ttl.count());
+          active_seen = active;
+        }
+        if (!announced_standby) {
+          std::cout << "valet-server standby on " << bound << std::endl;
+          announced_standby = true;
+        }
+      }
+      const int signal = WaitForSignal(set, poll);
+      if (signal == SIGINT || signal == SIGTERM) {
+        spdlog::info("event=signal signal={} role=standby", signal == SIGINT ? "SIGINT" : "SIGTERM");
+        return 0;
+      }
+    }
+    idle.reset();  // frees the port for the active's server
+    config.fence_epoch = *epoch;
+    spdlog::info("event=lease_taken epoch={} advertise={} lease_ms={}", *epoch, advertise,
+                 ttl.count());
+    auto server = rpc::ValetServer::Start(lot, config);
+    if (!server.ok()) {
+      spdlog::error("event=active_start_failed epoch={} why=\"{}\"", *epoch,
+                    server.status().ToString());
+      (void)(*lease)->Release(*epoch);
+    } else {
+      std::cout << "valet-server listening on " << bound << std::endl;
+      int signal = 0;
+      std::string lost;
+      {
+        LeaseKeeper keeper(**lease, *epoch, asked + ttl);
+        sigwait(&set, &signal);
+        lost = keeper.why();
+      }
+      if (signal != SIGUSR2) {
+        if (signal == SIGUSR1) {
+          spdlog::info("event=exit why=\"the lot's ordered shutdown is complete\"");
+        } else {
+          spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+        }
+        EndAfterOverrun(options.drain_timeout);
+        (*server)->Drain();
+        // A standby takes over at its next poll instead of a lease later.
+        (void)(*lease)->Release(*epoch);
+        return 0;
+      }
+      spdlog::warn("event=step_down epoch={} why=\"{}\"", *epoch, lost);
+      (*server)->Abandon();
+      server = Status::Aborted("stepped down");
+    }
+    // Standby again, on the same address (retried: the port is just freed).
+    for (int attempt = 0; !idle; ++attempt) {
+      auto again = rpc::StandbyServer::Start(bound, config.security);
+      if (again.ok()) {
+        idle = std::move(again).value();
+      } else if (attempt >= 50) {
+        std::cerr << "valet-server: " << again.status().ToString() << "\n";
+        return 1;
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void BlockStopSignals() {
@@ -98,6 +296,7 @@ int Serve(const ServerOptions& options) {
   // Every thread blocks the stop signals, so this one stays pending until
   // the sigwait below takes it.
   config.on_lot_stopped = [] { kill(getpid(), SIGUSR1); };
+  if (IsPostgresSpec(config.db_path)) return ServeWithLease(options, *lot, std::move(config));
   auto server = rpc::ValetServer::Start(*lot, config);
   if (!server.ok()) {
     std::cerr << "valet-server: " << server.status().ToString() << "\n";

@@ -24,6 +24,7 @@ add_library(valet_rpc STATIC
   rpc_core.cc
   services.cc
   session_registry.cc
+  standby_server.cc
   valet_server.cc
   vertex_report_handlers.cc)
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})

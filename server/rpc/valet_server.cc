@@ -11,14 +11,22 @@
 #include "server/metrics/process_metrics.h"
 #include "server/rpc/reflection_v1.h"
 #include "server/store/open_store.h"
+#include "server/store/pg_store.h"
 
 namespace valet::rpc {
 namespace {
 
+double FileBytes(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0;
+}
+
+}  // namespace
+
 // Plaintext without --tls-cert; TLS with it; with --tls-ca the handshake
 // also requires a client certificate signed by that CA (mTLS), so a client
 // without one never reaches a handler.
-Result<std::shared_ptr<grpc::ServerCredentials>> Credentials(const SecurityConfig& s) {
+Result<std::shared_ptr<grpc::ServerCredentials>> ServingCredentials(const SecurityConfig& s) {
   if (!s.tls()) return grpc::InsecureServerCredentials();
   auto cert = ReadPemFile("--tls-cert", s.tls_cert);
   if (!cert.ok()) return cert.status();
@@ -36,12 +44,6 @@ Result<std::shared_ptr<grpc::ServerCredentials>> Credentials(const SecurityConfi
   return grpc::SslServerCredentials(options);
 }
 
-double FileBytes(const std::string& path) {
-  struct stat st {};
-  return stat(path.c_str(), &st) == 0 ? static_cast<double>(st.st_size) : 0;
-}
-
-}  // namespace
 
 // The scrape-time metrics, read from the sessions and the ledger when
 // Prometheus asks, and the endpoint if --metrics-listen is given.
@@ -114,11 +116,21 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   const SecurityConfig& security = s->config_.security;
   VALET_RETURN_IF_ERROR(CheckServingSecurity(s->config_.listen, security,
                                              !security.operator_tokens.empty()));
-  auto credentials = Credentials(security);
+  auto credentials = ServingCredentials(security);
   if (!credentials.ok()) return credentials.status();
   s->access_ = AccessPolicy(security);
   // A postgresql:// URI selects PostgreSQL, anything else a SQLite file.
-  auto store = OpenStore(s->config_.db_path);
+  // The active of several servers on one database fences its commits with
+  // its lease epoch (pg_store.h).
+  auto store = [&]() -> Result<std::unique_ptr<Store>> {
+    if (s->config_.fence_epoch == 0 || !IsPostgresSpec(s->config_.db_path)) {
+      return OpenStore(s->config_.db_path);
+    }
+    auto pg = PgStore::Open(s->config_.db_path);
+    if (!pg.ok()) return pg.status();
+    (*pg)->SetFence(s->config_.fence_epoch);
+    return std::unique_ptr<Store>(std::move(pg).value());
+  }();
   if (!store.ok()) return store.status().WithContext(DescribeStore(s->config_.db_path));
   const std::string db = s->config_.db_path;
   s->metrics_ = std::make_unique<metrics::ServerMetrics>();
@@ -251,6 +263,25 @@ void ValetServer::Drain() {
   manager_.reset();  // handles what the streams posted last; may still use the ledger
   ledger_.reset();   // finishes queued tasks; closes the database
   spdlog::info("event=stopped");
+}
+
+void ValetServer::Abandon() {
+  if (drained_) return;
+  drained_ = true;
+  spdlog::warn("event=abandoning why=\"this server is no longer the active: every call is "
+               "cancelled, cars reconnect to the active\"");
+  server_->GetHealthCheckService()->SetServingStatus(false);
+  core_->BeginDrain();
+  manager_->BeginDrain();
+  // No `shutdown` to the cars: that would end them. Their streams break and
+  // they reconnect, to whichever server is active now.
+  server_->Shutdown(std::chrono::system_clock::now());
+  server_->Wait();
+  metrics_endpoint_.reset();
+  watchdog_.reset();
+  manager_.reset();
+  ledger_.reset();  // whatever it still tries to commit is refused by the fence
+  spdlog::info("event=stopped why=\"stepped down\"");
 }
 
 ValetServer::~ValetServer() {

@@ -41,10 +41,18 @@ struct ServerConfig {
   // Called once, from the manager's thread, when the lot's ordered shutdown
   // is complete: the owner should Drain() and end the process (exit 0).
   std::function<void()> on_lot_stopped;
+  // Several servers on one PostgreSQL database: the lease epoch this process
+  // took (server/store/pg_lease.h); every commit is refused by the database
+  // once another process holds a newer one. 0: no lease (one server).
+  Epoch fence_epoch = 0;
   // HOST:PORT for GET /metrics (Prometheus text format); empty: not served.
   // The metrics are kept either way (a few atomics).
   std::string metrics_listen;
 };
+
+// Plaintext without --tls-cert; TLS with it; with --tls-ca the handshake
+// also requires a client certificate (mTLS). Shared with StandbyServer.
+Result<std::shared_ptr<grpc::ServerCredentials>> ServingCredentials(const SecurityConfig& s);
 
 class ValetServer {
  public:
@@ -64,6 +72,10 @@ class ValetServer {
   // is going, cars are sent `shutdown`, and in-flight calls get until the
   // drain timeout before they are cancelled. Then the database is closed.
   void Drain();
+  // Steps down at once, for a server whose lease is lost: NOT_SERVING,
+  // every call cancelled, nothing sent to the cars (they reconnect to the
+  // new active), the database closed.
+  void Abandon();
 
  private:
   ValetServer() = default;

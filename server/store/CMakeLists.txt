@@ -31,6 +31,7 @@ add_library(valet_store STATIC
   pg_conn.cc
   pg_migrations.cc
   pg_store.cc
+  pg_lease.cc
   open_store.cc
   "${embedded}"
   "${pg_embedded}")

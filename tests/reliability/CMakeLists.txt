@@ -24,3 +24,12 @@ valet_add_test(NAME drain_swarm_test LABEL integration TIMEOUT 900 SERIAL
   LIBS valet_rpc_test_support valet_ledger valet_proto gRPC::grpc++)
 target_include_directories(drain_swarm_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(drain_swarm_test valet-server)
+
+# Several valet-servers on one PostgreSQL database (issue 17): standby
+# answers, the frozen active fenced, a database restart under load.
+valet_add_test(NAME ha_test LABEL integration TIMEOUT 300
+  SOURCES ha_test.cc
+  LIBS valet_rpc_test_support valet_pg_cluster valet_test_process valet_ledger valet_proto
+       valet_grpc_std_protos gRPC::grpc++)
+target_include_directories(ha_test PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(ha_test valet-server)
