@@ -8,6 +8,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(VALET_WERROR "Treat warnings as errors (the CI build sets this)" OFF)
 option(VALET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VALET_TSAN "Build with ThreadSanitizer" OFF)
 
 include(cmake/ValetOptions.cmake)
 include(CTest)

@@ -18,9 +18,19 @@ function(valet_target_defaults target)
   endif()
 endfunction()
 
+if(VALET_SANITIZE AND VALET_TSAN)
+  message(FATAL_ERROR "VALET_SANITIZE (ASan+UBSan) and VALET_TSAN cannot share a build")
+endif()
 if(VALET_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# ThreadSanitizer: Valet's own code is instrumented; the Debian gRPC and
+# protobuf libraries are not, so the races it can see are the ones in Valet
+# (tests/tsan.supp says what is left out and why).
+if(VALET_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # valet_add_test(NAME name LABEL unit|integration|e2e SOURCES ... LIBS ... [TIMEOUT s] [SERIAL])
@@ -38,6 +48,12 @@ function(valet_add_test)
   if(T_SERIAL)
     set(serial TRUE)
   endif()
+  # One target per label (valet-tests-unit, ...), so a pass that runs only
+  # some labels builds only what they need (scripts/test's sanitizer passes).
+  if(NOT TARGET valet-tests-${T_LABEL})
+    add_custom_target(valet-tests-${T_LABEL})
+  endif()
+  add_dependencies(valet-tests-${T_LABEL} ${T_NAME})
   gtest_discover_tests(${T_NAME}
     PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)

@@ -17,7 +17,12 @@ bool DriveOutbox::Push(v1::ServerCommand command) {
   return true;
 }
 
-void DriveOutbox::Cancel() { context_->TryCancel(); }
+void DriveOutbox::Cancel() {
+  // Held across TryCancel so Close cannot mark the context gone between the
+  // check and the call; TryCancel only flags the call and never calls back.
+  std::lock_guard lock(mu_);
+  if (!closed_) context_->TryCancel();
+}
 
 void DriveOutbox::Close() {
   {
@@ -26,6 +31,8 @@ void DriveOutbox::Close() {
   }
   cv_.notify_one();
   if (writer_.joinable()) writer_.join();
+  std::lock_guard lock(mu_);
+  closed_ = true;
 }
 
 void DriveOutbox::Loop() {

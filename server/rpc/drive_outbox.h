@@ -21,14 +21,19 @@ using DriveStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>;
 
 class DriveOutbox final : public CommandSink {
  public:
-  // REQUIRES: `context` and `stream` outlive Close().
+  // REQUIRES: `context` and `stream` outlive Close(), and the Drive handler
+  // calls Close() before it returns. Other threads may keep the outbox (as a
+  // CommandSink taken from the session registry) long after that.
   DriveOutbox(grpc::ServerContext* context, DriveStream* stream);
   ~DriveOutbox() override;
 
   bool Push(v1::ServerCommand command) override;
+  // Cancels the call unless the handler has closed the outbox: after Close
+  // the ServerContext may be gone, and a watchdog or a reconnecting car that
+  // still holds this sink must not touch it.
   void Cancel() override;
   // Writes what is queued (unless the stream broke), then stops the writer.
-  // After Close, Push returns false. Idempotent.
+  // After Close, Push returns false and Cancel does nothing. Idempotent.
   void Close();
 
  private:
@@ -40,6 +45,7 @@ class DriveOutbox final : public CommandSink {
   std::condition_variable cv_;
   std::deque<v1::ServerCommand> queue_;  // guarded by mu_
   bool closing_ = false;                 // guarded by mu_
+  bool closed_ = false;                  // guarded by mu_; context_ may be dangling once set
   bool broken_ = false;                  // guarded by mu_
   std::thread writer_;
 };
