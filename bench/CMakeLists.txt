@@ -91,3 +91,4 @@ add_test(NAME bench_smoke_ledger
           --sections inprocess --dir ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(bench_smoke_ledger PROPERTIES LABELS unit TIMEOUT 20
   PASS_REGULAR_EXPRESSION "SQLite floor[^\n]*\n.*\\| seed-16 \\| disjoint")
+valet_label_needs(unit valet-bench)

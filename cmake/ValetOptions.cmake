@@ -33,6 +33,17 @@ if(VALET_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+# One target per test label (valet-tests-unit, -integration, ...) that builds
+# everything the tests of that label run, so a pass that runs only some
+# labels builds only those (scripts/test's sanitizer passes). A test added
+# with plain add_test names the targets it runs here.
+function(valet_label_needs label)
+  if(NOT TARGET valet-tests-${label})
+    add_custom_target(valet-tests-${label})
+  endif()
+  add_dependencies(valet-tests-${label} ${ARGN})
+endfunction()
+
 # valet_add_test(NAME name LABEL unit|integration|e2e SOURCES ... LIBS ... [TIMEOUT s] [SERIAL])
 # SERIAL: ctest runs it alone (a load test whose timing the others would skew).
 function(valet_add_test)
@@ -48,12 +59,7 @@ function(valet_add_test)
   if(T_SERIAL)
     set(serial TRUE)
   endif()
-  # One target per label (valet-tests-unit, ...), so a pass that runs only
-  # some labels builds only what they need (scripts/test's sanitizer passes).
-  if(NOT TARGET valet-tests-${T_LABEL})
-    add_custom_target(valet-tests-${T_LABEL})
-  endif()
-  add_dependencies(valet-tests-${T_LABEL} ${T_NAME})
+  valet_label_needs(${T_LABEL} ${T_NAME})
   gtest_discover_tests(${T_NAME}
     PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)

@@ -3,7 +3,11 @@
 namespace valet::rpc {
 
 DriveOutbox::DriveOutbox(grpc::ServerContext* context, DriveStream* stream)
-    : context_(context), stream_(stream), writer_([this] { Loop(); }) {}
+    : DriveOutbox([stream](const v1::ServerCommand& c) { return stream->Write(c); },
+                  [context] { context->TryCancel(); }) {}
+
+DriveOutbox::DriveOutbox(WriteFn write, CancelFn cancel)
+    : write_(std::move(write)), cancel_(std::move(cancel)), writer_([this] { Loop(); }) {}
 
 DriveOutbox::~DriveOutbox() { Close(); }
 
@@ -18,10 +22,11 @@ bool DriveOutbox::Push(v1::ServerCommand command) {
 }
 
 void DriveOutbox::Cancel() {
-  // Held across TryCancel so Close cannot mark the context gone between the
-  // check and the call; TryCancel only flags the call and never calls back.
+  // Held across the cancel so Close cannot return (and the handler free the
+  // call) between the check and the call; gRPC's TryCancel only flags the
+  // call and never calls back into the outbox.
   std::lock_guard lock(mu_);
-  if (!closed_) context_->TryCancel();
+  if (!closed_) cancel_();
 }
 
 void DriveOutbox::Close() {
@@ -45,7 +50,7 @@ void DriveOutbox::Loop() {
       next = std::move(queue_.front());
       queue_.pop_front();
     }
-    if (!stream_->Write(next)) {
+    if (!write_(next)) {
       std::lock_guard lock(mu_);
       broken_ = true;
       queue_.clear();

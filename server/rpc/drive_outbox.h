@@ -9,6 +9,7 @@
 
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -21,16 +22,24 @@ using DriveStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>;
 
 class DriveOutbox final : public CommandSink {
  public:
-  // REQUIRES: `context` and `stream` outlive Close(), and the Drive handler
-  // calls Close() before it returns. Other threads may keep the outbox (as a
-  // CommandSink taken from the session registry) long after that.
+  // Writes one command to the car; false once the stream is broken.
+  using WriteFn = std::function<bool(const v1::ServerCommand&)>;
+  // Ends the call from the server's side.
+  using CancelFn = std::function<void()>;
+
+  // The outbox of a Drive call. REQUIRES: `context` and `stream` outlive
+  // Close(), and the Drive handler calls Close() before it returns. Other
+  // threads may keep the outbox (as a CommandSink taken from the session
+  // registry) long after that: the watchdog, a reconnecting car.
   DriveOutbox(grpc::ServerContext* context, DriveStream* stream);
+  // The same over any transport: `write` and `cancel` are never called
+  // after Close() has returned.
+  DriveOutbox(WriteFn write, CancelFn cancel);
   ~DriveOutbox() override;
 
   bool Push(v1::ServerCommand command) override;
-  // Cancels the call unless the handler has closed the outbox: after Close
-  // the ServerContext may be gone, and a watchdog or a reconnecting car that
-  // still holds this sink must not touch it.
+  // Cancels the call unless the outbox is closed: after Close the call's
+  // ServerContext may be gone.
   void Cancel() override;
   // Writes what is queued (unless the stream broke), then stops the writer.
   // After Close, Push returns false and Cancel does nothing. Idempotent.
@@ -39,13 +48,13 @@ class DriveOutbox final : public CommandSink {
  private:
   void Loop();
 
-  grpc::ServerContext* const context_;
-  DriveStream* const stream_;
+  const WriteFn write_;
+  const CancelFn cancel_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<v1::ServerCommand> queue_;  // guarded by mu_
   bool closing_ = false;                 // guarded by mu_
-  bool closed_ = false;                  // guarded by mu_; context_ may be dangling once set
+  bool closed_ = false;                  // guarded by mu_; the call may be gone once set
   bool broken_ = false;                  // guarded by mu_
   std::thread writer_;
 };

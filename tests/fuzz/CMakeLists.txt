@@ -17,6 +17,7 @@ function(valet_add_fuzz_target)
   add_test(NAME ${F_NAME}_corpus_replay
     COMMAND ${F_NAME}_corpus_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${F_NAME})
   set_tests_properties(${F_NAME}_corpus_replay PROPERTIES LABELS unit TIMEOUT 120)
+  valet_label_needs(unit ${F_NAME}_corpus_replay)
 
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     set(instrumented)
