@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
   InstallSignalHandlers();
   Flags flags;
   CLI::App app{"valet-car: one car of the Valet parking lot"};
-  app.add_option("--server", flags.server, "valet-server address HOST:PORT")->capture_default_str();
+  app.add_option("--server", flags.server, "valet-server address HOST:PORT, or several HOST:PORT,HOST:PORT (an active and its standbys: calls go to the SERVING one)")->capture_default_str();
   app.add_option("--sim", flags.sim, "dss simulator address HOST:PORT")->capture_default_str();
   app.add_option("--robot", flags.robot, "this car's robot id in the simulator (from 0)")
       ->check(CLI::NonNegativeNumber)

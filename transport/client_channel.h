@@ -50,6 +50,9 @@ std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address, const Cli
                                            grpc::ChannelArguments args = {});
 
 // LoadClientTls, then a channel to `address` with those credentials.
+// `address` may list several servers, "HOST:PORT,HOST:PORT,…" (standbys
+// and the active of one PostgreSQL database): calls then go to whichever
+// reports valet.v1.Fleet SERVING on grpc.health.v1.Health.
 Result<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& address, const ClientTls& tls,
                                                    grpc::ChannelArguments args = {});
 

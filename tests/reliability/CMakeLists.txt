@@ -30,6 +30,6 @@ add_dependencies(drain_swarm_test valet-server)
 valet_add_test(NAME ha_test LABEL integration TIMEOUT 300
   SOURCES ha_test.cc
   LIBS valet_rpc_test_support valet_pg_cluster valet_test_process valet_ledger valet_proto
-       valet_grpc_std_protos gRPC::grpc++)
+       valet_grpc_std_protos valet_transport gRPC::grpc++)
 target_include_directories(ha_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(ha_test valet-server)

@@ -19,6 +19,7 @@
 #include "tests/support/pg_cluster.h"
 #include "tests/support/process.h"
 #include "tests/support/temp_dir.h"
+#include "transport/client_channel.h"
 #include "valet/v1/admin.grpc.pb.h"
 
 namespace valet::testing {
@@ -248,6 +249,49 @@ TEST_F(HaTest, AFrozenActiveIsReplacedAndFencedWhenItWakes) {
   EXPECT_NE(refused.error_message().find("the active is at " + b_address), std::string::npos)
       << refused.error_message();
   EXPECT_EQ(Health(a_address, "valet.v1.Fleet"), health::HealthCheckResponse::NOT_SERVING);
+  ExpectAuditConsistent();
+}
+
+// A client given every server ("B,A": the standby first) reaches the active,
+// and after a hand-over the same channel reaches the new one by itself.
+TEST_F(HaTest, AClientWithAnAddressListFollowsTheActive) {
+  ChildProcess* a = StartServer("valet-server listening on ");
+  ASSERT_NE(a, nullptr);
+  ChildProcess* b = StartServer("valet-server standby on ");
+  ASSERT_NE(b, nullptr);
+  const std::string list = b->address() + "," + a->address();
+  auto channel = transport::OpenChannel(list, transport::ClientTlsPem{});
+  auto admin = v1::Admin::NewStub(channel);
+  auto block = [&](bool on) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + 5s);
+    ctx.set_wait_for_ready(true);  // until the health check found the active
+    if (on) {
+      v1::BlockVertexRequest req;
+      req.set_vertex_id(9);
+      req.set_reason("ha test");
+      v1::BlockVertexReply reply;
+      return admin->BlockVertex(&ctx, req, &reply);
+    }
+    v1::UnblockVertexRequest req;
+    req.set_vertex_id(9);
+    req.set_reason("ha test");
+    v1::UnblockVertexReply reply;
+    return admin->UnblockVertex(&ctx, req, &reply);
+  };
+  const grpc::Status first = block(true);
+  ASSERT_TRUE(first.ok()) << first.error_message();
+  EXPECT_TRUE(a->WaitForLog("event=block ", kWait)) << "the active served it";
+
+  ASSERT_EQ(a->Stop(SIGTERM, kWait), std::optional<int>(0));
+  ASSERT_TRUE(b->WaitForStdout("valet-server listening on " + b->address(), kWait));
+  const auto until = std::chrono::steady_clock::now() + kWait;
+  grpc::Status second;
+  do {
+    second = block(false);
+  } while (!second.ok() && std::chrono::steady_clock::now() < until);
+  ASSERT_TRUE(second.ok()) << second.error_message();
+  EXPECT_TRUE(b->WaitForLog("event=unblock ", kWait)) << "the new active served it";
   ExpectAuditConsistent();
 }
 

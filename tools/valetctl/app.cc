@@ -39,7 +39,7 @@ int RunValetctl(int argc, const char* const* argv, std::ostream& out, std::ostre
   CLI::App app{"valetctl: operate a Valet parking lot (valet.v1.Admin) and review its audit log"};
   app.name("valetctl");
   app.fallthrough();  // global flags may follow the subcommand
-  app.add_option("--server", ctl.options.server, "valet-server address HOST:PORT")
+  app.add_option("--server", ctl.options.server, "valet-server address HOST:PORT, or several HOST:PORT,HOST:PORT (an active and its standbys: calls go to the SERVING one)")
       ->capture_default_str();
   app.add_option("--format", ctl.options.format, "table (aligned, local times), json (one object "
                                                  "per line) or csv (with a header)")
