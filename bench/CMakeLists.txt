@@ -24,7 +24,8 @@ add_library(valet_bench_ledger STATIC
   ledger/inprocess_cycles.cc
   ledger/ledger_bench.cc
   ledger/server_child.cc
-  ledger/sqlite_floor.cc)
+  ledger/sqlite_floor.cc
+  ledger/pg_floor.cc)
 target_link_libraries(valet_bench_ledger PUBLIC valet_bench_support valet_ledger valet_store
   valet_proto gRPC::grpc++ SQLite::SQLite3 Threads::Threads)
 valet_target_defaults(valet_bench_ledger)

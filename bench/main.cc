@@ -27,6 +27,9 @@ void AddLedger(CLI::App& app, valet::bench::LedgerBenchOptions& o, std::string& 
   cmd->add_option("--grpc-clients", o.grpc_clients, "clients per gRPC cell")->delimiter(',');
   cmd->add_option("--grpc-lot", o.grpc_lot, "lot for the gRPC and group-commit cells");
   cmd->add_option("--server", o.server_binary, "the valet-server binary");
+  cmd->add_option("--db", o.pg_uri,
+                  "postgresql://… : run every cell on fresh databases of this PostgreSQL server "
+                  "(its user needs CREATEDB), beside its own commit floor");
 }
 
 void AddFleet(CLI::App& app, valet::bench::FleetBenchOptions& o, std::string& lots,

@@ -7,6 +7,7 @@
 
 #include "bench/ledger/grant_board.h"
 #include "server/ledger/ledger.h"
+#include "server/store/open_store.h"
 #include "server/store/sqlite_store.h"
 
 namespace valet::bench {
@@ -74,9 +75,14 @@ void DriveCar(Ledger& ledger, GrantBoard& board, const std::string& car, Epoch e
 }  // namespace
 
 CycleResult RunInProcessCycles(const Lot& lot, const InProcessCell& cell) {
-  SqliteOptions sqlite;
-  sqlite.synchronous = SqliteOptions::Sync::kFull;  // what valet-server uses, and the floor
-  auto store = SqliteStore::Open(cell.db_path, sqlite);
+  auto store = [&]() -> Result<std::unique_ptr<Store>> {
+    if (IsPostgresSpec(cell.db_path)) return OpenStore(cell.db_path);  // synchronous_commit on
+    SqliteOptions sqlite;
+    sqlite.synchronous = SqliteOptions::Sync::kFull;  // what valet-server uses, and the floor
+    auto opened = SqliteStore::Open(cell.db_path, sqlite);
+    if (!opened.ok()) return opened.status();
+    return std::unique_ptr<Store>(std::move(opened).value());
+  }();
   if (!store.ok()) throw std::runtime_error(store.status().ToString());
   GrantBoard board;
   LedgerOptions options;

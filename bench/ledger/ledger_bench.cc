@@ -3,15 +3,18 @@
 #include <algorithm>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <set>
 
 #include "bench/ledger/bench_routes.h"
 #include "bench/ledger/grpc_cycles.h"
 #include "bench/ledger/inprocess_cycles.h"
+#include "bench/ledger/pg_floor.h"
 #include "bench/ledger/sqlite_floor.h"
 #include "bench/support/bundled_lots.h"
 #include "bench/support/scratch_dir.h"
 #include "bench/support/table.h"
+#include "server/store/pg_conn.h"
 
 namespace valet::bench {
 namespace {
@@ -37,7 +40,8 @@ std::string ErrorsCell(const CycleResult& r) {
 
 class Bench {
  public:
-  Bench(const LedgerBenchOptions& o, std::ostream& out) : o_(o), out_(out), dir_(o.dir) {}
+  Bench(const LedgerBenchOptions& o, std::ostream& out)
+      : o_(o), out_(out), dir_(o.dir), pg_(o.pg_uri.empty() ? nullptr : new PgScratch(o.pg_uri)) {}
 
   int Run() {
     const auto has = [&](const std::string& s) {
@@ -76,12 +80,21 @@ class Bench {
   void Floor(const std::string& when) {
     std::cerr << "[ledger] floor (" << when << "): BEGIN IMMEDIATE; INSERT; COMMIT for " << o_.seconds << " s\n";
     floors_.emplace_back(when, MeasureSqliteFloor(dir_.Fresh("floor"), Seconds_d(o_.seconds)));
+    if (pg_) {
+      std::cerr << "[ledger] postgresql floor (" << when << "): BEGIN; INSERT; COMMIT for " << o_.seconds << " s\n";
+      pg_floors_.emplace_back(when, MeasurePgFloor(pg_->Fresh(), Seconds_d(o_.seconds)));
+    }
   }
 
+  // Where a cell's ledger lives: a fresh SQLite file, or a fresh PostgreSQL database.
+  std::string FreshDb(const std::string& stem) { return pg_ ? pg_->Fresh() : dir_.Fresh(stem); }
+
+  // The ×floor divisor: PostgreSQL's floor when the cells run there.
   double FloorRate() const {
+    const auto& floors = pg_ ? pg_floors_ : floors_;
     double sum = 0;
-    for (const auto& [w, f] : floors_) sum += f.commits_per_s;
-    return floors_.empty() ? 0 : sum / static_cast<double>(floors_.size());
+    for (const auto& [w, f] : floors) sum += f.commits_per_s;
+    return floors.empty() ? 0 : sum / static_cast<double>(floors.size());
   }
 
   std::string XFloor(double ops_per_s) const { return Fixed(ops_per_s / FloorRate(), 2); }
@@ -90,11 +103,23 @@ class Bench {
     out_ << "### SQLite floor (WAL, synchronous=FULL, one connection) in " << dir_.path().parent_path().string()
          << "\n\n";
     Table t({"when", "commits/s", "p50 ms", "p99 ms", "max ms"});
+    double sqlite_sum = 0;
     for (const auto& [w, f] : floors_) {
       t.Add({w, Int(f.commits_per_s), Ms(f.commit.p50_ms), Ms(f.commit.p99_ms), Ms(f.commit.max_ms)});
+      sqlite_sum += f.commits_per_s;
     }
-    t.Add({"mean (the ×floor divisor)", Int(FloorRate()), "", "", ""});
+    t.Add({pg_ ? "mean" : "mean (the ×floor divisor)",
+           Int(floors_.empty() ? 0 : sqlite_sum / static_cast<double>(floors_.size())), "", "", ""});
     t.Print(out_);
+    if (!pg_) return;
+    out_ << "\n### PostgreSQL floor (synchronous_commit=on, one connection, BEGIN; INSERT; COMMIT) on "
+         << pg::Redact(o_.pg_uri) << "; every cell below runs on this server\n\n";
+    Table p({"when", "commits/s", "p50 ms", "p99 ms", "max ms"});
+    for (const auto& [w, f] : pg_floors_) {
+      p.Add({w, Int(f.commits_per_s), Ms(f.commit.p50_ms), Ms(f.commit.p99_ms), Ms(f.commit.max_ms)});
+    }
+    p.Add({"mean (the ×floor divisor)", Int(FloorRate()), "", "", ""});
+    p.Print(out_);
   }
 
   // Routes for a cell, or empty with a note when the lot cannot take them.
@@ -113,7 +138,7 @@ class Bench {
 
   CycleResult RunInProcess(const std::string& lot_name, const std::vector<CarRoute>& routes,
                             std::size_t max_group, GiveBack give_back) {
-    InProcessCell cell{routes, max_group, give_back, Seconds_d(o_.seconds), dir_.Fresh("ledger")};
+    InProcessCell cell{routes, max_group, give_back, Seconds_d(o_.seconds), FreshDb("ledger")};
     CycleResult r = RunInProcessCycles(GetLot(lot_name), cell);
     if (r.errors > 0) failed_ = true;
     return r;
@@ -187,7 +212,7 @@ class Bench {
         last_got = static_cast<int>(routes.size());
         std::cerr << "[ledger] gRPC " << lot_name << " " << ContentionName(c) << " clients=" << routes.size() << "\n";
         GrpcCell cell{o_.server_binary, LotFile(lot_name), routes, Seconds_d(o_.seconds),
-                      dir_.Fresh("server"), dir_.path().string() + "/server.log"};
+                      FreshDb("server"), dir_.path().string() + "/server.log"};
         CycleResult g = RunGrpcCycles(cell);
         if (g.errors > 0) failed_ = true;
         CycleResult in = RunInProcess(lot_name, routes, 64, GiveBack::kReleaseEach);
@@ -203,8 +228,10 @@ class Bench {
   const LedgerBenchOptions& o_;
   std::ostream& out_;
   ScratchDir dir_;
+  std::unique_ptr<PgScratch> pg_;  // set with --db postgresql://…
   std::map<std::string, Lot> lots_;
   std::vector<std::pair<std::string, FloorResult>> floors_;
+  std::vector<std::pair<std::string, FloorResult>> pg_floors_;
   Table inprocess_{{"lot", "contention", "path asked→got", "cars", "ops/s", "×floor", "cycles/s",
                     "grant p50 ms", "p99 ms", "max ms", "ops/commit", "errors"}};
   Table group_{{"lot", "contention", "path", "cars", "ops/s g=1", "×floor", "ops/s g=64", "×floor",

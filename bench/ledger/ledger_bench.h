@@ -23,6 +23,10 @@ struct LedgerBenchOptions {
   std::string grpc_lot = "gen-1000";
   int grpc_length = 10;
   std::string server_binary;            // valet-server
+  // --db postgresql://…: every cell on a fresh database of that server
+  // (its user needs CREATEDB), beside PostgreSQL's own commit floor; the
+  // SQLite floor is still measured in `dir`, for comparison. Empty: SQLite.
+  std::string pg_uri;
 };
 
 // Prints tables to `out` and progress to stderr. Returns 0, or 1 when a cell failed.

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -149,6 +151,7 @@ class HaTest : public ::testing::Test {
   std::string uri_;
   std::string lot_;
   std::vector<std::unique_ptr<ChildProcess>> servers_;
+  std::size_t listened_[3] = {1, 0, 0};  // "listening on" lines seen per storm server
 };
 
 TEST_F(HaTest, AStandbyIsNotServingAndNamesTheActive) {
@@ -292,6 +295,133 @@ TEST_F(HaTest, AClientWithAnAddressListFollowsTheActive) {
   } while (!second.ok() && std::chrono::steady_clock::now() < until);
   ASSERT_TRUE(second.ok()) << second.error_message();
   EXPECT_TRUE(b->WaitForLog("event=unblock ", kWait)) << "the new active served it";
+  ExpectAuditConsistent();
+}
+
+// The failover storm, server side: three servers on one database, an
+// operator toggling a block through a channel over all three, and the
+// active SIGKILLed 20 times (VALET_HA_STORM_KILLS overrides), restarted as
+// a standby each time. After every kill a standby is SERVING within the
+// bound; at the end every acknowledged toggle is in the log and the chain,
+// the replay and the holds table agree.
+TEST_F(HaTest, FailoverStorm_KillTheActiveRepeatedly) {
+  int kills = 20;
+  if (const char* env = std::getenv("VALET_HA_STORM_KILLS")) kills = std::atoi(env);
+  constexpr auto kStormLease = 1000ms;
+  std::vector<ChildProcess*> servers;
+  servers.push_back(StartServer("valet-server listening on ", kStormLease));
+  servers.push_back(StartServer("valet-server standby on ", kStormLease));
+  servers.push_back(StartServer("valet-server standby on ", kStormLease));
+  for (ChildProcess* s : servers) ASSERT_NE(s, nullptr);
+  std::vector<std::string> addresses;
+  for (ChildProcess* s : servers) addresses.push_back(s->address());
+  const std::string list = addresses[0] + "," + addresses[1] + "," + addresses[2];
+
+  std::atomic<bool> stop{false};
+  std::atomic<int> acked_blocks{0}, acked_unblocks{0}, refused_other{0};
+  std::string other;
+  std::thread load([&] {
+    auto channel = transport::OpenChannel(list, transport::ClientTlsPem{});
+    auto admin = v1::Admin::NewStub(channel);
+    bool blocked = false;
+    while (!stop) {
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() + 2s);
+      ctx.set_wait_for_ready(true);
+      grpc::Status s;
+      if (!blocked) {
+        v1::BlockVertexRequest req;
+        req.set_vertex_id(9);
+        req.set_reason("storm");
+        v1::BlockVertexReply reply;
+        s = admin->BlockVertex(&ctx, req, &reply);
+      } else {
+        v1::UnblockVertexRequest req;
+        req.set_vertex_id(9);
+        req.set_reason("storm");
+        v1::UnblockVertexReply reply;
+        s = admin->UnblockVertex(&ctx, req, &reply);
+      }
+      if (s.ok()) {
+        (blocked ? acked_unblocks : acked_blocks)++;
+        blocked = !blocked;
+      } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
+        blocked = !blocked;  // a commit whose answer died with its server landed
+      } else if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+                 s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED &&
+                 s.error_code() != grpc::StatusCode::CANCELLED &&
+                 s.error_code() != grpc::StatusCode::ABORTED) {
+        ++refused_other;
+        other = s.error_message();
+      }
+    }
+  });
+
+  std::vector<double> takeover_ms;
+  std::size_t active = 0;
+  for (int k = 0; k < kills; ++k) {
+    // Some acknowledged traffic on this active first.
+    const int before = acked_blocks + acked_unblocks;
+    const auto until = std::chrono::steady_clock::now() + kWait;
+    while (acked_blocks + acked_unblocks < before + 3 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_GE(acked_blocks + acked_unblocks, before + 3) << "no progress before kill " << k;
+    const std::size_t killed = active;
+    ASSERT_EQ(kill(servers[killed]->pid(), SIGKILL), 0);
+    const auto died = std::chrono::steady_clock::now();
+    // Whichever standby takes it prints its listening line.
+    std::optional<std::size_t> next;
+    while (!next && std::chrono::steady_clock::now() < died + kWait) {
+      for (std::size_t i = 0; i < servers.size(); ++i) {
+        if (i != killed &&
+            servers[i]->WaitForStdout("valet-server listening on " + addresses[i], 5ms)) {
+          // Only a line printed after this kill counts: count the lines.
+          const std::string out = servers[i]->Stdout();
+          std::size_t lines = 0;
+          for (std::size_t at = out.find("listening on"); at != std::string::npos;
+               at = out.find("listening on", at + 1)) {
+            ++lines;
+          }
+          if (lines > listened_[i]) {
+            listened_[i] = lines;
+            next = i;
+          }
+        }
+      }
+    }
+    ASSERT_TRUE(next) << "no standby took over after kill " << k;
+    takeover_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - died).count());
+    EXPECT_LT(takeover_ms.back(), std::chrono::duration<double, std::milli>(2 * kStormLease).count())
+        << "kill " << k;
+    active = *next;
+    // The killed one comes back as a standby on its address.
+    servers_[killed].reset();
+    std::string why;
+    auto again = ChildProcess::Start(
+        {.binary = VALET_SERVER_BIN,
+         .args = {"--listen", addresses[killed], "--db", uri_, "--lot", lot_, "--lease-ms",
+                  std::to_string(kStormLease.count()), "--drain-timeout-ms", "500"},
+         .listening_prefix = "valet-server standby on ",
+         .timeout = kWait},
+        &why);
+    ASSERT_TRUE(again) << why;
+    servers_[killed] = std::move(again);
+    servers[killed] = servers_[killed].get();
+    listened_[killed] = 0;
+  }
+  stop = true;
+  load.join();
+  std::sort(takeover_ms.begin(), takeover_ms.end());
+  std::cout << "[ ha ] storm: " << kills << " SIGKILLs, take-over p50 "
+            << takeover_ms[takeover_ms.size() / 2] << " ms, max " << takeover_ms.back()
+            << " ms (lease " << kStormLease.count() << " ms); " << acked_blocks << " blocks and "
+            << acked_unblocks << " unblocks acknowledged\n";
+  EXPECT_EQ(refused_other.load(), 0) << other;
+  EXPECT_GE(Count("SELECT count(*) FROM audit WHERE kind = 'block'"), acked_blocks.load());
+  EXPECT_GE(Count("SELECT count(*) FROM audit WHERE kind = 'unblock'"), acked_unblocks.load());
+  EXPECT_LE(Count("SELECT count(*) FROM holds WHERE vertex_id = 9"), 1);
   ExpectAuditConsistent();
 }
 
