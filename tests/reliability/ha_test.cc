@@ -393,8 +393,8 @@ TEST_F(HaTest, FailoverStorm_KillTheActiveRepeatedly) {
     ASSERT_TRUE(next) << "no standby took over after kill " << k;
     takeover_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - died).count());
-    EXPECT_LT(takeover_ms.back(), std::chrono::duration<double, std::milli>(2 * kStormLease).count())
-        << "kill " << k;
+    const double bound_ms = 2.0 * static_cast<double>(kStormLease.count());
+    EXPECT_LT(takeover_ms.back(), bound_ms) << "kill " << k;
     active = *next;
     // The killed one comes back as a standby on its address.
     servers_[killed].reset();
