@@ -34,6 +34,14 @@ using namespace std::chrono_literals;
 namespace health = grpc::health::v1;
 
 constexpr auto kLease = 1500ms;
+// The take-over bounds are the documented ones in a plain build; under a
+// sanitizer every valet-server (also instrumented) starts several times
+// slower, so the bounds are checked with that much slack there.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+constexpr int kSlowdown = 4;
+#else
+constexpr int kSlowdown = 1;
+#endif
 constexpr auto kWait = 30s;  // only a failing test waits this long
 
 // True once the kernel reports `pid` stopped (state T in /proc/PID/stat).
@@ -176,7 +184,7 @@ TEST_F(HaTest, AStandbyIsNotServingAndNamesTheActive) {
   const auto stopped = std::chrono::steady_clock::now();
   ASSERT_EQ(a->Stop(SIGTERM, kWait), std::optional<int>(0));
   ASSERT_TRUE(b->WaitForStdout("valet-server listening on " + b->address(), kWait));
-  EXPECT_LT(std::chrono::steady_clock::now() - stopped, kLease);
+  EXPECT_LT(std::chrono::steady_clock::now() - stopped, kSlowdown * kLease);
   EXPECT_EQ(Health(b->address(), "valet.v1.Fleet"), health::HealthCheckResponse::SERVING);
   EXPECT_TRUE(Block(b->address(), 9, true).ok());
 }
@@ -217,7 +225,7 @@ TEST_F(HaTest, AFrozenActiveIsReplacedAndFencedWhenItWakes) {
             << " ms (lease " << kLease.count() << " ms)\n";
   // The documented bound: one lease plus a quarter of it for the poll, plus
   // the new active's start.
-  EXPECT_LT(took_over, 2 * kLease);
+  EXPECT_LT(took_over, kSlowdown * 2 * kLease);
 
   // B has A's committed state: car-1's grant blocks a conflicting one.
   CarClient car2(Channel(b_address), "car-2");
@@ -393,7 +401,7 @@ TEST_F(HaTest, FailoverStorm_KillTheActiveRepeatedly) {
     ASSERT_TRUE(next) << "no standby took over after kill " << k;
     takeover_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - died).count());
-    const double bound_ms = 2.0 * static_cast<double>(kStormLease.count());
+    const double bound_ms = kSlowdown * 2.0 * static_cast<double>(kStormLease.count());
     EXPECT_LT(takeover_ms.back(), bound_ms) << "kill " << k;
     active = *next;
     // The killed one comes back as a standby on its address.
