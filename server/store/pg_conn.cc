@@ -83,9 +83,15 @@ std::string Redact(std::string_view uri) {
 }
 
 Result<Connection> Connection::Open(const std::string& uri) {
-  // Later keywords win, so a connect_timeout in the URI overrides ours.
-  const char* keys[] = {"connect_timeout", "application_name", "dbname", nullptr};
-  const char* values[] = {"5", "valet", uri.c_str(), nullptr};
+  // Later keywords win, so anything the URI says overrides ours. Over TCP,
+  // keepalives and tcp_user_timeout turn a database host that vanished
+  // without a word (power, partition) into an error within ~10 s instead of
+  // a call blocked for the kernel's 15 minutes: the lease keeper must be
+  // able to give up its lease, and the ledger to answer UNAVAILABLE.
+  const char* keys[] = {"connect_timeout", "application_name", "keepalives", "keepalives_idle",
+                        "keepalives_interval", "keepalives_count", "tcp_user_timeout", "dbname",
+                        nullptr};
+  const char* values[] = {"5", "valet", "1", "5", "2", "2", "10000", uri.c_str(), nullptr};
   pg_conn* c = PQconnectdbParams(keys, values, /*expand_dbname=*/1);
   if (c == nullptr) return Status::ResourceExhausted("libpq: out of memory");
   if (PQstatus(c) != CONNECTION_OK) {
