@@ -449,6 +449,11 @@ Status Ledger::MarkInDoubt(const std::string& car_id, std::string reason) {
       [&](Txn& txn, GrantedList& g) { return rules::MarkInDoubt(txn, car_id, reason, g); });
 }
 
+Result<ResyncOutcome> Ledger::ResyncCar(const ResyncOrder& order) {
+  return Call<ResyncOutcome>(
+      [&](Txn& txn, GrantedList& g) { return rules::ResyncCar(lot_, txn, order, g); });
+}
+
 Status Ledger::Leave(const std::string& car_id, Epoch epoch, std::string reason) {
   return CallStatus(
       [&](Txn& txn, GrantedList& g) { return rules::Leave(txn, car_id, epoch, reason, g); });

@@ -122,6 +122,22 @@ struct PoseOutcome {
   std::vector<Conflict> contested;    // held by someone else: both must stop
 };
 
+// A resync: the car's robot stands within `vertex`'s radius, and the ledger
+// is to have it standing there alone (rules.h, C4 and C5).
+struct ResyncOrder {
+  std::string car_id;
+  Epoch epoch = 0;            // the session the pose came from (fencing)
+  VertexId vertex = 0;
+  std::optional<Point> pose;  // the car's last reported pose; unset: it reported none
+  std::string reason;         // written to the audit row
+  bool automatic = false;     // C5: the server's own after OFF_PATH; else an operator's (C4)
+};
+
+struct ResyncOutcome {
+  double distance = 0;              // of the pose from the vertex
+  std::vector<VertexId> released;   // the car's other holds, given up, ascending
+};
+
 // A consistent copy of the ledger's state, for queries.
 struct LedgerSnapshot {
   std::vector<HoldRecord> holds;           // by vertex id
@@ -189,6 +205,11 @@ class Ledger {
   // vertex it holds is quarantined, and it may do nothing until it resyncs
   // (rules.h, P5). Connected or not.
   Status MarkInDoubt(const std::string& car_id, std::string reason);
+  // The car's robot stands within `order.vertex`'s radius: the car stands
+  // there alone, its other holds released, its doubt cleared (rules.h, C4;
+  // C5 when automatic). Refused, changing nothing, when the pose is not
+  // within the radius, another holds the vertex, or the car drives a grant.
+  Result<ResyncOutcome> ResyncCar(const ResyncOrder& order);
   // The car leaves the lot (handed over to its user): all its holds end,
   // except those in doubt (rules.h, P2).
   Status Leave(const std::string& car_id, Epoch epoch, std::string reason);

@@ -3,6 +3,8 @@
 #include "server/ledger/wait_graph.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 #include <unordered_set>
@@ -595,6 +597,9 @@ Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_
       out.contested.push_back(Conflict{v, h->holder, h->kind, std::nullopt});
       continue;
     }
+    // C2: what it already occupies, or holds in doubt, stays as it is, with
+    // no row (a repeated OFF_PATH report).
+    if (h != nullptr && h->kind != HoldKind::kReserved) continue;
     const AuditSeq seq = txn.Audit({.kind = "occupy", .car_id = car_id, .vertex_id = v,
                                     .grant_id = std::nullopt, .request_id = std::nullopt,
                                     .detail = "reason=" + reason});
@@ -632,6 +637,114 @@ Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reaso
   txn.PutCar(std::move(doubted));
   PromoteWaiting(txn, granted);
   return Status::Ok();
+}
+
+// Rules C4, C5 (rules.h): every check first, then the car stands on
+// `order.vertex` alone.
+Result<ResyncOutcome> ResyncCar(const Lot& lot, Txn& txn, const ResyncOrder& order,
+                                Granted& granted) {
+  const LedgerState& s = txn.state();
+  const std::string& car_id = order.car_id;
+  const std::string v = V(order.vertex);
+  const CarRecord* car = s.FindCar(car_id);
+  if (car == nullptr) return Status::NotFound("unknown car " + QuoteForMessage(car_id));
+  const Vertex* vertex = lot.Find(order.vertex);
+  if (vertex == nullptr) {
+    return Status::NotFound("unknown vertex " + v + " in lot '" + lot.name() + "'");
+  }
+  if (order.reason.empty()) return Status::InvalidArgument("a resync needs a reason");
+  if (!car->active) return Status::FailedPrecondition(car_id + " has left the lot");
+  if (car->lost) {
+    return Status::FailedPrecondition(car_id + " is lost (no stream to hear a resync); its next "
+                                      "hello resyncs it from where its robot stands");
+  }
+  if (order.epoch != car->epoch) {
+    return Status::Aborted("stale epoch " + std::to_string(order.epoch) + " for " + car_id +
+                           " (current " + std::to_string(car->epoch) +
+                           "): the pose is from an older session; try again");
+  }
+  if (!order.pose) {
+    return Status::FailedPrecondition(
+        car_id + " has reported no pose in this session, so nothing says its robot is within "
+        "vertex " + v + "'s radius; wait for its OFF_PATH report or its next pose");
+  }
+  const double distance = std::hypot(order.pose->x - vertex->position.x,
+                                     order.pose->y - vertex->position.y);
+  const double radius = lot.policy().vertex_radius;
+  char where[160];
+  std::snprintf(where, sizeof where, "x=%.2f y=%.2f distance=%.2f", order.pose->x, order.pose->y,
+                distance);
+  if (!(distance <= radius)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "%s's last reported pose (%.2f, %.2f) is %.2f from vertex %d, farther than "
+                  "its radius %.2f",
+                  car_id.c_str(), order.pose->x, order.pose->y, distance, order.vertex, radius);
+    return Status::FailedPrecondition(std::string(text) +
+                                      "; resync it on the vertex its robot stands on");
+  }
+  const HoldRecord* here = s.FindHold(order.vertex);
+  if (here != nullptr && here->holder != car_id) {
+    return Status::FailedPrecondition("vertex " + v + " is " +
+                                      std::string(HoldKindName(here->kind)) + " by " +
+                                      HolderName(*here) + "; " + car_id +
+                                      " cannot be resynced there until it is free");
+  }
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id)) {
+    return Status::FailedPrecondition(
+        car_id + " drives grant " + std::to_string(g->grant_id) + " (path " +
+        FormatPath(g->path) + "), so its pose may already be old; a resync is for a car that "
+        "stands (off its path, or in doubt): pause it or let it finish first");
+  }
+  const std::set<VertexId> held = s.HoldsOf(car_id);  // a copy: releasing changes it
+  if (order.automatic) {
+    std::set<VertexId> doubt;
+    for (VertexId h : held) {
+      if (s.FindHold(h)->kind == HoldKind::kQuarantined) doubt.insert(h);
+    }
+    if (car->in_doubt || !doubt.empty()) {
+      return Status::FailedPrecondition(
+          "the position of " + car_id + " is in doubt" +
+          (doubt.empty() ? std::string() : " (vertices " + Join(doubt) + ")") +
+          "; its pose cannot settle a doubt about another robot, so only an operator resyncs "
+          "it (Admin.ResyncCar)");
+    }
+  }
+
+  const std::optional<HoldRecord> stands = here ? std::optional(*here) : std::nullopt;
+  CarRecord resynced = *car;
+  resynced.in_doubt = false;
+  WithdrawAll(txn, car_id, "reason=resync");
+  ResyncOutcome out;
+  out.distance = distance;
+  std::set<VertexId> released;
+  for (VertexId h : held) {
+    if (h == order.vertex) continue;
+    ReleaseHold(txn, h, "reason=resync");
+    released.insert(h);
+  }
+  out.released.assign(released.begin(), released.end());
+  // The replay reads a resync row's "in_doubt=" list (rule P1): this one
+  // leaves nothing in doubt, said before the reason so that no text of the
+  // reason can be read as that list.
+  const AuditSeq seq = txn.Audit(
+      {.kind = "resync", .car_id = car_id, .vertex_id = order.vertex, .grant_id = std::nullopt,
+       .request_id = std::nullopt,
+       .detail = "epoch=" + std::to_string(car->epoch) + " by=" +
+                 (order.automatic ? "server" : "operator") + " " + where +
+                 (out.released.empty() ? "" : " released=" + Join(released)) +
+                 " in_doubt= reason=" + order.reason});
+  if (!stands) {
+    txn.InsertHold(HoldRecord{order.vertex, car_id, HoldKind::kOccupied, std::nullopt, seq});
+  } else {
+    HoldRecord updated = *stands;
+    updated.kind = HoldKind::kOccupied;
+    updated.since_seq = seq;
+    txn.UpdateHold(std::move(updated));
+  }
+  txn.PutCar(std::move(resynced));
+  PromoteWaiting(txn, granted);
+  return out;
 }
 
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,

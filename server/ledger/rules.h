@@ -130,7 +130,10 @@ Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason
 // C1 Free vertices in `at` are taken as occupied by the car ("occupy" row,
 //    replayed as such): no other car is granted where the robot actually
 //    stands. Safe: it only adds holds, each on a free vertex.
-// C2 A vertex in `at` that the car holds becomes occupied ("occupy"); one
+// C2 A vertex in `at` that the car holds reserved becomes occupied
+//    ("occupy"); one it already occupies, or holds in doubt (quarantined,
+//    P2: its word does not clear a doubt), stays as it is, with no row: a
+//    repeated OFF_PATH report writes nothing for what it already holds. One
 //    held by another car or an operator is not touched but returned as
 //    contested: the RPC layer stops both cars and tells the operator. Safe:
 //    no hold moves from one holder to another.
@@ -147,6 +150,47 @@ Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_
                                Granted& granted);
 Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reason,
                    Granted& granted);
+// Recovery: the ledger has the car where its robot stands (issue 20).
+//
+// C4 Resync where the robot stands (Admin.ResyncCar, an operator's call).
+//    When the car's last reported pose lies within `vertex`'s radius, no
+//    other car nor an operator block holds `vertex`, and the car drives no
+//    grant, the car stands on `vertex` alone: its waiting requests are
+//    withdrawn, every other hold it has (occupied, reserved or quarantined)
+//    is released ("release" rows, reason=resync), `vertex` becomes occupied
+//    and CarRecord::in_doubt is cleared; the "resync" row says who
+//    (by=operator), the pose, its distance and the reason. Refused, changing
+//    nothing: unknown car or vertex (NOT_FOUND); a car that left the lot or
+//    is lost (it has no stream to hear the resync; its hello resyncs it);
+//    a stale epoch (ABORTED: the pose is another session's); no pose
+//    reported, or the pose farther from `vertex` than the radius
+//    (FAILED_PRECONDITION naming the distance); `vertex` held by another
+//    (FAILED_PRECONDITION naming the holder); an active grant
+//    (FAILED_PRECONDITION: the car may be moving, its pose already old).
+//    Why it never frees a vertex under a robot: a vertex is released only
+//    if this car held it, so no other car was granted it (R1) and no other
+//    car's robot was allowed onto it; this car's robot is one body whose
+//    centre is within `vertex`'s radius, and a car with no grant does not
+//    move, so that robot is on none of them. A vertex it held in doubt was
+//    held because some robot may be there; the operator's call is the
+//    confirmation P2 asks for, as ForceRelease is. The car hears the resync
+//    (ServerCommand.resync) and refuses it by reporting OFF_PATH again when
+//    its robot is not there: C1 then takes what is at its pose again.
+// C5 Automatic resync (by=server). After C1-C3 for an OFF_PATH report, the
+//    server resyncs the car as in C4 on its own when the reported pose lies
+//    within a vertex's radius, that vertex is free or the car's, no vertex
+//    at the pose was contested, and nothing of the car is in doubt (no
+//    quarantined hold, CarRecord::in_doubt unset). Why it is safe: it
+//    releases only what C1-C3 kept because the car's pose and its plan
+//    disagreed (the vertex it last reached, the one it drove to, the lane
+//    ends at its pose), each held by this car alone; it takes the car's
+//    word for where its own robot stands just as every Release does (a car
+//    frees a vertex by reporting it has left its radius). A quarantined hold
+//    is a doubt about a robot the car may not be (P1, P2): its pose cannot
+//    settle that, so then only an operator resyncs (C4). The stopped car
+//    checks its robot's pose again before it takes the resync.
+Result<ResyncOutcome> ResyncCar(const Lot& lot, Txn& txn, const ResyncOrder& order,
+                                Granted& granted);
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
              Granted& granted);
 Status Block(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reason);
