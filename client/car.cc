@@ -243,6 +243,15 @@ void Car::OnWelcome(const v1::Welcome& w, SteadyTime now) {
   battery_.set_charged_threshold(lot_.policy.battery_charged);
   // Say again what still holds: the server forgot it with the old stream.
   ReportBattery();
+  if (!sim_lost_) {
+    // Where the robot is: the server checks an operator's resync against
+    // the session's last pose (Admin.ResyncCar), and a standing car sends
+    // no pose reports otherwise.
+    v1::CarReport report;
+    report.mutable_pose()->set_x(position_.x());
+    report.mutable_pose()->set_y(position_.y());
+    session_->Send(std::move(report));
+  }
   if (const auto current = watch_.Current(now)) {
     ReportException(false, ToProto(current->level), v1::OBSTRUCTION, current->Describe());
   }

@@ -292,6 +292,32 @@ void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId targ
   Reconcile();
 }
 
+void ParkingManager::OnResynced(const std::string& car_id, VertexId vertex,
+                                const std::string& why) {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
+  auto it = cars_.find(car_id);
+  if (it == cars_.end()) return;
+  Car& car = it->second;
+  car.vertex = vertex;
+  car.resume_target.reset();
+  car.obstructed_since.reset();
+  if (shutdown_) return CheckShutdown();
+  if (OnTheWay(car.phase)) {
+    const Phase was = car.phase;
+    const VertexId was_target = car.target;
+    if (car.pickup && car.phase == Phase::kToPickup) pickups_.Requeue(*car.pickup);
+    SetPhase(car_id, car, Phase::kIdle, 0);
+    Audit("mission_cancelled", car_id, was_target == 0 ? std::nullopt : std::optional(was_target),
+          "mission=" + std::string(PhaseName(was)) + " reason=resync on " +
+              std::to_string(vertex) + " (" + why + ")");
+  }
+  // Parked or charging before: the place it is found on says what it is now.
+  SetPhase(car_id, car, Phase::kIdle, 0);
+  Adopt(car_id, car, vertex, port_.View());
+  Reconcile();
+}
+
 // ---- Operator requests
 
 Result<DropOffOutcome> ParkingManager::DropOff(const std::string& car_id) {

@@ -101,6 +101,10 @@ class ParkingManager {
   // The ledger reported a new stall or deadlock: move a blocker aside if a
   // spot is free (make_room); otherwise audit once that the operator must act.
   void OnStall();
+  // The ledger resynced the car on `vertex` after OFF_PATH (rules.h, C4,
+  // C5): it stands there with no grant, so its mission, if any, ends (a
+  // pick-up it served is queued again) and its place is taken as found.
+  void OnResynced(const std::string& car_id, VertexId vertex, const std::string& why);
   // An operator sent the car somewhere (Admin.SendCar): its mission, if any, ends.
   void OnOperatorDispatch(const std::string& car_id, VertexId target);
 

@@ -6,10 +6,12 @@ add_library(valet_rpc STATIC
   admin_audit_handlers.cc
   admin_dispatch_handlers.cc
   admin_query_handlers.cc
+  admin_resync_handler.cc
   admin_takeover_handler.cc
   admin_verify_handler.cc
   admin_vertex_handlers.cc
   car_planning.cc
+  car_resync.cc
   convert.cc
   dispatch.cc
   drive_handler.cc

@@ -47,6 +47,10 @@ grpc::Status HandleForceRelease(RpcCore& core, const v1::ForceReleaseRequest& re
 grpc::Status HandleTakeOverCar(RpcCore& core, const v1::TakeOverCarRequest& request,
                                v1::TakeOverCarReply* reply);
 
+// admin_resync_handler.cc
+grpc::Status HandleResyncCar(RpcCore& core, const v1::ResyncCarRequest& request,
+                             v1::ResyncCarReply* reply);
+
 grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
                               const v1::QueryAuditRequest& request,
                               grpc::ServerWriter<v1::AuditEvent>* writer);

@@ -9,6 +9,7 @@
 
 #include "server/lot/corridor.h"
 #include "server/rpc/access_policy.h"
+#include "server/rpc/car_resync.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
 
@@ -119,6 +120,7 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
   VALET_RETURN_IF_ERROR(core.ledger().Record("exception", s.car_id, vertex, detail));
   const bool serious = e.level() == v1::CRITICAL || e.level() == v1::FATAL;
   core.sessions().Touch(s.session_id, [&](CarSession& cs) {
+    if (e.has_pose()) cs.pose = Point{e.pose().x(), e.pose().y()};
     if (e.kind() == v1::OBSTRUCTION) cs.obstructed = !e.cleared();
     if (serious) cs.faulted = !e.cleared();
   });
@@ -132,6 +134,27 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
     });
   }
   return Status::Ok();
+}
+
+// Rule C5: an off-path car whose robot stands within a vertex's radius is
+// resynced there when that is safe; the ledger says when it is not (a doubt
+// only an operator settles), which is logged, not an error of the report.
+void AutoResync(RpcCore& core, const CarSession& s, Point pose) {
+  const Vertex* on = nullptr;
+  double best = core.lot().policy().vertex_radius;
+  for (const Vertex& v : core.lot().vertices()) {
+    const double d = std::hypot(pose.x - v.position.x, pose.y - v.position.y);
+    if (d <= best) {
+      best = d;
+      on = &v;
+    }
+  }
+  if (on == nullptr) return;  // between vertices: only the operator, once it stands on one
+  auto done = ResyncCar(core, s.car_id, on->id, "off_path pose within the vertex's radius", true);
+  if (!done.ok()) {
+    spdlog::info("event=no_auto_resync car={} vertex={} why=\"{}\"", s.car_id, on->id,
+                 done.status().message());
+  }
 }
 
 // OFF_PATH: the ledger follows the robot, not the plan (rules.h, C1-C3).
@@ -163,6 +186,7 @@ Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionR
       core.sessions().Push(car, pause);
     }
   }
+  if (outcome->contested.empty()) AutoResync(core, s, Point{e.pose().x(), e.pose().y()});
   return Status::Ok();
 }
 
@@ -173,10 +197,14 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
       return Status::InvalidArgument("hello is only the first message of a stream; open a new "
                                      "Drive to resync");
     case v1::CarReport::kPose:
-      // Checked, then dropped: the server keeps no pose (the car's vertex
-      // comes from arrivals), but a car sending NaN or a vertex the lot
-      // lacks is broken and should hear so.
-      return CheckPose(core, r.pose());
+      // Checked, then kept as the session's last pose, for a resync only
+      // (rules.h, C4): the car's vertex comes from arrivals. A car sending
+      // NaN or a vertex the lot lacks is broken and should hear so.
+      VALET_RETURN_IF_ERROR(CheckPose(core, r.pose()));
+      core.sessions().Touch(s.session_id, [&](CarSession& cs) {
+        cs.pose = Point{r.pose().x(), r.pose().y()};
+      });
+      return Status::Ok();
     case v1::CarReport::kHeartbeat:
       return Status::Ok();  // being alive is the news
     case v1::CarReport::kArrived: {

@@ -177,6 +177,13 @@ grpc::Status AdminService::VerifyAudit(grpc::ServerContext* c, const v1::VerifyA
   if (!denied.ok()) return denied;
   return HandleVerifyAudit(core_, *q, r);
 }
+grpc::Status AdminService::ResyncCar(grpc::ServerContext* c, const v1::ResyncCarRequest* q,
+                                     v1::ResyncCarReply* r) {
+  RpcCore::CallScope call(core_);
+  grpc::Status denied = access_.AdmitOperator(*c, "ResyncCar");
+  if (!denied.ok()) return denied;
+  return HandleResyncCar(core_, *q, r);
+}
 grpc::Status AdminService::QueryAudit(grpc::ServerContext* c, const v1::QueryAuditRequest* q,
                                       grpc::ServerWriter<v1::AuditEvent>* w) {
   RpcCore::CallScope call(core_);

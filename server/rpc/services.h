@@ -73,6 +73,8 @@ class AdminService final : public v1::Admin::Service {
                         v1::GetStatsReply*) override;
   grpc::Status VerifyAudit(grpc::ServerContext*, const v1::VerifyAuditRequest*,
                            v1::VerifyAuditReply*) override;
+  grpc::Status ResyncCar(grpc::ServerContext*, const v1::ResyncCarRequest*,
+                         v1::ResyncCarReply*) override;
 
  private:
   RpcCore& core_;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/lot/lot.h"
 #include "server/rpc/command_sink.h"
 #include "server/store/records.h"
 
@@ -34,6 +35,10 @@ struct CarSession {
   std::string instance_id;
   double battery = -1;     // fraction 0..1; -1 never reported
   VertexId vertex = 0;     // where it stands or last arrived
+  // The robot's last pose this session reported (a pose report, or an
+  // exception's pose); unset until it reports one. What Admin.ResyncCar
+  // checks a vertex against (rules.h, C4).
+  std::optional<Point> pose;
   SteadyClock::time_point last_report;
   std::int64_t last_report_ms = 0;  // wall clock, for operators
   bool lost = false;

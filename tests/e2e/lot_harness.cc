@@ -318,6 +318,18 @@ grpc::Status LotHarness::SendCar(const std::string& car, int target, v1::SendCar
   }, reply != nullptr ? reply : &ignored);
 }
 
+grpc::Status LotHarness::ResyncCar(const std::string& car, int vertex, const std::string& reason,
+                                   v1::ResyncCarReply* reply) {
+  v1::ResyncCarReply ignored;
+  v1::ResyncCarRequest request;
+  request.set_car_id(car);
+  request.set_vertex_id(vertex);
+  request.set_reason(reason);
+  return Unary([&](grpc::ClientContext* c, v1::ResyncCarReply* r) {
+    return admin_->ResyncCar(c, request, r);
+  }, reply != nullptr ? reply : &ignored);
+}
+
 grpc::Status LotHarness::BlockVertex(int vertex, const std::string& reason) {
   v1::BlockVertexRequest request;
   request.set_vertex_id(vertex);

@@ -112,6 +112,8 @@ class LotHarness : public ::testing::Test {
   grpc::Status SendCar(const std::string& car, int target, v1::SendCarReply* reply = nullptr);
   grpc::Status RequestPickup(const std::string& car, v1::RequestPickupReply* reply = nullptr);
   grpc::Status Shutdown(const std::string& reason);
+  grpc::Status ResyncCar(const std::string& car, int vertex, const std::string& reason,
+                         v1::ResyncCarReply* reply = nullptr);
   grpc::Status BlockVertex(int vertex, const std::string& reason);
   grpc::Status UnblockVertex(int vertex, const std::string& reason);
   // Polls ListCars until `done` holds for the car.

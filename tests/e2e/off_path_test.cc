@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -59,7 +60,7 @@ class OffPathTest : public LotHarness {
   }
 };
 
-TEST_F(OffPathTest, PlacedMidEdge_StopsAtOnceAndSaysOffPath) {
+TEST_F(OffPathTest, PlacedMidEdge_StopsSaysOffPathAndAfterResyncDrivesAgain) {
   StartLot({OnVertex(2, 1.571)});
   StartCar(0, {"car-0"});
   ASSERT_TRUE(SendCar("car-0", 15).ok()) << Logs();
@@ -109,6 +110,122 @@ TEST_F(OffPathTest, PlacedMidEdge_StopsAtOnceAndSaysOffPath) {
   const std::set<int> holds(car->holds().begin(), car->holds().end());
   EXPECT_TRUE(holds.count(4) && holds.count(7)) << Logs();
   EXPECT_EQ(car->grant().grant_id(), 0) << Logs();
+
+  // Recovery by an operator (rules.h C4). Not on a vertex its robot is not
+  // within (no automatic resync either: (70, 30) is within no radius).
+  v1::ResyncCarReply reply;
+  grpc::Status far = ResyncCar("car-0", 7, "e2e: seen near 7", &reply);
+  EXPECT_EQ(far.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << far.error_message();
+  EXPECT_NE(far.error_message().find("from vertex 7, farther than its radius 4.00"),
+            std::string::npos)
+      << far.error_message();
+  EXPECT_EQ(ResyncCar("car-0", 99, "e2e", &reply).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(ResyncCar("car-9", 7, "e2e", &reply).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(ResyncCar("car-0", 7, "", &reply).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  const auto unchanged = FindCar("car-0");
+  ASSERT_TRUE(unchanged);
+  EXPECT_EQ(std::set<int>(unchanged->holds().begin(), unchanged->holds().end()), holds);
+
+  // Someone pushes the robot on to vertex 7 (car-0's, by C1). Once its next
+  // pose report is in, the operator resyncs it there.
+  Place(0, 60, 40, 0.0);
+  grpc::Status resynced;
+  const auto deadline = std::chrono::steady_clock::now() + kLong;
+  while (std::chrono::steady_clock::now() < deadline) {
+    resynced = ResyncCar("car-0", 7, "e2e: pushed on to 7", &reply);
+    if (resynced.ok()) break;
+    ASSERT_EQ(resynced.error_code(), grpc::StatusCode::FAILED_PRECONDITION)
+        << resynced.error_message();
+    ASSERT_NE(resynced.error_message().find("farther than its radius"), std::string::npos)
+        << resynced.error_message();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // its next pose report
+  }
+  ASSERT_TRUE(resynced.ok()) << resynced.error_message() << Logs();
+  EXPECT_LT(reply.distance(), 1.0);
+  // 4 (the lane end at (70, 30)) and 10 (the vertex it drove to, C3).
+  EXPECT_EQ(std::set<int>(reply.released().begin(), reply.released().end()),
+            (std::set<int>{4, 10}))
+      << Logs();
+  const auto row = events().WaitAudit([](const v1::AuditEvent& e) {
+    return e.kind() == "resync" && e.car_id() == "car-0" && e.vertex_id() == 7 &&
+           e.detail().find("by=operator") != std::string::npos &&
+           e.detail().find("reason=e2e: pushed on to 7") != std::string::npos;
+  });
+  ASSERT_TRUE(row) << Logs();
+  EXPECT_NE(row->detail().find(" x=60.00 y=40.00"), std::string::npos) << row->detail();
+  // The car takes it (its robot is within 7's radius) and clears its OFF_PATH.
+  ASSERT_TRUE(OffPathReported("car-0", true)) << Logs();
+  EXPECT_TRUE(RestsAt("car-0", 7)) << Logs();
+
+  // And completes a new mission.
+  ASSERT_TRUE(SendCar("car-0", 15).ok()) << Logs();
+  EXPECT_TRUE(events().WaitAudit([](const v1::AuditEvent& e) {
+    return e.kind() == "arrive" && e.car_id() == "car-0" && e.vertex_id() == 15 &&
+           e.detail().find("grant_done=1") != std::string::npos;
+  })) << Logs();
+  EXPECT_TRUE(RestsAt("car-0", 15)) << Logs();
+}
+
+// valet-sim killed and restarted mid-drive with the robots respawned
+// elsewhere: each car sees its pose jump, stops and says OFF_PATH; neither
+// drives on where it believed it was. Each robot stands within a free
+// vertex's radius with nothing in doubt, so the server resyncs it there on
+// its own (rules.h C5), and both complete new missions.
+TEST_F(OffPathTest, SimulatorRestartedMidDrive_NoCarDrivesOnAnOldBelief) {
+  StartLot({OnVertex(2, 1.571), OnVertex(3, 1.571)});
+  StartCar(0, {"car-0"});
+  StartCar(1, {"car-1"});
+  ASSERT_TRUE(SendCar("car-0", 5).ok()) << Logs();  // 2 -> 6 -> 5
+  ASSERT_TRUE(SendCar("car-1", 8).ok()) << Logs();  // 3 -> 7 -> 8
+  for (const auto& [car, start] : {std::pair<std::string, int>{"car-0", 2}, {"car-1", 3}}) {
+    ASSERT_TRUE(events().WaitAudit([&](const v1::AuditEvent& e) {
+      return e.kind() == "release" && e.car_id() == car && e.vertex_id() == start;
+    })) << car << Logs();
+  }
+  // Respawned on 12 and 9: lane ends 11 and 10, on nobody's path.
+  const std::map<int, std::pair<int, std::string>> respawn = {{0, {12, "car-0"}},
+                                                              {1, {9, "car-1"}}};
+  RestartSim({OnVertex(12), OnVertex(9)});
+  auto resynced = [&](const std::string& car, int vertex) {
+    for (const v1::AuditEvent& e : events().Audit()) {
+      if (e.kind() == "resync" && e.car_id() == car && e.vertex_id() == vertex &&
+          e.detail().find("by=server") != std::string::npos) {
+        return true;
+      }
+    }
+    return false;
+  };
+  // From the restart until both are resynced, and a while after (8 ticks
+  // at rest), no robot moves off the vertex it was respawned on.
+  auto sim = SimClient::Connect(sim_port());
+  ASSERT_TRUE(sim) << Logs();
+  int still = 0;
+  const auto watched = sim->PosesUntil([&](const dss::Poses& p) {
+    bool both = true;
+    for (const auto& [robot, at] : respawn) {
+      const dss::RobotPose* r = p.Find(robot);
+      if (r == nullptr) return false;
+      const auto [vx, vy, unused] = OnVertex(at.first);
+      EXPECT_LT(std::hypot(r->x - vx, r->y - vy), 1.0)
+          << at.second << " drove on an old belief to (" << r->x << ", " << r->y << ")";
+      both &= resynced(at.second, at.first);
+    }
+    still = both ? still + 1 : 0;
+    return still >= 8;
+  }, kLong);
+  ASSERT_TRUE(watched) << Logs();
+  for (const auto& [robot, at] : respawn) {
+    // It said so: OFF_PATH (its pose jumped), then cleared by the resync.
+    EXPECT_TRUE(OffPathReported(at.second, false)) << at.second << Logs();
+    EXPECT_TRUE(OffPathReported(at.second, true)) << at.second << Logs();
+    EXPECT_TRUE(RestsAt(at.second, at.first)) << at.second << Logs();
+  }
+  // The lot recovers: both complete new missions, through the same
+  // intersection 11 for car-0 and 10 for car-1.
+  ASSERT_TRUE(SendCar("car-0", 15).ok()) << Logs();  // 12 -> 11 -> 15
+  ASSERT_TRUE(SendCar("car-1", 14).ok()) << Logs();  // 9 -> 10 -> 14
+  EXPECT_TRUE(RestsAt("car-0", 15)) << Logs();
+  EXPECT_TRUE(RestsAt("car-1", 14)) << Logs();
 }
 
 }  // namespace

@@ -44,7 +44,7 @@ struct Ctl {
 std::string DefaultReason(const std::string& what);
 
 void AddQueryCommands(CLI::App& app, Ctl& ctl);     // lot, vertices, cars, grants, stats
-void AddDispatchCommands(CLI::App& app, Ctl& ctl);  // send, dropoff, pickup, pause, resume, takeover, shutdown
+void AddDispatchCommands(CLI::App& app, Ctl& ctl);  // send, dropoff, pickup, pause, resume, takeover, resync, shutdown
 void AddVertexCommands(CLI::App& app, Ctl& ctl);    // block, unblock, release
 void AddWatchCommand(CLI::App& app, Ctl& ctl);      // watch
 void AddAuditCommands(CLI::App& app, Ctl& ctl);     // audit, audit verify

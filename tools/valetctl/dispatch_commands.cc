@@ -1,4 +1,4 @@
-// Commands to cars: send, dropoff, pickup, pause, resume, takeover, and the
+// Commands to cars: send, dropoff, pickup, pause, resume, takeover, resync, and the
 // lot's ordered shutdown. Every one is audited by the server with its reason.
 #include <memory>
 
@@ -136,6 +136,24 @@ Outcome TakeOver(Ctl& ctl, const std::string& car, const std::string& reason) {
   return Outcome::Ok();
 }
 
+Outcome Resync(Ctl& ctl, const CarArgs& a) {
+  AdminClient client = ctl.Client();
+  grpc::ClientContext context;
+  client.Prepare(context);
+  v1::ResyncCarRequest request;
+  request.set_car_id(a.car);
+  request.set_vertex_id(a.vertex);
+  request.set_reason(a.reason);
+  v1::ResyncCarReply reply;
+  if (auto s = client.stub().ResyncCar(&context, request, &reply); !s.ok()) {
+    return client.Failed("ResyncCar", s);
+  }
+  PrintObject(ctl.format(), *ctl.out, {{"car"}, {"vertex"}, {"distance"}, {"released"}, {"reason"}},
+              {Cell::Str(a.car), Cell::Int(a.vertex), Cell::Num(reply.distance(), 2),
+               Cell::Ids(Ids(reply.released())), Cell::Str(a.reason)});
+  return Outcome::Ok();
+}
+
 }  // namespace
 
 void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
@@ -198,6 +216,17 @@ void AddDispatchCommands(CLI::App& app, Ctl& ctl) {
     cmd->callback([&ctl, args] {
       ctl.action = [&ctl, args] { return TakeOver(ctl, args->car, args->reason); };
     });
+  }
+  {
+    auto args = std::make_shared<CarArgs>();
+    auto* cmd = app.add_subcommand(
+        "resync",
+        "after OFF_PATH: CAR's robot stands on VERTEX (its last pose is within the radius); the "
+        "ledger has it there alone, its other holds released, and tells the car (ResyncCar)");
+    cmd->add_option("CAR", args->car, "the car, e.g. car-1")->required();
+    cmd->add_option("VERTEX", args->vertex, "the vertex its robot stands on")->required();
+    cmd->add_option("--reason", args->reason, "why; written to the audit log")->required();
+    cmd->callback([&ctl, args] { ctl.action = [&ctl, args] { return Resync(ctl, *args); }; });
   }
   {
     auto args = std::make_shared<CarArgs>();
