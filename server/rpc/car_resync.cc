@@ -30,7 +30,10 @@ Result<ResyncOutcome> ResyncCar(RpcCore& core, const std::string& car_id, Vertex
   const char* by = automatic ? "server" : "operator";
   spdlog::warn("event=resync car={} vertex={} by={} {} released={} reason=\"{}\"", car_id, vertex,
                by, where, released.empty() ? "-" : released, reason);
-  core.sessions().Touch(session->session_id, [&](CarSession& cs) { cs.vertex = vertex; });
+  core.sessions().Touch(session->session_id, [&](CarSession& cs) {
+    cs.vertex = vertex;
+    cs.resync_told = vertex;
+  });
   v1::ServerCommand command;
   command.mutable_resync()->set_vertex_id(vertex);
   command.mutable_resync()->set_reason(std::string(automatic ? "server" : "operator") +

@@ -121,6 +121,7 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
   const bool serious = e.level() == v1::CRITICAL || e.level() == v1::FATAL;
   core.sessions().Touch(s.session_id, [&](CarSession& cs) {
     if (e.has_pose()) cs.pose = Point{e.pose().x(), e.pose().y()};
+    if (e.kind() == v1::OFF_PATH && e.cleared()) cs.resync_told.reset();
     if (e.kind() == v1::OBSTRUCTION) cs.obstructed = !e.cleared();
     if (serious) cs.faulted = !e.cleared();
   });
@@ -150,6 +151,16 @@ void AutoResync(RpcCore& core, const CarSession& s, Point pose) {
     }
   }
   if (on == nullptr) return;  // between vertices: only the operator, once it stands on one
+  const std::optional<CarSession> now = core.sessions().FindCar(s.car_id);
+  if (now && now->resync_told) {
+    // Told a resync and answered OFF_PATH: the car refused it (its robot is
+    // not there, or it has no pose). Not again on its own; the operator
+    // decides.
+    spdlog::warn("event=no_auto_resync car={} vertex={} why=\"the car refused the resync to {}; "
+                 "an operator resyncs it (Admin.ResyncCar)\"",
+                 s.car_id, on->id, *now->resync_told);
+    return;
+  }
   auto done = ResyncCar(core, s.car_id, on->id, "off_path pose within the vertex's radius", true);
   if (!done.ok()) {
     spdlog::info("event=no_auto_resync car={} vertex={} why=\"{}\"", s.car_id, on->id,
@@ -210,7 +221,10 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
     case v1::CarReport::kArrived: {
       const VertexId v = r.arrived().vertex_id();
       VALET_RETURN_IF_ERROR(ledger.Arrive(s.car_id, s.epoch, v));
-      core.sessions().Touch(s.session_id, [&](CarSession& cs) { cs.vertex = v; });
+      core.sessions().Touch(s.session_id, [&](CarSession& cs) {
+        cs.vertex = v;
+        cs.resync_told.reset();  // it drives again: it took the last resync
+      });
       core.ToManager([car = s.car_id, v](ParkingManager& m) { m.OnArrived(car, v); });
       return Status::Ok();
     }

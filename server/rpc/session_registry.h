@@ -39,6 +39,11 @@ struct CarSession {
   // exception's pose); unset until it reports one. What Admin.ResyncCar
   // checks a vertex against (rules.h, C4).
   std::optional<Point> pose;
+  // The vertex a resync told the car it stands on, until the car clears its
+  // OFF_PATH (it took it). A car that answers with OFF_PATH instead refused
+  // it: then only an operator resyncs it again, so the server and the car
+  // cannot bounce resyncs and refusals back and forth (rules.h, C5).
+  std::optional<VertexId> resync_told;
   SteadyClock::time_point last_report;
   std::int64_t last_report_ms = 0;  // wall clock, for operators
   bool lost = false;

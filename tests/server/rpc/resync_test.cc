@@ -91,7 +91,20 @@ TEST_F(ResyncTest, Automatic_OffPathOnAFreeVertexIsResyncedThere) {
   EXPECT_EQ(rows[0].detail(),
             "epoch=1 by=server x=60.50 y=40.00 distance=0.50 released=3,4,6,8,10 in_doubt= "
             "reason=off_path pose within the vertex's radius");
-  // It drives again from 7.
+  // A car that answers with OFF_PATH again refused it: the server does not
+  // try again on its own (no ping-pong), the operator may.
+  ASSERT_TRUE(car->Report(OffPath(60.5, 40)));
+  ASSERT_TRUE(Handled(*car));
+  EXPECT_FALSE(ResyncTold(*car, 0ms));
+  EXPECT_EQ(AuditOf("resync").size(), 1u);
+  v1::ResyncCarReply reply;
+  ASSERT_TRUE(Resync("car-0", 7, "checked: it is on 7", &reply).ok());
+  ASSERT_TRUE(ResyncTold(*car));
+  // It takes it (clears its OFF_PATH) and drives again from 7.
+  v1::CarReport cleared = OffPath(60.5, 40);
+  cleared.mutable_exception()->set_cleared(true);
+  ASSERT_TRUE(car->Report(cleared));
+  ASSERT_TRUE(Handled(*car));
   v1::ReservePathReply again;
   ASSERT_TRUE(car->ReservePath({7, 8}, false, &again).ok());
   EXPECT_TRUE(again.has_grant());
