@@ -49,11 +49,11 @@ DssLink::DssLink(DssLinkOptions options, const Clock* clock)
 
 DssLink::~DssLink() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stopping_ = true;
   }
   wake_.Notify();
-  poses_cv_.notify_all();
+  poses_cv_.NotifyAll();
   reader_.join();
 }
 
@@ -66,7 +66,7 @@ Status DssLink::Send(const WheelCommand& command) {
   }
   const std::string line = FormatSet(SetCommand{{command}});
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (!connected_) {
       return Status::Unavailable("DssLink::Send: not connected to " + options_.sim.ToString());
     }
@@ -85,41 +85,42 @@ Status DssLink::SendWheels(double left, double right, Leds leds) {
 }
 
 PoseSnapshot DssLink::Snapshot() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return snapshot_;
 }
 
 std::optional<RobotPose> DssLink::OwnPose() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return own_pose_;
 }
 
 bool DssLink::IsStale() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return !own_pose_.has_value() || clock_->Now() - own_pose_at_ > options_.stale_after;
 }
 
 bool DssLink::IsConnected() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return connected_;
 }
 
 std::optional<PoseSnapshot> DssLink::WaitForPoses(uint64_t after_sequence,
                                                   std::chrono::milliseconds timeout) const {
-  std::unique_lock lock(mu_);
-  const bool arrived = poses_cv_.wait_for(
-      lock, timeout, [&] { return stopping_ || snapshot_.sequence > after_sequence; });
-  if (!arrived || snapshot_.sequence <= after_sequence) return std::nullopt;
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  MutexLock lock(mu_);
+  while (!stopping_ && snapshot_.sequence <= after_sequence && poses_cv_.WaitUntil(mu_, until)) {
+  }
+  if (snapshot_.sequence <= after_sequence) return std::nullopt;
   return snapshot_;
 }
 
 LinkCounters DssLink::counters() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return counters_;
 }
 
 void DssLink::SetError(std::string error) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   counters_.last_error = std::move(error);
 }
 
@@ -129,7 +130,7 @@ void DssLink::Run() {
     if (!fd.valid()) return;  // stopping
     Serve(fd.get());
     {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       connected_ = false;
       outbox_.clear();
       if (stopping_) return;
@@ -141,7 +142,7 @@ net::UniqueFd DssLink::ConnectWithBackoff() {
   std::chrono::milliseconds backoff = options_.initial_backoff;
   while (true) {
     {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       if (stopping_) return {};
     }
     bool in_progress = false;
@@ -159,7 +160,7 @@ net::UniqueFd DssLink::ConnectWithBackoff() {
       }
     }
     if (status.ok()) {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       connected_ = true;
       ++counters_.connects;
       return std::move(fd).value();
@@ -179,7 +180,7 @@ void DssLink::Serve(int fd) {
   while (true) {
     bool want_write = false;
     {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       if (stopping_) return;
       if (!outbox_.empty()) {
         auto sent = net::SendSome(fd, outbox_);
@@ -214,7 +215,7 @@ void DssLink::Serve(int fd) {
       if (message->ok()) {
         OnMessage(**message);
       } else {
-        std::lock_guard lock(mu_);
+        MutexLock lock(mu_);
         ++counters_.malformed_messages;
         counters_.last_error = message->status().message();
       }
@@ -225,7 +226,7 @@ void DssLink::Serve(int fd) {
 void DssLink::OnMessage(const std::string& text) {
   auto message = ParseServerMessage(text);
   if (!message.ok()) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     ++counters_.malformed_messages;
     counters_.last_error = message.status().message();
     return;
@@ -234,7 +235,7 @@ void DssLink::OnMessage(const std::string& text) {
   if (poses == nullptr) return;  // a stats answer: not for the car
   PoseSnapshot copy;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     snapshot_.sequence += 1;
     snapshot_.received_at = clock_->Now();
     snapshot_.poses = std::move(*poses);
@@ -245,7 +246,7 @@ void DssLink::OnMessage(const std::string& text) {
     ++counters_.poses_received;
     if (options_.on_poses) copy = snapshot_;
   }
-  poses_cv_.notify_all();
+  poses_cv_.NotifyAll();
   if (options_.on_poses) options_.on_poses(copy);
 }
 

@@ -13,15 +13,14 @@
 #define VALET_SIM_ADAPTER_DSS_LINK_H_
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "common/mutex.h"
 #include "common/status.h"
 #include "sim_adapter/clock.h"
 #include "sim_adapter/net.h"
@@ -100,15 +99,15 @@ class DssLink {
   const Clock* const clock_;
   net::WakePipe wake_;
 
-  mutable std::mutex mu_;
-  mutable std::condition_variable poses_cv_;
-  bool stopping_ = false;                     // guarded by mu_
-  bool connected_ = false;                    // guarded by mu_
-  std::string outbox_;                        // guarded by mu_; bytes not yet written
-  PoseSnapshot snapshot_;                     // guarded by mu_
-  std::optional<RobotPose> own_pose_;         // guarded by mu_
-  Clock::time_point own_pose_at_{};           // guarded by mu_
-  LinkCounters counters_;                     // guarded by mu_
+  mutable Mutex mu_;
+  mutable CondVar poses_cv_;
+  bool stopping_ VALET_GUARDED_BY(mu_) = false;
+  bool connected_ VALET_GUARDED_BY(mu_) = false;
+  std::string outbox_ VALET_GUARDED_BY(mu_);  // bytes not yet written
+  PoseSnapshot snapshot_ VALET_GUARDED_BY(mu_);
+  std::optional<RobotPose> own_pose_ VALET_GUARDED_BY(mu_);
+  Clock::time_point own_pose_at_ VALET_GUARDED_BY(mu_){};
+  LinkCounters counters_ VALET_GUARDED_BY(mu_);
 
   std::thread reader_;  // last: starts after every field above exists
 };

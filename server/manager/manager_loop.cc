@@ -16,53 +16,51 @@ ManagerLoop::ManagerLoop(std::unique_ptr<ParkingManager> manager, ManagerClock c
 
 ManagerLoop::~ManagerLoop() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stopping_ = true;
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
   thread_.join();
 }
 
 void ManagerLoop::Post(std::function<void(ParkingManager&)> event) {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     queue_.push_back(std::move(event));
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
 }
 
 void ManagerLoop::BeginDrain() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     queue_.push_front([](ParkingManager& m) { m.BeginDrain(); });
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
 }
 
 void ManagerLoop::Run() {
-  std::unique_lock lock(mu_);
   while (true) {
     // Timed checks first, so a steady stream of reports cannot starve them.
     const std::optional<std::int64_t> due = manager_->NextDeadline();
     if (due && clock_() >= *due) {
-      lock.unlock();
       manager_->Tick();
-      lock.lock();
       continue;
     }
-    if (!queue_.empty()) {
-      auto next = std::move(queue_.front());
+    std::function<void(ParkingManager&)> next;
+    {
+      MutexLock lock(mu_);
+      if (queue_.empty()) {
+        if (stopping_) return;
+        const std::int64_t sleep_ms =
+            due ? std::clamp<std::int64_t>(*due - clock_(), 1, kMaxSleepMs) : kMaxSleepMs;
+        cv_.WaitFor(mu_, std::chrono::milliseconds(sleep_ms));  // the loop re-checks all
+        continue;
+      }
+      next = std::move(queue_.front());
       queue_.pop_front();
-      lock.unlock();
-      next(*manager_);
-      lock.lock();
-      continue;
     }
-    if (stopping_) return;
-    const std::int64_t sleep_ms =
-        due ? std::clamp<std::int64_t>(*due - clock_(), 1, kMaxSleepMs) : kMaxSleepMs;
-    cv_.wait_for(lock, std::chrono::milliseconds(sleep_ms),
-                 [&] { return stopping_ || !queue_.empty(); });
+    next(*manager_);
   }
 }
 

@@ -8,14 +8,13 @@
 #ifndef VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 #define VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 
-#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <thread>
 
+#include "common/mutex.h"
 #include "server/manager/parking_manager.h"
 
 namespace valet {
@@ -51,10 +50,10 @@ class ManagerLoop {
 
   std::unique_ptr<ParkingManager> manager_;  // touched only by thread_
   ManagerClock clock_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<std::function<void(ParkingManager&)>> queue_;  // guarded by mu_
-  bool stopping_ = false;                                    // guarded by mu_
+  Mutex mu_;
+  CondVar cv_;
+  std::deque<std::function<void(ParkingManager&)>> queue_ VALET_GUARDED_BY(mu_);
+  bool stopping_ VALET_GUARDED_BY(mu_) = false;
   std::thread thread_;
 };
 

@@ -13,11 +13,11 @@ DriveOutbox::~DriveOutbox() { Close(); }
 
 bool DriveOutbox::Push(v1::ServerCommand command) {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (closing_ || broken_) return false;
     queue_.push_back(std::move(command));
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
   return true;
 }
 
@@ -25,18 +25,18 @@ void DriveOutbox::Cancel() {
   // Held across the cancel so Close cannot return (and the handler free the
   // call) between the check and the call; gRPC's TryCancel only flags the
   // call and never calls back into the outbox.
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (!closed_) cancel_();
 }
 
 void DriveOutbox::Close() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     closing_ = true;
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
   if (writer_.joinable()) writer_.join();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   closed_ = true;
 }
 
@@ -44,14 +44,14 @@ void DriveOutbox::Loop() {
   while (true) {
     v1::ServerCommand next;
     {
-      std::unique_lock lock(mu_);
-      cv_.wait(lock, [&] { return closing_ || !queue_.empty(); });
+      MutexLock lock(mu_);
+      while (!closing_ && queue_.empty()) cv_.Wait(mu_);
       if (queue_.empty() || broken_) return;
       next = std::move(queue_.front());
       queue_.pop_front();
     }
     if (!write_(next)) {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       broken_ = true;
       queue_.clear();
     }

@@ -7,12 +7,11 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/support/sync_stream.h>
 
-#include <condition_variable>
 #include <deque>
 #include <functional>
-#include <mutex>
 #include <thread>
 
+#include "common/mutex.h"
 #include "server/rpc/command_sink.h"
 #include "valet/v1/fleet.grpc.pb.h"
 
@@ -50,12 +49,12 @@ class DriveOutbox final : public CommandSink {
 
   const WriteFn write_;
   const CancelFn cancel_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<v1::ServerCommand> queue_;  // guarded by mu_
-  bool closing_ = false;                 // guarded by mu_
-  bool closed_ = false;                  // guarded by mu_; the call may be gone once set
-  bool broken_ = false;                  // guarded by mu_
+  Mutex mu_;
+  CondVar cv_;
+  std::deque<v1::ServerCommand> queue_ VALET_GUARDED_BY(mu_);
+  bool closing_ VALET_GUARDED_BY(mu_) = false;
+  bool closed_ VALET_GUARDED_BY(mu_) = false;  // the call may be gone once set
+  bool broken_ VALET_GUARDED_BY(mu_) = false;
   std::thread writer_;
 };
 

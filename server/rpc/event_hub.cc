@@ -13,8 +13,10 @@ const std::string* EventCar(const v1::Event& e) {
 }  // namespace
 
 std::optional<v1::Event> EventHub::Subscription::Next(std::chrono::milliseconds timeout) {
-  std::unique_lock lock(mu);
-  cv.wait_for(lock, timeout, [&] { return !queue.empty() || done; });
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  MutexLock lock(mu);
+  while (queue.empty() && !done && cv.WaitUntil(mu, until)) {
+  }
   if (queue.empty()) return std::nullopt;
   v1::Event e = std::move(queue.front());
   queue.pop_front();
@@ -22,7 +24,7 @@ std::optional<v1::Event> EventHub::Subscription::Next(std::chrono::milliseconds 
 }
 
 Status EventHub::Subscription::status() {
-  std::lock_guard lock(mu);
+  MutexLock lock(mu);
   return ended;
 }
 
@@ -32,7 +34,7 @@ void EventHub::Subscription::Offer(const v1::Event& event, std::size_t capacity)
     if (car != nullptr && *car != *car_id) return;
   }
   {
-    std::lock_guard lock(mu);
+    MutexLock lock(mu);
     if (done) return;
     if (queue.size() >= capacity) {
       done = true;
@@ -43,22 +45,22 @@ void EventHub::Subscription::Offer(const v1::Event& event, std::size_t capacity)
       queue.push_back(event);
     }
   }
-  cv.notify_one();
+  cv.NotifyOne();
 }
 
 void EventHub::Subscription::End(Status why) {
   {
-    std::lock_guard lock(mu);
+    MutexLock lock(mu);
     if (done) return;
     done = true;
     ended = std::move(why);
   }
-  cv.notify_one();
+  cv.NotifyOne();
 }
 
 Result<std::shared_ptr<EventHub::Subscription>> EventHub::Subscribe(
     std::optional<std::string> car_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (closed_) return Status::Unavailable("valet-server is shutting down; watch again later");
   if (subs_.size() >= max_watchers_) {
     return Status::ResourceExhausted("at most " + std::to_string(max_watchers_) +
@@ -71,17 +73,17 @@ Result<std::shared_ptr<EventHub::Subscription>> EventHub::Subscribe(
 }
 
 void EventHub::Unsubscribe(const std::shared_ptr<Subscription>& sub) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   subs_.erase(sub);
 }
 
 void EventHub::Publish(const v1::Event& event) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   for (const auto& sub : subs_) sub->Offer(event, capacity_);
 }
 
 void EventHub::Close(const std::string& why) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   closed_ = true;
   for (const auto& sub : subs_) sub->End(Status::Unavailable(why));
 }

@@ -7,14 +7,13 @@
 #define VALET_SERVER_RPC_EVENT_HUB_H_
 
 #include <chrono>
-#include <condition_variable>
 #include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
 
+#include "common/mutex.h"
 #include "common/status.h"
 #include "valet/v1/admin.pb.h"
 
@@ -35,11 +34,11 @@ class EventHub {
     void End(Status why);
 
     std::optional<std::string> car_id;  // filter; immutable after Subscribe
-    std::mutex mu;
-    std::condition_variable cv;
-    std::deque<v1::Event> queue;  // guarded by mu
-    Status ended;                 // guarded by mu
-    bool done = false;            // guarded by mu
+    Mutex mu;
+    CondVar cv;
+    std::deque<v1::Event> queue VALET_GUARDED_BY(mu);
+    Status ended VALET_GUARDED_BY(mu);
+    bool done VALET_GUARDED_BY(mu) = false;
   };
 
   EventHub(std::size_t max_watchers, std::size_t queue_capacity)
@@ -53,9 +52,9 @@ class EventHub {
   void Close(const std::string& why);
 
  private:
-  std::mutex mu_;
-  std::set<std::shared_ptr<Subscription>> subs_;  // guarded by mu_
-  bool closed_ = false;                           // guarded by mu_
+  Mutex mu_;
+  std::set<std::shared_ptr<Subscription>> subs_ VALET_GUARDED_BY(mu_);
+  bool closed_ VALET_GUARDED_BY(mu_) = false;
   const std::size_t max_watchers_;
   const std::size_t capacity_;
 };

@@ -13,19 +13,23 @@ HeartbeatWatchdog::HeartbeatWatchdog(RpcCore& core, std::chrono::milliseconds ti
 
 HeartbeatWatchdog::~HeartbeatWatchdog() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stopping_ = true;
   }
-  cv_.notify_one();
+  cv_.NotifyOne();
   thread_.join();
 }
 
 void HeartbeatWatchdog::Loop() {
-  std::unique_lock lock(mu_);
-  while (!cv_.wait_for(lock, period_, [&] { return stopping_; })) {
-    lock.unlock();
+  while (true) {
+    {
+      MutexLock lock(mu_);
+      const auto until = std::chrono::steady_clock::now() + period_;
+      while (!stopping_ && cv_.WaitUntil(mu_, until)) {
+      }
+      if (stopping_) return;
+    }
     Sweep();
-    lock.lock();
   }
 }
 

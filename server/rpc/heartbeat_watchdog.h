@@ -6,9 +6,9 @@
 #define VALET_SERVER_RPC_HEARTBEAT_WATCHDOG_H_
 
 #include <chrono>
-#include <condition_variable>
-#include <mutex>
 #include <thread>
+
+#include "common/mutex.h"
 
 #include "server/rpc/rpc_core.h"
 
@@ -30,9 +30,9 @@ class HeartbeatWatchdog {
   RpcCore& core_;
   const std::chrono::milliseconds timeout_;
   const std::chrono::milliseconds period_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool stopping_ = false;  // guarded by mu_
+  Mutex mu_;
+  CondVar cv_;
+  bool stopping_ VALET_GUARDED_BY(mu_) = false;
   std::thread thread_;
 };
 
