@@ -73,7 +73,7 @@ void BM_RulesReserveStop(benchmark::State& state) {
   }
   for (auto _ : state) {
     Txn txn(s, 0);
-    auto out = rules::Reserve(lot, txn, {"car-1", epoch, *path, true});
+    auto out = rules::Reserve(lot, txn, {"car-1", epoch, *path, true}, granted);
     Status stop = rules::StopAt(lot, txn, "car-1", epoch, from, "bench", granted);
     if (!out.ok() || !stop.ok()) state.SkipWithError("reserve/stop failed");
     benchmark::DoNotOptimize(txn.change());

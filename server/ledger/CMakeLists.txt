@@ -1,6 +1,7 @@
 add_library(valet_ledger STATIC
   audit_chain.cc
   audit_replay.cc
+  follow.cc
   wait_graph.cc
   ledger.cc
   ledger_state.cc

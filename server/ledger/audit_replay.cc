@@ -1,5 +1,8 @@
 #include "server/ledger/audit_replay.h"
 
+#include <algorithm>
+#include <limits>
+
 #include "server/ledger/audit_chain.h"
 
 namespace valet {
@@ -75,6 +78,10 @@ std::set<RequestId> AuditReplay::LiveRequests() const {
   for (const auto& [v, h] : holds_) {
     if (h.kind == HoldKind::kReserved) moving.insert(h.holder);
   }
+  // A follower drives once its claims are handed over (rules.h F5).
+  for (const auto& [v, queue] : queues_) {
+    for (GrantId id : queue) moving.insert(claimant_.at(id));
+  }
   std::map<std::string, RequestId> request_of;
   for (const auto& [id, w] : waiting_) request_of[w.car] = id;
   std::set<RequestId> live;
@@ -91,6 +98,8 @@ std::set<RequestId> AuditReplay::LiveRequests() const {
         const HoldRecord& hold = h->second;
         if (hold.kind == HoldKind::kBlocked || hold.kind == HoldKind::kQuarantined) {
           ok = false;
+        } else if (pipelining_ && !NotLeaving(hold, std::numeric_limits<GrantId>::max())) {
+          continue;  // followed: its car is leaving it
         } else if (moving.count(hold.holder) == 0) {
           auto r = request_of.find(hold.holder);
           ok = r != request_of.end() && live.count(r->second) > 0;
@@ -221,13 +230,26 @@ void AuditReplay::Feed(const AuditRecord& row) {
       Violation(row, "granted path starts at " + std::to_string(path->front()) +
                          " where " + car + " does not stand");
     }
-    for (std::size_t i = 1; i < path->size(); ++i) {
-      auto it = holds_.find((*path)[i]);
-      if (it != holds_.end() && it->second.holder == car) continue;  // still there
-      Take(row, (*path)[i], car, HoldKind::kReserved, row.grant_id);
-    }
+    FeedGrant(row, *path);
+  } else if (row.kind == "handoff") {
+    FeedHandoff(row);
+  } else if (row.kind == "cut") {
+    FeedCut(row);
   } else if (row.kind == "arrive") {
     if (!need_vertex()) return;
+    if (auto g = grants_.find(car); g != grants_.end() && g->second.active) {
+      // F3: a car may not drive past a vertex it still waits to be handed.
+      const auto& path = g->second.path;
+      auto to = std::find(path.begin(), path.end(), *vertex);
+      for (auto it = path.begin(); to != path.end() && it < to; ++it) {
+        auto q = queues_.find(*it);
+        if (q != queues_.end() &&
+            std::find(q->second.begin(), q->second.end(), g->second.id) != q->second.end()) {
+          Violation(row, car + " arrived at " + std::to_string(*vertex) + " past vertex " +
+                             std::to_string(*it) + ", which it claims but was not handed");
+        }
+      }
+    }
     auto it = holds_.find(*vertex);
     if (it == holds_.end() || it->second.holder != car || it->second.kind != HoldKind::kReserved) {
       Violation(row, car + " arrived at " + std::to_string(*vertex) + " without a reservation");
@@ -235,10 +257,16 @@ void AuditReplay::Feed(const AuditRecord& row) {
     }
     it->second.kind = HoldKind::kOccupied;
     it->second.since_seq = row.seq;
+    if (row.detail.find("grant_done=1") != std::string::npos) EndGrant(car);
   } else if (row.kind == "release") {
     if (need_vertex()) Drop(row, *vertex, car);
+    if (row.detail.find("grant_revoked=1") != std::string::npos) EndGrant(car);
   } else if (row.kind == "force_release") {
     if (need_vertex()) Drop(row, *vertex, std::nullopt);
+    if (auto g = grants_.find(car); g != grants_.end() && vertex && g->second.active &&
+                                    g->second.path.back() == *vertex) {
+      EndGrant(car);
+    }
   } else if (row.kind == "block") {
     if (need_vertex()) {
       Take(row, *vertex, std::string(kOperatorHolder), HoldKind::kBlocked, std::nullopt);
@@ -246,6 +274,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
   } else if (row.kind == "unblock") {
     if (need_vertex()) Drop(row, *vertex, std::string(kOperatorHolder));
   } else if (row.kind == "quarantine" || row.kind == "in_doubt") {
+    if (row.kind == "in_doubt") EndGrant(car);
     for (auto& [v, h] : holds_) {
       if (h.holder == car) {
         h.kind = HoldKind::kQuarantined;
@@ -254,7 +283,8 @@ void AuditReplay::Feed(const AuditRecord& row) {
     }
   } else if (row.kind == "occupy") {
     // The ledger follows an off-path car (rules C1, C2): a free vertex, or
-    // one the car already holds, becomes occupied by it.
+    // one the car already holds, becomes occupied by it. Its grant ended (C3).
+    EndGrant(car);
     if (!need_vertex()) return;
     auto it = holds_.find(*vertex);
     if (it == holds_.end()) {
@@ -268,6 +298,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       it->second.since_seq = row.seq;
     }
   } else if (row.kind == "resync") {
+    if (!row.grant_id) EndGrant(car);
     if (!need_vertex()) return;
     // What the resync left in doubt stays quarantined (rules.h, P1).
     std::set<VertexId> doubt;
@@ -290,10 +321,153 @@ void AuditReplay::Feed(const AuditRecord& row) {
     if (holds_.count(*vertex) == 0) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
   }
   if (row.kind == "stop") {
-    if (auto cut = PathIn(row.detail); cut && !cut->empty()) grant_target_[car] = cut->back();
+    if (auto cut = PathIn(row.detail); cut && !cut->empty()) {
+      grant_target_[car] = cut->back();
+      if (auto g = grants_.find(car); g != grants_.end()) g->second.path = *cut;
+    }
   }
+  if (row.kind == "leave") EndGrant(car);
   // Every other kind (stop, leave, deadlock, server events) changes no hold;
   // the releases they cause have rows of their own.
+}
+
+void AuditReplay::EndGrant(const std::string& car) {
+  auto g = grants_.find(car);
+  if (g == grants_.end() || !g->second.active) return;
+  g->second.active = false;
+  for (auto it = queues_.begin(); it != queues_.end();) {
+    std::erase(it->second, g->second.id);
+    it = it->second.empty() ? queues_.erase(it) : std::next(it);
+  }
+  claimant_.erase(g->second.id);
+}
+
+std::optional<std::string> AuditReplay::NotLeaving(const HoldRecord& h, GrantId follower) const {
+  const std::string v = std::to_string(h.vertex_id);
+  if (h.kind == HoldKind::kBlocked || h.kind == HoldKind::kQuarantined ||
+      h.holder == kOperatorHolder) {
+    return "vertex " + v + " is " + Describe(h);
+  }
+  auto g = grants_.find(h.holder);
+  if (g != grants_.end() && g->second.active &&
+      std::find(g->second.path.begin(), g->second.path.end(), h.vertex_id) !=
+          g->second.path.end()) {
+    if (g->second.id > follower) return h.holder + " passes " + v + " on a later grant";
+    if (g->second.path.back() == h.vertex_id) return v + " ends " + h.holder + "'s grant";
+    return std::nullopt;
+  }
+  // Trailing: reached on an earlier grant, and a later vertex since.
+  if (h.kind == HoldKind::kOccupied && h.grant_id && *h.grant_id < follower) {
+    for (const auto& [other, o] : holds_) {
+      if (o.holder == h.holder && o.kind == HoldKind::kOccupied && o.since_seq > h.since_seq) {
+        return std::nullopt;
+      }
+    }
+  }
+  return h.holder + " has no grant through " + v;
+}
+
+void AuditReplay::FeedGrant(const AuditRecord& row, const std::vector<VertexId>& path) {
+  const std::string car = row.car_id.value_or("");
+  const GrantId id = *row.grant_id;
+  std::set<VertexId> claims;
+  if (row.detail.find(" claims=") != std::string::npos) {
+    pipelining_ = true;
+    if (auto listed = ListIn(row.detail, "claims=")) claims.insert(listed->begin(), listed->end());
+  }
+  EndGrant(car);  // a car has one grant at a time
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const VertexId v = path[i];
+    auto it = holds_.find(v);
+    auto queue = queues_.find(v);
+    if (claims.count(v) == 0) {
+      if (it != holds_.end() && it->second.holder == car) {
+        // F5: passing again through its own vertex ahead of queued claims
+        // would be a follow edge from an earlier grant to a later one.
+        if (queue != queues_.end()) {
+          Violation(row, car + "'s grant " + std::to_string(id) + " passes " +
+                             std::to_string(v) + " ahead of the claims queued on it");
+        }
+        continue;  // still there
+      }
+      Take(row, v, car, HoldKind::kReserved, id);
+      continue;
+    }
+    // F1, applied independently.
+    if (it == holds_.end()) {
+      Violation(row, car + " claims " + std::to_string(v) + ", which is free (it should be held)");
+    } else if (it->second.holder == car) {
+      Violation(row, car + " claims " + std::to_string(v) + ", which it holds");
+    } else if (auto why = NotLeaving(it->second, id)) {
+      Violation(row, car + "'s grant " + std::to_string(id) + " follows " + it->second.holder +
+                         " onto " + std::to_string(v) + ", which is not left: " + *why);
+    }
+    if (queue != queues_.end()) {
+      for (GrantId ahead : queue->second) {
+        auto a = grants_.find(claimant_.at(ahead));
+        if (a != grants_.end() && a->second.path.back() == v) {
+          Violation(row, car + " claims " + std::to_string(v) + " behind " + a->first +
+                             ", whose grant ends there");
+        }
+      }
+    }
+    queues_[v].push_back(id);
+  }
+  grants_[car] = Granted{id, path, true};
+  if (!claims.empty()) claimant_[id] = car;
+}
+
+void AuditReplay::FeedHandoff(const AuditRecord& row) {
+  const std::string car = row.car_id.value_or("");
+  if (!row.vertex_id || !row.grant_id) {
+    Violation(row, "handoff without vertex or grant");
+    return;
+  }
+  const VertexId v = *row.vertex_id;
+  auto queue = queues_.find(v);
+  if (queue == queues_.end() || queue->second.front() != *row.grant_id) {
+    Violation(row, "vertex " + std::to_string(v) + " handed to " + car + "'s grant " +
+                       std::to_string(*row.grant_id) + ", which is not first in its queue");
+  } else {
+    queue->second.erase(queue->second.begin());
+    if (queue->second.empty()) queues_.erase(queue);
+  }
+  if (auto it = holds_.find(v); it != holds_.end()) {
+    Violation(row, "vertex " + std::to_string(v) + " handed to " + car + " before " +
+                       it->second.holder + " released it");
+    return;
+  }
+  bool still = false;
+  for (const auto& [vertex, q] : queues_) {
+    still = still || std::find(q.begin(), q.end(), *row.grant_id) != q.end();
+  }
+  if (!still) claimant_.erase(*row.grant_id);
+  holds_[v] = HoldRecord{v, car, HoldKind::kReserved, row.grant_id, row.seq};
+}
+
+void AuditReplay::FeedCut(const AuditRecord& row) {
+  const std::string car = row.car_id.value_or("");
+  auto kept = PathIn(row.detail);
+  auto g = grants_.find(car);
+  if (!kept || kept->empty() || g == grants_.end() || !row.grant_id ||
+      g->second.id != *row.grant_id) {
+    Violation(row, "cut of a grant that is not " + car + "'s current one, or without path");
+    return;
+  }
+  // Claims beyond the cut are withdrawn; the rest waits again (F4).
+  const std::set<VertexId> keep(kept->begin(), kept->end());
+  for (auto it = queues_.begin(); it != queues_.end();) {
+    if (keep.count(it->first) == 0) std::erase(it->second, g->second.id);
+    it = it->second.empty() ? queues_.erase(it) : std::next(it);
+  }
+  g->second.path = *kept;
+  grant_target_[car] = kept->back();
+  if (row.request_id) {
+    if (auto rest = ListIn(row.detail, "requeue=")) {
+      requested_[*row.request_id] = *rest;
+      waiting_[*row.request_id] = Waiting{car, *rest};
+    }
+  }
 }
 
 std::vector<std::string> AuditReplay::CompareWith(const std::vector<HoldRecord>& table) const {

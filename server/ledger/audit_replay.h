@@ -51,6 +51,23 @@ class AuditReplay {
     std::string car;
     std::vector<VertexId> path;
   };
+  // Pipelined grants (rules.h F1-F5), replayed from grant, handoff and cut
+  // rows: each car's latest grant and each vertex's queue of claims.
+  struct Granted {
+    GrantId id = 0;
+    std::vector<VertexId> path;
+    bool active = false;
+  };
+  void FeedGrant(const AuditRecord& row, const std::vector<VertexId>& path);
+  void FeedHandoff(const AuditRecord& row);
+  void FeedCut(const AuditRecord& row);
+  void EndGrant(const std::string& car);
+  // Why `h` may not be followed by grant `follower` (F1), or nullopt.
+  std::optional<std::string> NotLeaving(const HoldRecord& h, GrantId follower) const;
+  std::map<std::string, Granted> grants_;
+  std::map<VertexId, std::vector<GrantId>> queues_;  // FIFO: the order claims were appended
+  std::map<GrantId, std::string> claimant_;          // grant id -> car, for queued grants
+  bool pipelining_ = false;  // a grant row said "claims=": the ledger pipelines
   std::map<VertexId, HoldRecord> holds_;
   std::map<RequestId, std::vector<VertexId>> requested_;  // paths of requests not yet resolved
   std::map<RequestId, Waiting> waiting_;

@@ -81,6 +81,7 @@ class Ledger::Writer {
       };
     }
     if (options_.max_group == 0) options_.max_group = 1;
+    state_.pipelining = lot_.policy().pipelining;
     for (auto& cycle : rules::FindDeadlocks(state_)) reported_.insert(cycle);
     for (const Stall& stall : rules::FindStalls(state_)) reported_stalls_.insert(StallKey(stall));
     thread_ = std::thread([this] { Loop(); });
@@ -215,7 +216,35 @@ class Ledger::Writer {
         for (const auto& [request, grant] : o.granted) l.on_granted(request, grant);
       }
     }
+    if (l.on_handoff || l.on_cut) {
+      for (const Change& c : changes) {
+        for (const AuditRecord& row : c.audit) AnnounceFollow(row);
+      }
+    }
     ReportDeadlocks();
+  }
+
+  // The value of `key` ("from=") in a row's detail, up to the next space.
+  static std::string Word(const std::string& detail, std::string_view key) {
+    std::size_t at = detail.find(key);
+    while (at != std::string::npos && at > 0 && detail[at - 1] != ' ') at = detail.find(key, at + 1);
+    if (at == std::string::npos) return {};
+    const std::size_t from = at + key.size();
+    const std::size_t end = key == "reason=" ? std::string::npos : detail.find(' ', from);
+    return detail.substr(from, end == std::string::npos ? std::string::npos : end - from);
+  }
+
+  // Hand-overs and cuts are announced from their audit rows: the rows are
+  // what the ledger committed, so a listener hears exactly that.
+  void AnnounceFollow(const AuditRecord& row) {
+    const LedgerListener& l = options_.listener;
+    if (row.kind == "handoff" && l.on_handoff && row.car_id && row.vertex_id && row.grant_id) {
+      l.on_handoff(HandOff{*row.grant_id, *row.car_id, *row.vertex_id, Word(row.detail, "from=")});
+    } else if (row.kind == "cut" && l.on_cut && row.car_id && row.vertex_id && row.grant_id) {
+      l.on_cut(Cut{*row.grant_id, *row.car_id, *row.vertex_id,
+                   ParsePath(Word(row.detail, "path=")).value_or(std::vector<VertexId>{}),
+                   row.request_id, Word(row.detail, "reason=")});
+    }
   }
 
   static std::string StallKey(const Stall& stall) {
@@ -286,6 +315,7 @@ class Ledger::Writer {
     const auto closed = state_.grants_closed;  // not stored: see LedgerState
     state_ = LedgerState::FromImage(*image);
     state_.grants_closed = closed;
+    state_.pipelining = lot_.policy().pipelining;
     healthy_ = true;
     return true;
   }
@@ -404,7 +434,7 @@ Result<Session> Ledger::Attach(const std::string& car_id, VertexId vertex,
 
 Result<ReserveOutcome> Ledger::Reserve(const ReserveRequest& request) {
   return Call<ReserveOutcome>(
-      [&](Txn& txn, GrantedList&) { return rules::Reserve(lot_, txn, request); });
+      [&](Txn& txn, GrantedList& g) { return rules::Reserve(lot_, txn, request, g); });
 }
 
 Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId request,
@@ -415,8 +445,9 @@ Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId reques
 }
 
 Status Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex) {
-  return CallStatus(
-      [&](Txn& txn, GrantedList&) { return rules::Arrive(lot_, txn, car_id, epoch, vertex); });
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::Arrive(lot_, txn, car_id, epoch, vertex, g);
+  });
 }
 
 Status Ledger::Release(const std::string& car_id, Epoch epoch, VertexId vertex) {

@@ -53,11 +53,44 @@ std::string QuoteForMessage(std::string_view text);
 // saying what a valid id looks like, else OK.
 Status CheckCarId(std::string_view field, std::string_view car_id);
 
+// A vertex of a pipelined grant its car may not enter yet: it is handed
+// over (a `handoff` row, LedgerListener::on_handoff) when `after` has left it
+// (rules.h F3).
+struct Claim {
+  VertexId vertex = 0;
+  std::string after;  // the car immediately ahead of it in the vertex's queue
+  bool operator==(const Claim&) const = default;
+};
+
 struct Grant {
   GrantId grant_id = 0;
   std::string car_id;
   Epoch epoch = 0;
   std::vector<VertexId> path;  // path[0] is where the car stood
+  // Vertices of path[1:] not clear yet, in path order; the others are clear
+  // (held by the car). Empty: the whole path is clear (always so without
+  // policy.pipelining).
+  std::vector<Claim> claims;
+};
+
+// A claimed vertex handed to its follower, in one transaction with the
+// leader's release (rules.h F3).
+struct HandOff {
+  GrantId grant_id = 0;
+  std::string car_id;  // the follower, now holding `vertex` reserved
+  VertexId vertex = 0;
+  std::string from;    // the car that left it
+};
+
+// A follower's grant cut before a vertex that will not be released
+// (rules.h F4): it now ends at path.back(), where the car stops.
+struct Cut {
+  GrantId grant_id = 0;
+  std::string car_id;
+  VertexId before = 0;                 // the first vertex it may no longer enter
+  std::vector<VertexId> path;          // the grant as cut
+  std::optional<RequestId> requeued;   // the request waiting again for the rest, in its old place
+  std::string reason;
 };
 
 struct ReserveRequest {
@@ -104,6 +137,8 @@ struct LedgerListener {
   std::function<void(RequestId, const Grant&)> on_granted;  // a waiting request was granted
   std::function<void(const std::vector<std::string>& cycle)> on_deadlock;
   std::function<void(const Stall&)> on_stall;  // once per stall, when it appears
+  std::function<void(const HandOff&)> on_handoff;  // a follower may enter a vertex now
+  std::function<void(const Cut&)> on_cut;          // a follower's grant was cut
 };
 
 struct LedgerOptions {
@@ -184,7 +219,8 @@ class Ledger {
   Status Withdraw(const std::string& car_id, Epoch epoch, RequestId request, std::string reason);
 
   // The car reached a reserved vertex; it now occupies it. Reaching the end
-  // of its grant completes the grant.
+  // of its grant completes the grant. A vertex behind one it still claims
+  // (rules.h F3) is refused: it may not drive past its leader.
   Status Arrive(const std::string& car_id, Epoch epoch, VertexId vertex);
   // The car has left `vertex`'s radius (or gives up a reserved vertex ahead).
   Status Release(const std::string& car_id, Epoch epoch, VertexId vertex);

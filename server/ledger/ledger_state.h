@@ -28,6 +28,9 @@ struct LedgerState {
   // Set by CloseGrants (an ordered shutdown). Memory only, on purpose: a
   // restarted server is a new day of operation. Survives reloads.
   std::optional<std::string> grants_closed;
+  // The lot's policy.pipelining (rules.h F1-F5). Memory only: it comes from
+  // the lot file, set by the writer at start and kept across reloads.
+  bool pipelining = false;
 
   static LedgerState FromImage(const LedgerImage& image);
 

@@ -1,5 +1,6 @@
 #include "server/ledger/rules.h"
 
+#include "server/ledger/follow.h"
 #include "server/ledger/wait_graph.h"
 
 #include <algorithm>
@@ -58,14 +59,35 @@ std::string HolderName(const HoldRecord& h) {
 // figure 9, and its longer chains through the queue). Granting `car` is what
 // lets them through.
 std::vector<Conflict> ConflictsFor(const LedgerState& state, const WaitGraph& graph,
-                                   const std::string& car, const std::vector<VertexId>& path,
-                                   RequestId before) {
+                                   const follow::Queues& queues, const std::string& car,
+                                   const std::vector<VertexId>& path, RequestId before) {
   std::vector<Conflict> out;
+  const GrantId next_grant = state.last_grant_id + 1;  // later than every grant made
   for (std::size_t i = 1; i < path.size(); ++i) {
     const HoldRecord* h = state.FindHold(path[i]);
-    if (h != nullptr && h->holder != car) {
-      out.push_back(Conflict{path[i], h->holder, h->kind, std::nullopt});
+    auto queue = queues.find(path[i]);
+    if (h != nullptr && h->holder == car) {
+      // F5: passing again through a vertex others queue behind it on would
+      // put a later grant ahead of earlier claims (a follow edge from an
+      // earlier grant to a later one): it waits for them to pass first.
+      if (queue != queues.end()) {
+        const std::string& first = state.active_grants.at(queue->second.front()).car_id;
+        out.push_back(Conflict{path[i], first, std::nullopt, std::nullopt});
+      }
+      continue;
     }
+    if (h == nullptr) continue;
+    if (state.pipelining && !follow::WhyNotLeading(state, *h, next_grant)) {
+      // F1: granted behind cars passing through, unless one of them ends here.
+      bool ends_here = false;
+      if (queue != queues.end()) {
+        for (GrantId id : queue->second) {
+          ends_here = ends_here || state.active_grants.at(id).path.back() == path[i];
+        }
+      }
+      if (!ends_here) continue;
+    }
+    out.push_back(Conflict{path[i], h->holder, h->kind, std::nullopt});
   }
   const std::vector<RequestId> earlier = graph.EarlierSharing(path, before, car);
   if (earlier.empty()) return out;
@@ -83,19 +105,38 @@ std::vector<Conflict> ConflictsFor(const LedgerState& state, const WaitGraph& gr
   return out;
 }
 
+// F2: the free vertices of the path are reserved; the ones held by cars
+// passing through (ConflictsFor let them) are claimed, at the end of their
+// queues, in the same transaction.
 Grant GrantPath(Txn& txn, const std::string& car, Epoch epoch, const std::vector<VertexId>& path,
                 RequestId request) {
+  const follow::Queues queues = follow::ClaimQueues(txn.state());
   const GrantId id = txn.NextGrantId();
-  const AuditSeq seq = txn.Audit({.kind = "grant", .car_id = car, .vertex_id = path.back(),
-                                  .grant_id = id, .request_id = request,
-                                  .detail = "path=" + FormatPath(path)});
-  txn.PutGrant(GrantRecord{id, car, epoch, path, GrantState::kActive, seq});
+  std::vector<Claim> claims;
+  std::string claimed;
+  std::string after;
   for (std::size_t i = 1; i < path.size(); ++i) {
-    // A vertex the car still occupies (it has not yet left it) stays as is.
+    const HoldRecord* h = txn.state().FindHold(path[i]);
+    if (h == nullptr || h->holder == car) continue;
+    claims.push_back(Claim{path[i], follow::Leader(txn.state(), queues, path[i], id)});
+    claimed += (claimed.empty() ? "" : ",") + V(path[i]);
+    after += (after.empty() ? "" : ",") + claims.back().after;
+  }
+  const AuditSeq seq = txn.Audit(
+      {.kind = "grant", .car_id = car, .vertex_id = path.back(), .grant_id = id,
+       .request_id = request,
+       .detail = "path=" + FormatPath(path) +
+                 (!txn.state().pipelining ? ""
+                  : claims.empty()        ? " claims=none"
+                                          : " claims=" + claimed + " after=" + after)});
+  txn.PutGrant(GrantRecord{id, car, epoch, path, GrantState::kActive, seq, request});
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    // A vertex the car still occupies (it has not yet left it) stays as is;
+    // one another car passes through is claimed, not held.
     if (txn.state().FindHold(path[i]) != nullptr) continue;
     txn.InsertHold(HoldRecord{path[i], car, HoldKind::kReserved, id, seq});
   }
-  return Grant{id, car, epoch, path};
+  return Grant{id, car, epoch, path, std::move(claims)};
 }
 
 void ReleaseHold(Txn& txn, VertexId vertex, const std::string& why) {
@@ -253,13 +294,144 @@ std::string RobotText(const std::optional<RobotId>& robot) {
   return robot ? " robot=" + std::to_string(*robot) : std::string();
 }
 
+
+// F4: `grant` is cut before `before` (a vertex of its path it claims); the
+// car stops on the vertex before it. What it holds beyond is released (it
+// never got there: it may not pass a claim), and the rest of the path is
+// queued again under the grant's request id, its old FIFO place — unless its
+// car is lost, which asks for nothing.
+void CutBefore(Txn& txn, const GrantRecord& grant, VertexId before, const std::string& why,
+               const std::string& cause, bool requeue) {
+  const LedgerState& s = txn.state();
+  const auto at = static_cast<std::size_t>(
+      std::find(grant.path.begin(), grant.path.end(), before) - grant.path.begin());
+  GrantRecord cut = grant;
+  cut.path.resize(at);
+  std::vector<VertexId> rest(grant.path.begin() + static_cast<long>(at) - 1, grant.path.end());
+  std::optional<RequestId> requeued;
+  if (requeue) requeued = grant.request_id ? *grant.request_id : txn.NextRequestId();
+  if (requeued) {
+    // Cut a second time: the rest already waiting goes on from where this
+    // grant ended before.
+    if (auto again = s.waiting.find(*requeued); again != s.waiting.end()) {
+      rest.insert(rest.end(), again->second.path.begin() + 1, again->second.path.end());
+    }
+  }
+  const AuditSeq seq = txn.Audit(
+      {.kind = "cut", .car_id = grant.car_id, .vertex_id = before, .grant_id = grant.grant_id,
+       .request_id = requeued,
+       .detail = "path=" + FormatPath(cut.path) +
+                 " requeue=" + (requeued ? FormatPath(rest) : std::string("none")) +
+                 " cause=" + (cause.empty() ? std::string("none") : cause) + " reason=" + why});
+  for (std::size_t i = at; i < grant.path.size(); ++i) {
+    const HoldRecord* h = s.FindHold(grant.path[i]);
+    if (h != nullptr && h->holder == grant.car_id && h->kind == HoldKind::kReserved) {
+      ReleaseHold(txn, grant.path[i], "reason=cut");
+    }
+  }
+  const HoldRecord* last = s.FindHold(cut.path.back());
+  const bool there = last != nullptr && last->holder == grant.car_id &&
+                     last->kind != HoldKind::kReserved;
+  cut.state = cut.path.size() < 2 || there ? GrantState::kDone : GrantState::kActive;
+  txn.PutGrant(std::move(cut));
+  if (requeued) {
+    txn.PutRequest(
+        RequestRecord{*requeued, grant.car_id, rest, RequestState::kWaiting, std::nullopt, seq});
+  }
+}
+
+// F3: a claimed vertex nobody holds goes to the first grant in its queue.
+void HandOver(Txn& txn, VertexId vertex, const GrantRecord& to) {
+  std::string from = "-";
+  const auto& erased = txn.change().erase_holds;
+  for (auto it = erased.rbegin(); it != erased.rend(); ++it) {
+    if (it->vertex_id == vertex) {
+      from = it->holder;
+      break;
+    }
+  }
+  const AuditSeq seq = txn.Audit({.kind = "handoff", .car_id = to.car_id, .vertex_id = vertex,
+                                  .grant_id = to.grant_id, .request_id = std::nullopt,
+                                  .detail = "from=" + from + " to=" + to.car_id});
+  txn.InsertHold(HoldRecord{vertex, to.car_id, HoldKind::kReserved, to.grant_id, seq});
+}
+
+// F4 for a car about to be quarantined: its own claims go while its holds
+// still say which of them it reached; it asks for nothing until it resyncs.
+void CutOwnClaims(Txn& txn, const std::string& car_id, const std::string& cause) {
+  if (!txn.state().pipelining) return;
+  const GrantRecord* g = txn.state().ActiveGrantOf(car_id);
+  if (g == nullptr) return;
+  const std::vector<VertexId> claims = follow::ClaimsOf(txn.state(), *g);
+  if (claims.empty()) return;
+  const GrantRecord grant = *g;
+  CutBefore(txn, grant, claims.front(), car_id + " is lost: it drives no further", cause, false);
+}
+
+// F3 and F4 after every operation: first every claim whose vertex will not
+// be released (F1 no longer holds for it) is cut, then every claimed vertex
+// that is free is handed over; repeated until nothing changes. Each round
+// shortens a grant or hands over a claim, so it ends.
+void Settle(Txn& txn) {
+  const LedgerState& s = txn.state();
+  if (!s.pipelining) return;
+  const std::string cause = txn.change().audit.empty() ? "" : txn.change().audit.back().kind;
+  while (true) {
+    const follow::Queues queues = follow::ClaimQueues(s);
+    std::optional<std::tuple<GrantId, VertexId, std::string>> cut;
+    for (const auto& [id, g] : s.active_grants) {
+      const CarRecord* car = s.FindCar(g.car_id);
+      if (car != nullptr && !car->lost && !car->in_doubt) continue;
+      const std::vector<VertexId> claims = follow::ClaimsOf(s, g);
+      if (claims.empty()) continue;
+      cut.emplace(id, claims.front(), g.car_id + " is lost: it drives no further");
+      break;
+    }
+    for (const auto& [v, queue] : queues) {
+      if (cut) break;
+      const GrantRecord& first = s.active_grants.at(queue.front());
+      if (const HoldRecord* h = s.FindHold(v)) {
+        if (auto why = follow::WhyNotLeading(s, *h, first.grant_id)) {
+          cut.emplace(first.grant_id, v, *why);
+          break;
+        }
+      }
+      for (std::size_t k = 1; k < queue.size() && !cut; ++k) {
+        for (std::size_t j = 0; j < k; ++j) {
+          const GrantRecord& ahead = s.active_grants.at(queue[j]);
+          if (ahead.path.back() == v) {
+            cut.emplace(queue[k], v,
+                        "vertex " + V(v) + " is the end of " + ahead.car_id + "'s grant " +
+                            std::to_string(ahead.grant_id));
+            break;
+          }
+        }
+      }
+    }
+    if (cut) {
+      const GrantRecord grant = s.active_grants.at(std::get<0>(*cut));
+      const CarRecord* car = s.FindCar(grant.car_id);
+      const bool asks = car != nullptr && !car->lost && !car->in_doubt;
+      CutBefore(txn, grant, std::get<1>(*cut), std::get<2>(*cut), cause, asks);
+      continue;
+    }
+    bool handed = false;
+    for (const auto& [v, queue] : queues) {
+      if (s.FindHold(v) != nullptr) continue;
+      HandOver(txn, v, s.active_grants.at(queue.front()));
+      handed = true;
+    }
+    if (!handed) return;
+  }
+}
+
 }  // namespace
 
 bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
       "stop", "quarantine", "in_doubt", "leave", "block", "unblock", "force_release", "deadlock",
-      "stall", "close_grants", "occupy"};
+      "stall", "close_grants", "occupy", "handoff", "cut"};
   return kKinds.count(kind) > 0;
 }
 
@@ -359,7 +531,8 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
   return Session{car_id, epoch, vertex, true, std::vector<VertexId>(doubt.begin(), doubt.end())};
 }
 
-Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r) {
+Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r,
+                               Granted& granted) {
   const LedgerState& s = txn.state();
   auto car = CheckCar(s, r.car_id, r.epoch);
   if (!car.ok()) return car.status();
@@ -397,10 +570,14 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
   const AuditSeq requested = txn.Audit(
       {.kind = "request", .car_id = r.car_id, .vertex_id = r.path.back(), .grant_id = std::nullopt,
        .request_id = out.request_id, .detail = path_text + (r.wait ? " wait=1" : " wait=0")});
-  out.conflicts = ConflictsFor(s, WaitGraph(s), r.car_id, r.path, out.request_id);
+  out.conflicts =
+      ConflictsFor(s, WaitGraph(s), follow::ClaimQueues(s), r.car_id, r.path, out.request_id);
   if (out.conflicts.empty()) {
     out.kind = ReserveOutcome::Kind::kGranted;
     out.grant = GrantPath(txn, r.car_id, r.epoch, r.path, out.request_id);
+    // A grant through a vertex makes it one that may be followed (F1): a
+    // request waiting behind this car may go now.
+    if (s.pipelining) PromoteWaiting(txn, granted);
     return out;
   }
   const std::string why = "blocked_by=" + DescribeConflicts(out.conflicts);
@@ -443,7 +620,8 @@ Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId requ
   return Status::Ok();
 }
 
-Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex) {
+Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+              Granted& granted) {
   const LedgerState& s = txn.state();
   auto car = CheckCar(s, car_id, epoch);
   if (!car.ok()) return car.status();
@@ -464,6 +642,23 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
   }
   HoldRecord h = **hold;
   const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  if (grant != nullptr) {
+    // F3: a car enters a claimed vertex only once it is handed over, so it
+    // cannot be beyond one either.
+    auto to = std::find(grant->path.begin(), grant->path.end(), vertex);
+    for (VertexId claimed : to == grant->path.end() ? std::vector<VertexId>{}
+                                                    : follow::ClaimsOf(s, *grant)) {
+      auto at = std::find(grant->path.begin(), grant->path.end(), claimed);
+      if (at < to) {
+        return Status::FailedPrecondition(
+            car_id + " must not drive onto " + V(vertex) + " yet: vertex " + V(claimed) +
+            " before it on grant " + std::to_string(grant->grant_id) +
+            " is not handed to it (it follows " + follow::Leader(s, follow::ClaimQueues(s),
+                                                                 claimed, grant->grant_id) +
+            ")");
+      }
+    }
+  }
   const bool done = grant != nullptr && grant->path.back() == vertex;
   const AuditSeq seq = txn.Audit({.kind = "arrive", .car_id = car_id, .vertex_id = vertex,
                                   .grant_id = h.grant_id, .request_id = std::nullopt,
@@ -472,6 +667,8 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
   h.since_seq = seq;
   txn.UpdateHold(std::move(h));
   if (done) EndGrant(txn, *grant, GrantState::kDone);
+  // The end of a cut grant lets its re-queued request go (F4).
+  if (s.pipelining) PromoteWaiting(txn, granted);
   return Status::Ok();
 }
 
@@ -548,6 +745,7 @@ Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason
   if (car->lost) return Status::Ok();  // already quarantined
   CarRecord lost = *car;
   WithdrawAll(txn, car_id, "reason=lost");
+  CutOwnClaims(txn, car_id, "quarantine");
   const AuditSeq seq = txn.Audit({.kind = "quarantine", .car_id = car_id, .vertex_id = std::nullopt,
                                   .grant_id = std::nullopt, .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
@@ -876,6 +1074,7 @@ Status CloseGrants(Txn& txn, const std::string& reason) {
 }
 
 void PromoteWaiting(Txn& txn, Granted& granted) {
+  Settle(txn);
   const LedgerState& s = txn.state();
   if (s.grants_closed) return;
   // Granting never frees anything, so one FIFO pass finds every grantable one.
@@ -888,8 +1087,10 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
     const RequestRecord w = it->second;
     const HoldRecord* start = s.FindHold(w.path.front());
     if (start == nullptr || start->holder != w.car_id) continue;  // left its start: stays waiting
+    // A cut follower (F4) first finishes the grant it was cut to.
+    if (s.ActiveGrantOf(w.car_id) != nullptr) continue;
     if (!graph) graph.emplace(s);
-    if (!ConflictsFor(s, *graph, w.car_id, w.path, id).empty()) continue;
+    if (!ConflictsFor(s, *graph, follow::ClaimQueues(s), w.car_id, w.path, id).empty()) continue;
     graph.reset();
     const CarRecord* car = s.FindCar(w.car_id);
     Grant g = GrantPath(txn, w.car_id, car->epoch, w.path, id);
@@ -904,10 +1105,14 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
 std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
   // Edges are what really blocks each waiter now: holders of its path and
   // the earlier waiters it is queued behind (after the figure-9 exemption).
-  std::map<std::string, std::set<std::string>> waits_for;
+  // With pipelining, followers wait for the cars ahead of them (F5).
+  std::map<std::string, std::set<std::string>> waits_for = follow::FollowEdges(state);
   const WaitGraph graph(state);
+  const follow::Queues queues = follow::ClaimQueues(state);
   for (const auto& [id, w] : state.waiting) {
-    for (const Conflict& c : ConflictsFor(state, graph, w.car_id, w.path, id)) {
+    // A cut follower's request waits for its own grant to end first.
+    if (state.ActiveGrantOf(w.car_id) != nullptr) continue;
+    for (const Conflict& c : ConflictsFor(state, graph, queues, w.car_id, w.path, id)) {
       if (c.holder != kOperatorHolder) waits_for[w.car_id].insert(c.holder);
     }
   }
@@ -948,9 +1153,10 @@ namespace valet::rules {
 
 std::map<RequestId, std::vector<Conflict>> WaitingFor(const LedgerState& state) {
   const WaitGraph graph(state);
+  const follow::Queues queues = follow::ClaimQueues(state);
   std::map<RequestId, std::vector<Conflict>> out;
   for (const auto& [id, w] : state.waiting) {
-    out[id] = ConflictsFor(state, graph, w.car_id, w.path, id);
+    out[id] = ConflictsFor(state, graph, queues, w.car_id, w.path, id);
   }
   return out;
 }
@@ -960,6 +1166,7 @@ std::vector<Stall> FindStalls(const LedgerState& state) {
   std::vector<Stall> out;
   for (const auto& [id, w] : state.waiting) {
     if (graph.Live(id)) continue;
+    if (state.ActiveGrantOf(w.car_id) != nullptr) continue;  // a cut follower still driving
     const HoldRecord* start = state.FindHold(w.path.front());
     if (start == nullptr || start->holder != w.car_id) continue;
     // Follow the first reason each dead request is dead until it ends in

@@ -51,8 +51,66 @@
 //    each new one once (`deadlock`, `stall`), so the lot never freezes
 //    silently. The parking manager resolves what it can (make_room).
 //
-// The audit replay (audit_replay.cc) applies R1–R4 again, independently, to
-// every log; the randomized checkers (tests/server/ledger) are the judge.
+// PIPELINED GRANTS (lot policy `pipelining`, default true; false restores
+// R2 as written: every vertex of path[1:] free or the car's own). Issue 14.
+//
+// F1 Following. A path may be granted while vertices of it are held by cars
+//    that are leaving them: vertex v held (reserved or occupied) by car L is
+//    *followed* when L drives an earlier active grant through v and v is not
+//    that grant's last vertex, or when L reached v on an earlier grant and
+//    has since reached another vertex (the hold trails behind L, whose robot
+//    is leaving v's radius). Never followed: a vertex held by a car without
+//    a grant through it (standing, parked, charging), a grant's last vertex
+//    (nor a vertex some claimant already queued on ends at), an operator
+//    block, a quarantined hold (a lost car's, or one in doubt). Physical
+//    exclusivity is unchanged: a followed vertex is *claimed*, not held; the
+//    follower may not enter it (Arrive refuses it and anything beyond it)
+//    until it is handed over.
+// F2 Claim queues. Each vertex's claims form a FIFO queue: the claiming
+//    grants in ascending grant id. A grant appends its claims at the end of
+//    every queue on its path in the same transaction that reserves its free
+//    vertices (the grant row lists them: "claims=5,7 after=car-0,car-0"), so
+//    R2's all-or-nothing holds for claims. Claims are the vertices of an
+//    active grant ahead of its car that it does not hold (follow.h): derived
+//    from grants and holds, never stored apart from them.
+// F3 Hand-over. When a claimed vertex is freed (its holder released it: its
+//    robot left the radius), it goes in the same transaction to the first
+//    grant in its queue, reserved, with a `handoff` row naming both cars
+//    ("from=car-0 to=car-1"). After every commit no claimed vertex is free.
+// F4 Cuts. After every operation, a claim whose vertex will not be released
+//    any more (F1 no longer holds: its holder stopped there — StopAt, an
+//    ordered shutdown's stop at next vertex, Pause, an operator's re-route
+//    — or is lost or in doubt, or the vertex became a grant's last vertex)
+//    is cut: the follower's grant now ends on the vertex before it, where
+//    the car stops; what it held beyond (never reached: it may not pass a
+//    claim) is released and handed on; the rest of its path waits again
+//    under the grant's request id — its old FIFO place (R4) — once the cut
+//    grant is done. A `cut` row says what was kept, what waits again, the
+//    operation that caused it and why ("reason=car-0 stands on 5 with no
+//    grant through it"). A lost car's own claims are cut the same way, with
+//    nothing re-queued (it asks for nothing until it resyncs).
+// F5 No deadlock, by construction. Follow edges (follower -> the car ahead
+//    of it on a claimed vertex) always point from a later grant to an
+//    earlier one: a claim is only appended behind earlier grants (F2), a
+//    hand-over keeps the queue's order, and a car may not be granted a path
+//    through a vertex it holds while other grants queue on it (that would
+//    put a later grant ahead of earlier claims: ConflictsFor makes it wait).
+//    So the follow graph is acyclic, and the earliest grant of any chain
+//    holds every vertex of its path except trailing holds, which their cars
+//    free without waiting for anyone: it can always move. Waiting requests
+//    hold nothing but their start (R2) and no grant waits for a waiting
+//    request, so adding them closes no cycle either; a cut follower's
+//    request waits only after its cut grant is done. R3 holds for claims:
+//    a target is booked once, and a vertex a claimant ends at is never
+//    followed. R4 restated: a car moving on a grant or claiming is moving,
+//    and a followed hold blocks no waiter's liveness. R5 restated: a claim
+//    behind a moving leader is no stall; a follower behind a leader that
+//    stops is cut (F4), and its re-queued request is reported as a stall
+//    if nothing will free what it waits for.
+//
+// The audit replay (audit_replay.cc) applies R1–R4 and F1–F3 again,
+// independently, to every log; the randomized checkers (tests/server/ledger,
+// tests/server/manager/liveness_test.cc) are the judge.
 #ifndef VALET_SERVER_LEDGER_RULES_H_
 #define VALET_SERVER_LEDGER_RULES_H_
 
@@ -112,10 +170,12 @@ using Granted = std::vector<std::pair<RequestId, Grant>>;
 //    released). Safe: it only ever keeps more held.
 Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
                        std::optional<RobotId> robot, Granted& granted);
-Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& request);
+Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& request,
+                               Granted& granted);
 Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId request,
                 const std::string& reason, Granted& granted);
-Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex);
+Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
+              Granted& granted);
 Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
                Granted& granted);
 Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,

@@ -1,11 +1,18 @@
 #include "server/ledger/wait_graph.h"
 
+#include "server/ledger/follow.h"
+
 namespace valet {
 
 WaitGraph::WaitGraph(const LedgerState& state) : state_(state) {
   for (const auto& [vertex, h] : state.holds) {
     if (h.kind == HoldKind::kReserved) moving_.insert(h.holder);
   }
+  // A follower drives as soon as what it claims is handed over (F5).
+  for (const auto& [v, queue] : follow::ClaimQueues(state)) {
+    for (GrantId id : queue) moving_.insert(state.active_grants.at(id).car_id);
+  }
+  const GrantId next_grant = state.last_grant_id + 1;
   std::unordered_map<std::string, RequestId> request_of;
   for (const auto& [id, w] : state.waiting) request_of[w.car_id] = id;
 
@@ -26,6 +33,8 @@ WaitGraph::WaitGraph(const LedgerState& state) : state_(state) {
         if (h->kind == HoldKind::kBlocked || h->kind == HoldKind::kQuarantined ||
             h->holder == kOperatorHolder) {
           live = false;
+        } else if (state.pipelining && !follow::WhyNotLeading(state, *h, next_grant)) {
+          continue;  // it can be followed: its car is leaving it (F1)
         } else if (moving_.count(h->holder) == 0) {
           auto r = request_of.find(h->holder);
           live = r != request_of.end() && live_.count(r->second) > 0;

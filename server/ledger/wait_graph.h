@@ -4,8 +4,9 @@
 //
 // Liveness (rules.h, "Fairness that cannot freeze"): a waiting request is
 // *live* when every vertex of its path[1:] held by someone else is held by a
-// car that is moving (it holds a reserved vertex: its grant is in progress)
-// or by a car whose own waiting request is live — the least fixed point, so
+// car that is moving (it holds a reserved vertex or claims one: its grant is
+// in progress), by a car leaving it (rules.h F1, with pipelining), or by a
+// car whose own waiting request is live — the least fixed point, so
 // a ring of standing cars waiting for each other is not live. Blocks,
 // quarantines and cars standing with no request make a request dead.
 //

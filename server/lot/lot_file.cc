@@ -142,6 +142,14 @@ class LotFileReader {
         policy.one_way_lanes = value.as_boolean()->get();
         continue;
       }
+      if (k == "pipelining") {
+        if (!value.is_boolean()) {
+          return Error(value.source(), "[policy] pipelining: expected a boolean, found " +
+                                           std::string(TypeName(value)));
+        }
+        policy.pipelining = value.as_boolean()->get();
+        continue;
+      }
       const PolicyNumber* rule = FindPolicyNumber(k);
       if (rule == nullptr) return Error(key.source(), "[policy] unknown key '" + k + "'");
       if (!value.is_number()) {

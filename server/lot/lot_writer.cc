@@ -95,6 +95,8 @@ std::string FormatLotToml(const Lot& lot, std::string_view graph_file_name) {
   out += "one_way_lanes = ";
   out += lot.policy().one_way_lanes ? "true" : "false";
   out += '\n';
+  // Written only when not its default, as max_deviation.
+  if (lot.policy().pipelining) out += "pipelining = true\n";
   return out;
 }
 

@@ -35,7 +35,8 @@ std::string SummarizeLot(const Lot& lot) {
   std::ostringstream out;
   out << "lot " << lot.name() << ": " << vertices.size() << " vertices (ids " << vertices.front().id << ".."
       << vertices.back().id << "), " << lot.edge_count() << " edges"
-      << (lot.policy().one_way_lanes ? " (one-way lanes allowed)" : " (two-way lanes)") << "\n";
+      << (lot.policy().one_way_lanes ? " (one-way lanes allowed)" : " (two-way lanes)")
+      << (lot.policy().pipelining ? ", pipelined grants" : ", whole-path grants") << "\n";
 
   std::vector<std::string> warnings;
   for (Role role : {Role::kDropoff, Role::kPickup, Role::kCharging, Role::kParking}) {

@@ -71,6 +71,7 @@ void ToProto(const Policy& p, v1::Policy* out) {
   out->set_max_wheel_speed(p.max_wheel_speed);
   out->set_max_deviation(p.max_deviation);
   out->set_one_way_lanes(p.one_way_lanes);
+  out->set_pipelining(p.pipelining);
 }
 
 void ToProto(const GrantRecord& grant, const std::vector<HoldRecord>& holds, v1::Grant* out) {

@@ -52,6 +52,7 @@ struct GrantRecord {
   std::vector<VertexId> path;  // path[0] is where the car stood
   GrantState state = GrantState::kActive;
   AuditSeq granted_seq = 0;
+  std::optional<RequestId> request_id;  // the request it answers (migration 0005)
   bool operator==(const GrantRecord&) const = default;
 };
 

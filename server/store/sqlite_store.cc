@@ -90,8 +90,8 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
        "INSERT OR REPLACE INTO cars(car_id, epoch, lost, active, robot_id, in_doubt) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
       {&stmts->put_grant,
-       "INSERT OR REPLACE INTO grants(grant_id, car_id, epoch, path, state, granted_seq) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+       "INSERT OR REPLACE INTO grants(grant_id, car_id, epoch, path, state, granted_seq, "
+       "request_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
       {&stmts->put_request,
        "INSERT OR REPLACE INTO requests(request_id, car_id, path, state, grant_id, requested_seq) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
@@ -144,7 +144,7 @@ Result<LedgerImage> SqliteStore::Load() {
   }
   {
     auto s = db_.Prepare(
-        "SELECT grant_id, car_id, epoch, path, state, granted_seq FROM grants "
+        "SELECT grant_id, car_id, epoch, path, state, granted_seq, request_id FROM grants "
         "WHERE state = 'active' ORDER BY grant_id");
     if (!s.ok()) return s.status();
     while (true) {
@@ -153,7 +153,8 @@ Result<LedgerImage> SqliteStore::Load() {
       if (!*row) break;
       GrantRecord g{.grant_id = s->ColumnInt(0), .car_id = s->ColumnText(1),
                     .epoch = s->ColumnInt(2), .path = {}, .state = GrantState::kActive,
-                    .granted_seq = s->ColumnInt(5)};
+                    .granted_seq = s->ColumnInt(5), .request_id = std::nullopt};
+      if (!s->ColumnIsNull(6)) g.request_id = s->ColumnInt(6);
       const std::string path = s->ColumnText(3);
       auto parsed = ParsePath(path);
       if (!parsed) return BadColumn("grants", "path", path);
@@ -293,7 +294,7 @@ Status SqliteStore::ApplyOne(const Change& change) {
   for (const GrantRecord& g : change.put_grants) {
     VALET_RETURN_IF_ERROR(s.put_grant.Bind(1, g.grant_id).Bind(2, g.car_id).Bind(3, g.epoch)
                               .Bind(4, FormatPath(g.path)).Bind(5, GrantStateName(g.state))
-                              .Bind(6, g.granted_seq).Run());
+                              .Bind(6, g.granted_seq).Bind(7, g.request_id).Run());
   }
   for (const RequestRecord& r : change.put_requests) {
     VALET_RETURN_IF_ERROR(s.put_request.Bind(1, r.request_id).Bind(2, r.car_id)

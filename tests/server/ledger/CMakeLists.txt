@@ -35,3 +35,8 @@ valet_add_test(NAME ledger_resync_rules_test LABEL unit
   SOURCES resync_rules_test.cc
   LIBS valet_ledger)
 target_include_directories(ledger_resync_rules_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+valet_add_test(NAME ledger_pipelined_test LABEL unit
+  SOURCES pipelined_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_pipelined_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "server/ledger/audit_replay.h"
@@ -29,6 +30,15 @@ inline Lot LoadBundledLot(const std::string& name) {
   return std::move(lot).value();
 }
 
+// The same lot with policy.pipelining set (rules.h F1-F5; lots default to on).
+inline Lot WithPipelining(const Lot& lot, bool pipelining) {
+  Policy policy = lot.policy();
+  policy.pipelining = pipelining;
+  auto built = Lot::Build(lot.name(), lot.vertices(), policy);
+  EXPECT_TRUE(built.ok()) << built.status().ToString();
+  return std::move(built).value();
+}
+
 // Grants of waiting requests, announced by the ledger's writer thread.
 class GrantBoard {
  public:
@@ -37,10 +47,59 @@ class GrantBoard {
     grants_[id] = g;
     cv_.notify_all();
   }
-  std::optional<Grant> WaitFor(RequestId id, std::chrono::milliseconds timeout) {
+  // The grant of request `id` later than grant `after` (a cut follower's
+  // request is granted again under its old id, rules.h F4).
+  std::optional<Grant> WaitFor(RequestId id, std::chrono::milliseconds timeout,
+                               GrantId after = 0) {
     std::unique_lock lock(mu_);
-    if (!cv_.wait_for(lock, timeout, [&] { return grants_.count(id) > 0; })) return std::nullopt;
+    if (!cv_.wait_for(lock, timeout, [&] {
+          auto it = grants_.find(id);
+          return it != grants_.end() && it->second.grant_id > after;
+        })) {
+      return std::nullopt;
+    }
     return grants_[id];
+  }
+  void HandedOver(const HandOff& h) {
+    std::lock_guard lock(mu_);
+    handed_[h.grant_id].insert(h.vertex);
+    handoffs_.push_back(h);
+    cv_.notify_all();
+  }
+  void WasCut(const Cut& c) {
+    std::lock_guard lock(mu_);
+    cuts_[c.grant_id] = c;
+    cut_list_.push_back(c);
+    cv_.notify_all();
+  }
+  // True once `vertex` was handed to grant `grant`.
+  bool Handed(GrantId grant, VertexId vertex) {
+    std::lock_guard lock(mu_);
+    auto it = handed_.find(grant);
+    return it != handed_.end() && it->second.count(vertex) > 0;
+  }
+  bool WaitHanded(GrantId grant, VertexId vertex, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mu_);
+    return cv_.wait_for(lock, timeout, [&] {
+      auto it = handed_.find(grant);
+      return it != handed_.end() && it->second.count(vertex) > 0;
+    });
+  }
+  // Cuts and hand-overs are announced just after the call that caused them
+  // returns: wait for them rather than read once.
+  std::optional<Cut> CutOf(GrantId grant,
+                           std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+    std::unique_lock lock(mu_);
+    if (!cv_.wait_for(lock, timeout, [&] { return cuts_.count(grant) > 0; })) return std::nullopt;
+    return cuts_.at(grant);
+  }
+  std::vector<HandOff> handoffs() {
+    std::lock_guard lock(mu_);
+    return handoffs_;
+  }
+  std::vector<Cut> cuts() {
+    std::lock_guard lock(mu_);
+    return cut_list_;
   }
   std::vector<std::vector<std::string>> deadlocks() {
     std::lock_guard lock(mu_);
@@ -56,14 +115,19 @@ class GrantBoard {
   std::condition_variable cv_;
   std::map<RequestId, Grant> grants_;
   std::vector<std::vector<std::string>> deadlocks_;
+  std::map<GrantId, std::set<VertexId>> handed_;
+  std::vector<HandOff> handoffs_;
+  std::map<GrantId, Cut> cuts_;
+  std::vector<Cut> cut_list_;
 };
 
 class LedgerFixture {
  public:
   // `db_spec`: the store to run on; empty: a SQLite file in a temp dir.
+  // `pipelining`: the lot's policy.pipelining (rules.h F1-F5).
   explicit LedgerFixture(const std::string& lot_name = "seed-16", std::size_t max_group = 64,
-                         std::string db_spec = "")
-      : lot_(LoadBundledLot(lot_name)), max_group_(max_group),
+                         std::string db_spec = "", bool pipelining = true)
+      : lot_(WithPipelining(LoadBundledLot(lot_name), pipelining)), max_group_(max_group),
         spec_(db_spec.empty() ? db_path() : std::move(db_spec)) {
     Reopen();
   }
@@ -77,6 +141,8 @@ class LedgerFixture {
     options.max_group = max_group_;
     options.listener.on_granted = [this](RequestId id, const Grant& g) { board_.Post(id, g); };
     options.listener.on_deadlock = [this](const auto& cycle) { board_.Deadlock(cycle); };
+    options.listener.on_handoff = [this](const HandOff& h) { board_.HandedOver(h); };
+    options.listener.on_cut = [this](const Cut& c) { board_.WasCut(c); };
     auto opened = Ledger::Open(lot_, std::move(store).value(), std::move(options));
     ASSERT_TRUE(opened.ok()) << opened.status().ToString();
     ledger_ = std::move(opened).value();

@@ -14,8 +14,11 @@ namespace {
 using std::chrono::milliseconds;
 using Kind = ReserveOutcome::Kind;
 
+// These tests state the whole-path rule (rules.h R2 as written, policy
+// pipelining = false); pipelined grants (F1-F5) are pipelined_test.cc's.
 class LedgerTest : public ::testing::Test, protected testing::LedgerFixture {
  protected:
+  LedgerTest() : LedgerFixture("seed-16", 64, "", /*pipelining=*/false) {}
   Epoch Enter(const std::string& car, VertexId v) {
     auto s = ledger().Attach(car, v);
     EXPECT_TRUE(s.ok()) << s.status().ToString();
