@@ -323,7 +323,15 @@ void AuditReplay::Feed(const AuditRecord& row) {
   if (row.kind == "stop") {
     if (auto cut = PathIn(row.detail); cut && !cut->empty()) {
       grant_target_[car] = cut->back();
-      if (auto g = grants_.find(car); g != grants_.end()) g->second.path = *cut;
+      if (auto g = grants_.find(car); g != grants_.end()) {
+        // Its claims beyond the stop go with the path (rules.h F2).
+        g->second.path = *cut;
+        const std::set<VertexId> keep(cut->begin(), cut->end());
+        for (auto it = queues_.begin(); it != queues_.end();) {
+          if (keep.count(it->first) == 0) std::erase(it->second, g->second.id);
+          it = it->second.empty() ? queues_.erase(it) : std::next(it);
+        }
+      }
     }
   }
   if (row.kind == "leave") EndGrant(car);

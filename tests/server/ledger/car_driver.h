@@ -5,11 +5,13 @@
 #ifndef VALET_TESTS_SERVER_LEDGER_CAR_DRIVER_H_
 #define VALET_TESTS_SERVER_LEDGER_CAR_DRIVER_H_
 
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/ledger/ledger.h"
@@ -53,8 +55,12 @@ class CarDriver {
 
   // One random action. `on_grant` sees every grant the car was given.
   std::optional<std::string> Step(const std::function<void(const Grant&)>& on_grant) {
+    ApplyCut();
     if (!path_.empty()) return Drive();
     if (!behind_.empty()) return ReleaseBehind();
+    Adopt();
+    if (!path_.empty()) return std::nullopt;
+    if (pending_) return AwaitRequeued(on_grant);
     const VertexId target = targets_[Pick(targets_.size())];
     if (target == vertex_) return std::nullopt;
     auto path = PlanPath(ledger_.lot(), vertex_, target);
@@ -91,11 +97,23 @@ class CarDriver {
   }
 
   const std::string& car() const { return car_; }
-  // The vertices the model believes the car holds.
+  // Catches up with what the ledger announced about this car's grant (a cut,
+  // a re-queued request granted again) once nothing drives any more.
+  void Sync() {
+    ApplyCut();
+    if (index_ + 1 >= path_.size()) path_.clear();  // its grant is done
+    if (path_.empty()) Adopt();
+  }
+  // What the model believes and what the ledger holds, for a failure message.
+  std::string Describe() const { return Fail("state", Status::Ok()); }
+  // The vertices the model believes the car holds: a claim (rules.h F2) is
+  // held only once it was handed over.
   std::set<VertexId> ExpectedHolds() const {
     std::set<VertexId> out = behind_;
     out.insert(vertex_);
-    for (std::size_t i = index_ + 1; i < path_.size(); ++i) out.insert(path_[i]);
+    for (std::size_t i = index_ + 1; i < path_.size(); ++i) {
+      if (Cleared(path_[i])) out.insert(path_[i]);
+    }
     return out;
   }
 
@@ -109,6 +127,13 @@ class CarDriver {
     if (!behind_.empty() && Chance(0.5)) return ReleaseBehind();
     if (index_ + 1 >= path_.size()) {
       path_.clear();  // the grant is done
+      return std::nullopt;
+    }
+    if (!Cleared(path_[index_ + 1])) {
+      // Pipelined (rules.h F3): it waits on the last vertex it is cleared
+      // for until the car ahead has left the next one.
+      if (!behind_.empty()) return ReleaseBehind();
+      std::this_thread::yield();
       return std::nullopt;
     }
     if (Chance(0.03)) {  // stop at the next vertex
@@ -151,19 +176,86 @@ class CarDriver {
     behind_.clear();
     path_.clear();
     index_ = 0;
-    for (const GrantRecord& g : ledger_.Snapshot().active_grants) {
-      if (g.car_id != car_) continue;
-      path_ = g.path;
-      index_ = static_cast<std::size_t>(
-          std::find(path_.begin(), path_.end(), vertex) - path_.begin());
-    }
+    Adopt();
     return std::nullopt;
+  }
+
+  // An idle car hears what the ledger holds for it, as a real car hears its
+  // Drive stream: a grant made for a request of its that was re-queued after
+  // a cut (rules.h F4), or that request still waiting.
+  void Adopt() {
+    const LedgerSnapshot snap = ledger_.Snapshot();
+    pending_.reset();
+    for (const RequestRecord& r : snap.waiting) {
+      if (r.car_id == car_) pending_ = r.request_id;
+    }
+    for (const GrantRecord& g : snap.active_grants) {
+      if (g.car_id != car_) continue;
+      if (g.grant_id != grant_id_) history_ = "adopted grant " + std::to_string(g.grant_id);
+      path_ = g.path;
+      grant_id_ = g.grant_id;
+      index_ = static_cast<std::size_t>(
+          std::find(path_.begin(), path_.end(), vertex_) - path_.begin());
+      // What it does not hold ahead it still claims (rules.h F2).
+      claims_.clear();
+      for (std::size_t i = index_ + 1; i < path_.size(); ++i) {
+        const bool held = std::any_of(snap.holds.begin(), snap.holds.end(), [&](const auto& h) {
+          return h.vertex_id == path_[i] && h.holder == car_;
+        });
+        if (!held) claims_.insert(path_[i]);
+      }
+      auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0));
+      if (cut && cut->path.size() >= path_.size()) {
+        cut_seen_ = {grant_id_, cut->path.size()};  // already in the path read back
+      }
+      if (index_ + 1 >= path_.size()) path_.clear();
+    }
+  }
+
+  // A cut of the car's grant (rules.h F4): it now ends earlier, and the rest
+  // of the path waits again under the old request id.
+  void ApplyCut() {
+    if (grant_id_ == 0) return;
+    auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0));
+    // Each cut once; a grant cut again is cut shorter.
+    if (!cut || (cut_seen_.first == grant_id_ && cut->path.size() >= cut_seen_.second)) return;
+    cut_seen_ = {grant_id_, cut->path.size()};
+    if (path_.size() > cut->path.size()) path_.resize(cut->path.size());
+    pending_ = cut->requeued;
+    history_ = "grant " + std::to_string(grant_id_) + " cut before " + std::to_string(cut->before);
+  }
+
+  std::optional<std::string> AwaitRequeued(const std::function<void(const Grant&)>& on_grant) {
+    const RequestId id = *pending_;
+    if (auto g = board_.WaitFor(id, std::chrono::milliseconds(Pick(30)), grant_id_)) {
+      pending_.reset();
+      Take(*g, on_grant);
+      return std::nullopt;
+    }
+    Status withdrawn = ledger_.Withdraw(car_, epoch_, id, "test timeout");
+    if (withdrawn.code() == Code::kNotFound) {
+      auto g = board_.WaitFor(id, std::chrono::seconds(30), grant_id_);
+      if (!g) return car_ + ": re-queued request " + std::to_string(id) + " neither waiting nor granted";
+      pending_.reset();
+      Take(*g, on_grant);
+      return std::nullopt;
+    }
+    pending_.reset();
+    if (!withdrawn.ok()) return Fail("withdraw re-queued", withdrawn);
+    return std::nullopt;
+  }
+
+  bool Cleared(VertexId v) const {
+    return claims_.count(v) == 0 || board_.Handed(grant_id_, v);
   }
 
   void Take(const Grant& g, const std::function<void(const Grant&)>& on_grant) {
     history_ = "took grant " + std::to_string(g.grant_id);
     path_ = g.path;
     index_ = 0;
+    grant_id_ = g.grant_id;
+    claims_.clear();
+    for (const Claim& c : g.claims) claims_.insert(c.vertex);
     if (on_grant) on_grant(g);
   }
 
@@ -182,7 +274,16 @@ class CarDriver {
     for (const GrantRecord& g : snap.active_grants) {
       if (g.car_id == car_) out += " grant " + std::to_string(g.grant_id) + " " + FormatPath(g.path);
     }
-    return out + " | " + history_;
+    for (const RequestRecord& r : snap.waiting) {
+      if (r.car_id == car_) out += " waits " + std::to_string(r.request_id) + " " + FormatPath(r.path);
+    }
+    if (auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0))) {
+      out += " | grant " + std::to_string(grant_id_) + " was cut to " + FormatPath(cut->path) +
+             " (" + cut->reason + ")";
+    }
+    return out + " | " + history_ + " | seen cut " + std::to_string(cut_seen_.first) + "/" +
+           std::to_string(cut_seen_.second) +
+           (pending_ ? " pending " + std::to_string(*pending_) : std::string());
   }
   // Target booking refuses a target that another car's request or grant ends
   // at, or that a car stands on with no plan to leave: random targets meet it.
@@ -208,6 +309,10 @@ class CarDriver {
   std::set<VertexId> behind_;      // occupied, not yet left
   std::vector<VertexId> path_;     // the grant being driven, empty when idle
   std::size_t index_ = 0;          // path_[index_] == vertex_
+  GrantId grant_id_ = 0;           // the grant path_ came from
+  std::set<VertexId> claims_;      // its vertices not clear when granted
+  std::optional<RequestId> pending_;  // re-queued after a cut, not granted yet
+  std::pair<GrantId, std::size_t> cut_seen_{0, 0};  // the last cut applied: grant, its length
   std::string history_;            // the last session or grant event, for failure messages
 };
 

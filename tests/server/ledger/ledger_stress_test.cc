@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "tests/server/ledger/car_driver.h"
+#include "tests/server/ledger/follow_check.h"
 #include "tests/support/store_backends.h"
 
 namespace valet {
@@ -23,10 +24,12 @@ struct StressCase {
   int cars_per_thread;  // seed-16 has 12 role vertices: 8 cars crowd it
   int steps_per_car;
   bool postgres = false;
+  bool pipelining = true;  // rules.h F1-F5; false: whole-path grants
 };
 
 void PrintTo(const StressCase& c, std::ostream* os) {
-  *os << c.lot << (c.postgres ? " on postgresql" : " on sqlite");
+  *os << c.lot << (c.postgres ? " on postgresql" : " on sqlite")
+      << (c.pipelining ? " pipelined" : " whole-path");
 }
 
 class LedgerStressTest : public ::testing::TestWithParam<StressCase> {};
@@ -38,7 +41,7 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
     std::string why;
     ASSERT_TRUE(pg->ready(&why)) << why;
   }
-  testing::LedgerFixture fx(GetParam().lot, 64, pg ? pg->spec() : "");
+  testing::LedgerFixture fx(GetParam().lot, 64, pg ? pg->spec() : "", GetParam().pipelining);
   constexpr int kThreads = 8;
   const int kCarsPerThread = GetParam().cars_per_thread;
   std::vector<VertexId> starts;
@@ -65,6 +68,11 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
           auto& car = *cars[static_cast<std::size_t>(t * kCarsPerThread + c)];
           if (auto failure = car.Step(nullptr)) failures[t].push_back(*failure);
           ++operations;
+          // After every operation: claims only behind cars leaving their
+          // vertices, follow edges only to earlier grants, no cycle through one.
+          if (auto wrong = testing::CheckFollowGraph(fx.ledger().Snapshot())) {
+            failures[t].push_back("after a step of " + car.car() + ": " + *wrong);
+          }
         }
       }
     });
@@ -93,16 +101,19 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
   }
   EXPECT_GE(operations.load(), 2000);
 
-  const LedgerSnapshot snap = fx.ledger().Snapshot();
+  const LedgerSnapshot snap = fx.ledger().Snapshot();  // every announcement made by now
+  for (auto& car : cars) car->Sync();
+  if (auto wrong = testing::CheckFollowGraph(snap)) ADD_FAILURE() << *wrong;
   std::map<std::string, std::set<VertexId>> actual;
   for (const HoldRecord& h : snap.holds) actual[h.holder].insert(h.vertex_id);
   for (const auto& car : cars) {
-    EXPECT_EQ(actual[car->car()], car->ExpectedHolds()) << car->car();
+    EXPECT_EQ(actual[car->car()], car->ExpectedHolds()) << car->Describe();
   }
   const LedgerStats stats = fx.ledger().Stats();
   std::cout << "[ stress ] " << GetParam().lot << (pg ? " (postgresql)" : " (sqlite)") << ": " << operations.load() << " car steps, "
             << stats.tasks << " ledger tasks in " << stats.commits << " commits, "
-            << snap.last_seq << " audit rows\n";
+            << snap.last_seq << " audit rows, " << fx.board().handoffs().size()
+            << " hand-overs, " << fx.board().cuts().size() << " cuts\n";
   fx.Close();
   fx.ExpectAuditConsistent();
 }
@@ -111,9 +122,12 @@ INSTANTIATE_TEST_SUITE_P(Lots, LedgerStressTest,
                          ::testing::Values(StressCase{"seed-16", 1, 300, false},
                                            StressCase{"gen-1000", 2, 150, false},
                                            StressCase{"seed-16", 1, 300, true},
-                                           StressCase{"gen-1000", 2, 150, true}),
+                                           StressCase{"gen-1000", 2, 150, true},
+                                           StressCase{"seed-16", 1, 300, false, false},
+                                           StressCase{"gen-1000", 2, 150, false, false}),
                          [](const auto& param_info) {
-                           std::string name = param_info.param.lot;
+                           std::string name = param_info.param.lot +
+                                              (param_info.param.pipelining ? "" : "_whole_path");
                            std::replace(name.begin(), name.end(), '-', '_');
                            return name + (param_info.param.postgres ? "_postgresql" : "");
                          });

@@ -23,6 +23,7 @@
 #include "server/ledger/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "server/planner/planner.h"
+#include "tests/server/ledger/follow_check.h"
 #include "tests/server/manager/sim_fleet.h"
 #include "tests/support/temp_dir.h"
 
@@ -34,9 +35,20 @@ struct LivenessCase {
   int seeds;
   int max_cars;
   int active_steps;
+  bool pipelining = true;  // rules.h F1-F5; false: whole-path grants
 };
 
-void PrintTo(const LivenessCase& c, std::ostream* os) { *os << c.lot; }
+void PrintTo(const LivenessCase& c, std::ostream* os) {
+  *os << c.lot << (c.pipelining ? " pipelined" : " whole-path");
+}
+
+Lot WithPipelining(const Lot& lot, bool pipelining) {
+  Policy policy = lot.policy();
+  policy.pipelining = pipelining;
+  auto built = Lot::Build(lot.name(), lot.vertices(), policy);
+  EXPECT_TRUE(built.ok()) << built.status().ToString();
+  return std::move(built).value();
+}
 
 int Seeds(int fallback) {
   const char* env = std::getenv("VALET_LIVENESS_SEEDS");
@@ -109,6 +121,8 @@ class Day {
   }
 
   int blockage_reports() const { return reports_; }
+  std::uint64_t handoffs() const { return fleet_.handoffs(); }
+  std::uint64_t cuts() const { return fleet_.cuts(); }
 
  private:
   void Operate() {
@@ -216,6 +230,11 @@ class Day {
     for (const auto& [id, car] : fleet_.cars()) {
       if (!Standing(snap, id)) return id + " stands nowhere at step " + std::to_string(step);
     }
+    // Followers only behind cars leaving their vertices, follow edges only
+    // to earlier grants, no wait-for cycle through one (rules.h F1-F5).
+    if (auto wrong = testing::CheckFollowGraph(snap)) {
+      return "at step " + std::to_string(step) + ": " + *wrong;
+    }
     std::set<std::string> in_cycle;
     for (const auto& cycle : snap.deadlocks) in_cycle.insert(cycle.begin(), cycle.end());
     std::map<RequestId, int> since;
@@ -300,10 +319,12 @@ class LivenessTest : public ::testing::TestWithParam<LivenessCase> {};
 
 TEST_P(LivenessTest, EveryLotDayKeepsMovingAndDrains) {
   const LivenessCase& c = GetParam();
-  auto lot = LoadLotFile(std::string(VALET_SOURCE_DIR) + "/lots/" + c.lot + ".toml");
-  ASSERT_TRUE(lot.ok()) << lot.status().ToString();
+  auto loaded = LoadLotFile(std::string(VALET_SOURCE_DIR) + "/lots/" + c.lot + ".toml");
+  ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+  const std::optional<Lot> lot = WithPipelining(*loaded, c.pipelining);
   const int seeds = Seeds(c.seeds);
   int reports = 0;
+  std::uint64_t handoffs = 0, cuts = 0;
   // In memory-backed /dev/shm where there is one: the rules are under test
   // here, not the disk, and thousands of lot-days should not wait on fsync.
   const bool shm = std::filesystem::is_directory("/dev/shm");
@@ -316,18 +337,30 @@ TEST_P(LivenessTest, EveryLotDayKeepsMovingAndDrains) {
     const std::string audit = day.Verify();
     ASSERT_EQ(audit, "") << c.lot << " seed " << seed;
     reports += day.blockage_reports();
+    handoffs += day.handoffs();
+    cuts += day.cuts();
+  }
+  // Pipelined days must pipeline: cars followed each other, vertex by vertex.
+  if (c.pipelining) {
+    EXPECT_GT(handoffs, 0u);
   }
   // The workload is built to make stalls (lanes blocked, spots taken): a
   // checker that never saw one would prove nothing about resolving them.
   EXPECT_GT(reports, 0);
-  std::printf("%s: %d seeds, %d stall/deadlock reports\n", c.lot.c_str(), seeds, reports);
+  std::printf("%s%s: %d seeds, %d stall/deadlock reports, %llu hand-overs, %llu cuts\n",
+              c.lot.c_str(), c.pipelining ? " pipelined" : " whole-path", seeds, reports,
+              static_cast<unsigned long long>(handoffs), static_cast<unsigned long long>(cuts));
 }
 
 INSTANTIATE_TEST_SUITE_P(Lots, LivenessTest,
                          ::testing::Values(LivenessCase{"seed-16", 1000, 8, 240},
-                                           LivenessCase{"gen-200", 100, 20, 300}),
+                                           LivenessCase{"gen-200", 100, 20, 300},
+                                           LivenessCase{"gen-1000", 10, 30, 300},
+                                           LivenessCase{"seed-16", 200, 8, 240, false},
+                                           LivenessCase{"gen-200", 20, 20, 300, false}),
                          [](const auto& test) {
-                           std::string name = test.param.lot;
+                           std::string name =
+                               test.param.lot + (test.param.pipelining ? "" : "_whole_path");
                            for (char& ch : name) ch = ch == '-' ? '_' : ch;
                            return name;
                          });

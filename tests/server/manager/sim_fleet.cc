@@ -26,6 +26,14 @@ SimFleet::SimFleet(const Lot& lot, const std::string& db_path) : lot_(lot), db_p
     ++blockage_reports_;
     blockage_pending_ = true;
   };
+  options.listener.on_handoff = [this](const HandOff&) {
+    std::lock_guard lock(mu_);
+    ++handoffs_;
+  };
+  options.listener.on_cut = [this](const Cut&) {
+    std::lock_guard lock(mu_);
+    ++cuts_;
+  };
   options.listener.on_stall = [this](const Stall&) {
     std::lock_guard lock(mu_);
     ++blockage_reports_;
@@ -47,6 +55,16 @@ SimFleet::~SimFleet() {
 std::uint64_t SimFleet::grants() const {
   std::lock_guard lock(mu_);
   return grants_;
+}
+
+std::uint64_t SimFleet::handoffs() const {
+  std::lock_guard lock(mu_);
+  return handoffs_;
+}
+
+std::uint64_t SimFleet::cuts() const {
+  std::lock_guard lock(mu_);
+  return cuts_;
 }
 
 int SimFleet::TakeBlockageReports() {
@@ -114,6 +132,9 @@ void SimFleet::Drive(const GrantRecord& grant, const LedgerSnapshot& snap) {
   }
   if (!at || *at + 1 >= grant.path.size()) return;
   const VertexId next = grant.path[*at + 1];
+  // Pipelined (rules.h F3): a vertex it claims is not its own until the car
+  // ahead has left it and it was handed over; until then it waits here.
+  if (mine.count(next) == 0) return;
   const Epoch epoch = car->second.epoch;
   // As a real car reports: it leaves the radius of where it stood (and of
   // anything else behind it) before it reaches the next vertex.

@@ -48,6 +48,8 @@ class SimFleet final : public FleetPort {
   // Stalls and deadlocks announced since the last call.
   int TakeBlockageReports();
   std::uint64_t grants() const;
+  std::uint64_t handoffs() const;  // pipelined hand-overs (rules.h F3)
+  std::uint64_t cuts() const;      // followers cut (rules.h F4)
 
   // ---- FleetPort
   LotView View() override;
@@ -77,6 +79,8 @@ class SimFleet final : public FleetPort {
   mutable std::mutex mu_;
   int blockage_reports_ = 0;  // guarded by mu_
   std::uint64_t grants_ = 0;  // guarded by mu_
+  std::uint64_t handoffs_ = 0;  // guarded by mu_
+  std::uint64_t cuts_ = 0;      // guarded by mu_
   bool blockage_pending_ = false;  // guarded by mu_
 };
 
