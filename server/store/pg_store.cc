@@ -185,7 +185,10 @@ Status PgStore::LoadImage(LedgerImage& image) {
       image.active_grants.push_back(GrantRecord{.grant_id = r->Int(i, 0), .car_id = r->Text(i, 1),
                                                 .epoch = r->Int(i, 2), .path = std::move(*parsed),
                                                 .state = GrantState::kActive,
-                                                .granted_seq = r->Int(i, 4)});
+                                                .granted_seq = r->Int(i, 4),
+                                                // Not stored here yet (SQLite migration
+                                                // 0005): a cut then re-queues under a new id.
+                                                .request_id = std::nullopt});
     }
   }
   {
