@@ -37,7 +37,8 @@ void AddFleet(CLI::App& app, valet::bench::FleetBenchOptions& o, std::string& lo
   auto* cmd = app.add_subcommand("fleet", "discrete-event fleet model: Valet vs the paper's locking");
   cmd->add_option("--lots", lots, "comma-separated lot names or .toml paths");
   cmd->add_option("--cars", o.cars, "fleet sizes (capped by each lot's spots)")->delimiter(',');
-  cmd->add_option("--strategies", strategies, "valet,variant-4,csharp,semaphore,next-vertex");
+  cmd->add_option("--strategies", strategies,
+                  "valet,valet-pipelined,variant-4,csharp,semaphore,next-vertex");
   cmd->add_option("--missions", o.script.missions_per_car, "missions per car")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o.script.seed, "the mission script's seed");
   cmd->add_option("--speed", o.script.speed, "sim units per second")->check(CLI::PositiveNumber);

@@ -17,9 +17,12 @@ namespace valet::bench {
 namespace {
 
 StrategyFactory Factory(const std::string& name, const Lot& lot, int cars, ScratchDir& dir) {
-  if (name == "valet") {
-    const std::string db = dir.Fresh("fleet-valet");
-    return [&lot, cars, db](FleetWorld& w) { return MakeValetStrategy(lot, cars, w, db); };
+  if (name == "valet" || name == "valet-pipelined") {
+    const bool pipelined = name == "valet-pipelined";
+    const std::string db = dir.Fresh(pipelined ? "fleet-valet-pipelined" : "fleet-valet");
+    return [&lot, cars, db, pipelined](FleetWorld& w) {
+      return MakeValetStrategy(lot, cars, w, db, pipelined);
+    };
   }
   PaperLocking locking;
   if (name == "variant-4") locking = PaperLocking::Variant4();
@@ -27,7 +30,7 @@ StrategyFactory Factory(const std::string& name, const Lot& lot, int cars, Scrat
   else if (name == "semaphore") locking = PaperLocking::Semaphore();
   else if (name == "next-vertex") locking = PaperLocking::NextVertex();
   else throw std::runtime_error("unknown strategy '" + name +
-                                "' (valet, variant-4, csharp, semaphore, next-vertex)");
+                                "' (valet, valet-pipelined, variant-4, csharp, semaphore, next-vertex)");
   return [&lot, cars, locking](FleetWorld& w) { return MakePaperStrategy(locking, lot, cars, w); };
 }
 

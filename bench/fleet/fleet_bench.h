@@ -13,11 +13,12 @@ namespace valet::bench {
 
 struct FleetBenchOptions {
   std::vector<std::string> lots = {"seed-16", "gen-200", "gen-1000"};
-  // 50 and 200 run with --cars 5,20,50,200: the lock strategies take
+  // 200 runs with --cars 5,20,50,200: the lock strategies take
   // milliseconds, but the Valet ledger's promotion and deadlock checks grow
   // super-linearly with the waiting queue (see bench/README.md).
-  std::vector<int> cars = {5, 20};
-  std::vector<std::string> strategies = {"valet", "variant-4", "csharp", "semaphore", "next-vertex"};
+  std::vector<int> cars = {5, 20, 50};
+  std::vector<std::string> strategies = {"valet",     "valet-pipelined", "variant-4",
+                                         "csharp",    "semaphore",       "next-vertex"};
   ScriptParams script;
   std::string svg;  // where the plot goes
   std::string dir;  // scratch databases for the Valet ledger
