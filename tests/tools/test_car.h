@@ -33,6 +33,8 @@ class TestCar {
   }
   grpc::Status Arrive(std::int32_t vertex) { return car_.Arrive(vertex); }
   grpc::Status Release(std::int32_t vertex) { return car_.Release(vertex); }
+  // One report on the Drive stream (a pose, an exception, ...).
+  bool Report(const v1::CarReport& report) { return car_.Report(report); }
 
   // The first command since the welcome that `want` accepts (removed from
   // the queue), waiting up to `timeout`.

@@ -165,6 +165,35 @@ TEST_F(CommandTest, BlockUnblockRelease_OverrideTheLedgerWithAReason) {
   EXPECT_NE(log[2].find(",unblock,,9,,,reason=unblock by "), std::string::npos) << log[2];
 }
 
+TEST_F(CommandTest, Resync_PutsTheCarWhereItsLastPoseIsAndTellsIt) {
+  auto car = Car("car-1", 5);  // vertex 5 is at (20, 40)
+  v1::CarReport pose;
+  pose.mutable_pose()->set_x(20.5);
+  pose.mutable_pose()->set_y(40);
+  ASSERT_TRUE(car->Report(pose));
+  // Reports are applied in order: once a bad one is rejected, the pose is in.
+  v1::CarReport bad;
+  bad.mutable_battery()->set_battery(2);
+  ASSERT_TRUE(car->Report(bad));
+  ASSERT_TRUE(car->Await([](const v1::ServerCommand& c) { return c.has_rejected(); }));
+
+  auto far = Ctl({"resync", "car-1", "6", "--reason", "seen on 6"});
+  EXPECT_EQ(far.exit_code, 1);
+  EXPECT_NE(far.err.find("ResyncCar refused by valet-server (FAILED_PRECONDITION): car-1's last "
+                         "reported pose (20.50, 40.00) is 19.50 from vertex 6"),
+            std::string::npos)
+      << far.err;
+  auto done = Ctl({"resync", "car-1", "5", "--reason", "checked on 5", "--format", "csv"});
+  ASSERT_CTL_OK(done);
+  const auto rows = Lines(done.out);
+  ASSERT_EQ(rows.size(), 2u) << done.out;
+  EXPECT_EQ(rows[0], "car,vertex,distance,released,reason");
+  EXPECT_EQ(rows[1], "car-1,5,0.5,,checked on 5");  // csv: the number as is, no vertex released
+  const auto told = car->Await([](const v1::ServerCommand& c) { return c.has_resync(); });
+  ASSERT_TRUE(told);
+  EXPECT_EQ(told->resync().vertex_id(), 5);
+}
+
 TEST_F(CommandTest, Watch_StreamsLiveEventsUntilCtrlC) {
   auto watch = Spawn({VALETCTL_BIN, "--server", address_, "watch", "--format", "json"});
   ASSERT_TRUE(watch);
