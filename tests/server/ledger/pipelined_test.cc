@@ -224,6 +224,37 @@ TEST_F(PipelinedTest, Cut_AFollowerInDoubtLeavesItsQueue) {
   ASSERT_TRUE(board().WaitHanded(gc.grant_id, 6, milliseconds(5000)));
 }
 
+TEST_F(PipelinedTest, Cut_ALeaderTakenOverByAnOperatorCutsItsFollower) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
+  const ReserveOutcome fb = Reserve("car-b", b, {2, 6, 10, 13});
+  ASSERT_TRUE(ledger().MarkInDoubt("car-a", "operator took it over").ok());
+  const auto cut = board().CutOf(fb.grant.grant_id);
+  ASSERT_TRUE(cut);
+  EXPECT_EQ(cut->reason, "car-a's position is in doubt (vertex 6 is quarantined)");
+  EXPECT_EQ(cut->requeued, fb.request_id);
+  // The operator confirms car-a's robot is only on 1: car-b is granted again.
+  for (VertexId v : {6, 10, 14}) ASSERT_TRUE(ledger().ForceRelease(v, "test").ok());
+  auto again = board().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
+  ASSERT_TRUE(again) << DumpState();
+  EXPECT_TRUE(again->claims.empty());
+}
+
+TEST_F(PipelinedTest, Leave_OfTheLeaderHandsItsVerticesOver) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
+  const Grant gb = Reserve("car-b", b, {2, 6, 10, 13}).grant;
+  ASSERT_TRUE(ledger().Leave("car-a", a, "handed to its user").ok());
+  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
+  EXPECT_TRUE(board().cuts().empty());
+  Drive("car-b", b, 6, 2);
+  Drive("car-b", b, 10, 6);
+  Drive("car-b", b, 13, 10);
+}
+
 TEST_F(PipelinedTest, Arrive_AtTheEndLeavesATrailingHoldThatIsStillFollowed) {
   const Epoch a = Enter("car-a", 1);
   const Epoch b = Enter("car-b", 2);
