@@ -12,7 +12,8 @@
 // mission completes. Finally the audit log verifies, replay included (it
 // checks fairness and target booking on its own).
 //
-// VALET_LIVENESS_SEEDS=N overrides the number of seeds per lot.
+// VALET_LIVENESS_SEEDS=N overrides the number of seeds per lot (for the
+// extra cases — gen-1000 and the whole-path rule — only downwards).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -36,6 +37,7 @@ struct LivenessCase {
   int max_cars;
   int active_steps;
   bool pipelining = true;  // rules.h F1-F5; false: whole-path grants
+  bool extra = false;      // VALET_LIVENESS_SEEDS lowers its count but never raises it
 };
 
 void PrintTo(const LivenessCase& c, std::ostream* os) {
@@ -50,9 +52,12 @@ Lot WithPipelining(const Lot& lot, bool pipelining) {
   return std::move(built).value();
 }
 
-int Seeds(int fallback) {
+// The extra cases (gen-1000, whole-path) take at most their own count, so
+// the sanitizer pass's VALET_LIVENESS_SEEDS=100 does not multiply their cost.
+int Seeds(int fallback, bool at_most_fallback) {
   const char* env = std::getenv("VALET_LIVENESS_SEEDS");
-  return env != nullptr && std::atoi(env) > 0 ? std::atoi(env) : fallback;
+  const int asked = env != nullptr && std::atoi(env) > 0 ? std::atoi(env) : fallback;
+  return at_most_fallback ? std::min(asked, fallback) : asked;
 }
 
 // Refusals an operator's SendCar may meet; anything else is a bug.
@@ -322,7 +327,7 @@ TEST_P(LivenessTest, EveryLotDayKeepsMovingAndDrains) {
   auto loaded = LoadLotFile(std::string(VALET_SOURCE_DIR) + "/lots/" + c.lot + ".toml");
   ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
   const std::optional<Lot> lot = WithPipelining(*loaded, c.pipelining);
-  const int seeds = Seeds(c.seeds);
+  const int seeds = Seeds(c.seeds, c.extra);
   int reports = 0;
   std::uint64_t handoffs = 0, cuts = 0;
   // In memory-backed /dev/shm where there is one: the rules are under test
@@ -355,9 +360,9 @@ TEST_P(LivenessTest, EveryLotDayKeepsMovingAndDrains) {
 INSTANTIATE_TEST_SUITE_P(Lots, LivenessTest,
                          ::testing::Values(LivenessCase{"seed-16", 1000, 8, 240},
                                            LivenessCase{"gen-200", 100, 20, 300},
-                                           LivenessCase{"gen-1000", 10, 30, 300},
-                                           LivenessCase{"seed-16", 200, 8, 240, false},
-                                           LivenessCase{"gen-200", 20, 20, 300, false}),
+                                           LivenessCase{"gen-1000", 10, 30, 300, true, true},
+                                           LivenessCase{"seed-16", 200, 8, 240, false, true},
+                                           LivenessCase{"gen-200", 20, 20, 300, false, true}),
                          [](const auto& test) {
                            std::string name =
                                test.param.lot + (test.param.pipelining ? "" : "_whole_path");
