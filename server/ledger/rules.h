@@ -51,8 +51,9 @@
 //    each new one once (`deadlock`, `stall`), so the lot never freezes
 //    silently. The parking manager resolves what it can (make_room).
 //
-// PIPELINED GRANTS (lot policy `pipelining`, default true; false restores
-// R2 as written: every vertex of path[1:] free or the car's own). Issue 14.
+// PIPELINED GRANTS (lot policy `pipelining`; false — the default until the
+// car client drives only to cleared vertices, issue 14 part 4 — keeps R2 as
+// written: every vertex of path[1:] free or the car's own). Issue 14.
 //
 // F1 Following. A path may be granted while vertices of it are held by cars
 //    that are leaving them: vertex v held (reserved or occupied) by car L is
