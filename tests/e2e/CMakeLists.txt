@@ -6,7 +6,7 @@ endif()
 
 add_library(valet_e2e_harness STATIC lot_harness.cc)
 target_include_directories(valet_e2e_harness PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_e2e_harness PUBLIC valet_test_process valet_sim_test_support
+target_link_libraries(valet_e2e_harness PUBLIC valet_test_process valet_sim_test_support valet_transport
   valet_ledger valet_proto gRPC::grpc++ GTest::gtest)
 target_compile_definitions(valet_e2e_harness PRIVATE
   VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"
@@ -28,3 +28,9 @@ valet_add_test(NAME e2e_off_path_test LABEL integration TIMEOUT 300
 valet_add_test(NAME e2e_presence_test LABEL e2e TIMEOUT 120
   SOURCES presence_test.cc
   LIBS valet_e2e_harness)
+
+# Issue 17: three valet-servers on one PostgreSQL database (a private cluster),
+# the active SIGKILLed twice while cars on missions drive.
+valet_add_test(NAME e2e_failover_test LABEL e2e TIMEOUT 300
+  SOURCES failover_test.cc
+  LIBS valet_e2e_harness valet_pg_cluster)

@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "server/ledger/audit_replay.h"
+#include "server/store/open_store.h"
 #include "server/store/sqlite_store.h"
+#include "transport/client_channel.h"
 
 namespace valet::testing {
 namespace {
@@ -130,23 +132,76 @@ void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Optio
                            "obstruction_timeout_s = " + std::to_string(options.obstruction_timeout_s));
   dir_.Write("seed-16.graph", ReadAll(kSourceGraph));
   lot_file_ = dir_.Write("seed-16.toml", lot).string();
-  db_file_ = dir_.File("ledger.db");
+  db_file_ = options.db.empty() ? dir_.File("ledger.db") : options.db;
   options_ = options;
   StartSim(spawn, "127.0.0.1:0");
   if (!sim_) return;
   std::string why;
   server_ = ChildProcess::Start(
       {.binary = VALET_SERVER_BIN,
-       .args = {"--listen", "127.0.0.1:0", "--db", db_file_, "--lot", lot_file_, "--dropoff",
-                options.dropoff, "--shutdown-deadline-ms", options.shutdown_deadline_ms,
-                "--log-level", "debug"},
+       .args = ServerArgs("127.0.0.1:0"),
        .log = dir_.File("server.log"),
        .listening_prefix = "valet-server listening on "},
       &why);
   ASSERT_TRUE(server_) << why;
-  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  server_list_ = server_->address();
+  for (int i = 0; i < options.standbys; ++i) {
+    auto standby = ChildProcess::Start(
+        {.binary = VALET_SERVER_BIN,
+         .args = ServerArgs("127.0.0.1:0"),
+         .log = dir_.File("server.standby." + std::to_string(i) + ".log"),
+         .listening_prefix = "valet-server standby on "},
+        &why);
+    ASSERT_TRUE(standby) << why;
+    server_list_ += "," + standby->address();
+    standbys_.push_back(std::move(standby));
+  }
+  channel_ = standbys_.empty()
+                 ? grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials())
+                 : transport::OpenChannel(server_list_, transport::ClientTlsPem{});
   admin_ = v1::Admin::NewStub(channel_);
   events_ = std::make_unique<EventLog>(admin_.get());
+}
+
+std::vector<std::string> LotHarness::ServerArgs(const std::string& listen) const {
+  std::vector<std::string> args = {"--listen", listen, "--db", db_file_, "--lot", lot_file_,
+                                   "--dropoff", options_.dropoff, "--shutdown-deadline-ms",
+                                   options_.shutdown_deadline_ms, "--log-level", "debug"};
+  if (!options_.db.empty()) {
+    args.push_back("--lease-ms");
+    args.push_back(options_.lease_ms);
+  }
+  return args;
+}
+
+void LotHarness::FailOver(std::chrono::milliseconds* took) {
+  ASSERT_FALSE(standbys_.empty()) << "FailOver needs Options::standbys";
+  const std::string killed = server_->address();
+  const std::string log = dir_.File("server." + std::to_string(++failovers_) + ".log");
+  EXPECT_EQ(server_->Stop(SIGKILL, kLong), 128 + SIGKILL);
+  const auto died = std::chrono::steady_clock::now();
+  std::optional<std::size_t> next;
+  while (!next && std::chrono::steady_clock::now() < died + kLong) {
+    for (std::size_t i = 0; i < standbys_.size() && !next; ++i) {
+      // A standby's stdout holds a listening line only once it is active.
+      if (standbys_[i]->WaitForStdout("valet-server listening on ", 5ms)) next = i;
+    }
+  }
+  ASSERT_TRUE(next) << "no standby took over\n" << Logs();
+  if (took != nullptr) {
+    *took = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
+                                                                  died);
+  }
+  std::string why;
+  auto again = ChildProcess::Start({.binary = VALET_SERVER_BIN,
+                                    .args = ServerArgs(killed),
+                                    .log = log,
+                                    .listening_prefix = "valet-server standby on "},
+                                   &why);
+  ASSERT_TRUE(again) << why;
+  server_ = std::move(standbys_[*next]);
+  standbys_.erase(standbys_.begin() + static_cast<std::ptrdiff_t>(*next));
+  standbys_.push_back(std::move(again));
 }
 
 void LotHarness::StartSim(const std::vector<std::array<double, 3>>& spawn,
@@ -184,7 +239,7 @@ std::unique_ptr<ChildProcess> LotHarness::LaunchCar(int robot, const CarSpec& ca
   *log = dir_.File(car.car_id + "." + std::to_string(++car_starts_) + ".log");
   auto process = ChildProcess::Start(
       {.binary = VALET_CAR_BIN,
-       .args = {"--server", server_->address(), "--sim", sim_->address(), "--robot",
+       .args = {"--server", server_list_, "--sim", sim_->address(), "--robot",
                 std::to_string(robot), "--car", car.car_id, "--battery", std::to_string(car.battery),
                 "--charge-rate", "0.25", "--log-level", "debug"},
        .log = *log,
@@ -224,8 +279,9 @@ void LotHarness::TearDown() {
     if (car) car->Stop(SIGTERM, 10s);
   }
   if (server_ && server_->Alive()) server_->Stop(SIGTERM, kLong);
+  for (auto& standby : standbys_) standby->Stop(SIGTERM, kLong);
   events_.reset();
-  auto source = SqliteAuditSource::Open(db_file_);
+  auto source = OpenAuditSource(db_file_);
   ASSERT_TRUE(source.ok()) << source.status().ToString();
   auto verdict = VerifyAudit(**source);
   ASSERT_TRUE(verdict.ok()) << verdict.status().ToString();
@@ -391,7 +447,7 @@ std::optional<int> LotHarness::WaitServerExit(std::chrono::milliseconds timeout)
 }
 
 std::optional<AuditRecord> LotHarness::DbAudit(const std::string& kind) {
-  auto source = SqliteAuditSource::Open(db_file_);
+  auto source = OpenAuditSource(db_file_);
   if (!source.ok()) return std::nullopt;
   std::optional<AuditRecord> last;
   (void)(*source)->ReadAudit({}, [&](const AuditRecord& r) {

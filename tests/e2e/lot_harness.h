@@ -77,6 +77,13 @@ class LotHarness : public ::testing::Test {
     // The robot's own motor watchdog (simulated ms; 0 off): a crashed car
     // process must not leave its robot driving into the wall.
     std::string watchdog_ms = "0";
+    // The lot on PostgreSQL (a postgresql:// URI) with `standbys` more
+    // valet-servers on it (docs/operating.md, "High availability"); cars
+    // and the harness's Admin channel then name every server. Empty: a
+    // SQLite file in the test's directory, one server.
+    std::string db{};
+    int standbys = 0;
+    std::string lease_ms = "1000";
   };
   // `spawn` holds each robot's (x, y, angle); robot i is car-i unless a car
   // is started under another name.
@@ -91,6 +98,10 @@ class LotHarness : public ::testing::Test {
   // process claiming a car); `log` gets its log file's path.
   std::unique_ptr<ChildProcess> LaunchCar(int robot, const CarSpec& car, std::string* log);
   void KillCar(const std::string& car_id);  // SIGKILL, as a crash
+  // SIGKILLs the active valet-server (standbys only), waits until a standby
+  // serves, and restarts the killed one as a standby on its address. The
+  // time from the kill to the new active's listening line goes to `took`.
+  void FailOver(std::chrono::milliseconds* took = nullptr);
 
   // Simulator test extensions.
   // Returns once valet-sim lists the robot within `within` of (x, y): a
@@ -131,7 +142,7 @@ class LotHarness : public ::testing::Test {
   const std::string& lot_file() const { return lot_file_; }
   // valet-server's HOST:PORT, for tests that open their own Admin or Fleet clients.
   const std::string& server_address() const { return server_->address(); }
-  const std::string& db_file() const { return db_file_; }
+  const std::string& db_file() const { return db_file_; }  // the --db value (a path or a URI)
   EventLog& events() { return *events_; }
   // valet-sim's port, for tests that watch its poses themselves.
   uint16_t sim_port() const { return sim_port_; }
@@ -147,6 +158,9 @@ class LotHarness : public ::testing::Test {
   std::string db_file_;
   std::unique_ptr<ChildProcess> sim_;
   std::unique_ptr<ChildProcess> server_;
+  std::vector<std::unique_ptr<ChildProcess>> standbys_;
+  std::string server_list_;  // what cars get as --server
+  std::vector<std::string> ServerArgs(const std::string& listen) const;
   std::map<std::string, std::unique_ptr<ChildProcess>> cars_;
   std::map<std::string, int> car_robot_;
   std::shared_ptr<grpc::Channel> channel_;
@@ -155,6 +169,7 @@ class LotHarness : public ::testing::Test {
   uint16_t sim_port_ = 0;
   std::optional<SimClient> sim_control_;
   int car_starts_ = 0;
+  int failovers_ = 0;
 };
 
 // seed-16 vertex positions (lots/seed-16.graph), for placing robots.
