@@ -35,7 +35,7 @@ inline Param P(const std::optional<std::int64_t>& v) {
 }
 inline Param P(const std::optional<std::string>& v) { return v; }
 
-// The SQLSTATE a fencing check raises (migrations/postgresql/0005): this
+// The SQLSTATE a fencing check raises (migrations/postgresql/0006_lease): this
 // process's lease epoch is no longer the database's.
 inline constexpr std::string_view kFencedSqlState = "VF001";
 

@@ -1,5 +1,5 @@
 // The lease that makes exactly one of several valet-server processes on one
-// PostgreSQL database the active (migration 0005, table `lease`). Times are
+// PostgreSQL database the active (migration 0006_lease, table `lease`). Times are
 // the database's clock (clock_timestamp()), so the processes' clocks need
 // not agree. Taking the lease bumps its fencing epoch; the active hands that
 // epoch to its PgStore (SetFence), whose every commit checks it inside the

@@ -80,10 +80,11 @@ constexpr Prepared kStatements[] = {
      "epoch = EXCLUDED.epoch, lost = EXCLUDED.lost, active = EXCLUDED.active, "
      "robot_id = EXCLUDED.robot_id, in_doubt = EXCLUDED.in_doubt"},
     {"put_grant",
-     "INSERT INTO grants(grant_id, car_id, epoch, path, state, granted_seq) "
-     "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (grant_id) DO UPDATE SET "
+     "INSERT INTO grants(grant_id, car_id, epoch, path, state, granted_seq, request_id) "
+     "VALUES ($1, $2, $3, $4, $5, $6, $7) ON CONFLICT (grant_id) DO UPDATE SET "
      "car_id = EXCLUDED.car_id, epoch = EXCLUDED.epoch, path = EXCLUDED.path, "
-     "state = EXCLUDED.state, granted_seq = EXCLUDED.granted_seq"},
+     "state = EXCLUDED.state, granted_seq = EXCLUDED.granted_seq, "
+     "request_id = EXCLUDED.request_id"},
     {"put_request",
      "INSERT INTO requests(request_id, car_id, path, state, grant_id, requested_seq) "
      "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (request_id) DO UPDATE SET "
@@ -133,9 +134,13 @@ Result<std::unique_ptr<PgStore>> PgStore::Open(const std::string& uri, const PgO
       db->Configure("SET lock_timeout = " + std::to_string(std::max(1, options.lock_timeout_ms))));
   VALET_RETURN_IF_ERROR(MigratePg(*db, migrations));
   for (const Prepared& p : kStatements) {
-    // The fence function comes with migration 0005; a test's shorter
+    // The fence function comes with migration 0006_lease; a test's shorter
     // migration list has no such function and never sets a fence.
-    if (std::string_view(p.name) == "fence" && migrations.size() < 5) continue;
+    if (std::string_view(p.name) == "fence" &&
+        std::none_of(migrations.begin(), migrations.end(),
+                     [](const Migration& m) { return m.name.ends_with("_lease"); })) {
+      continue;
+    }
     VALET_RETURN_IF_ERROR(db->Prepare(p.name, p.sql));
   }
   return std::unique_ptr<PgStore>(new PgStore(std::move(db).value()));
@@ -175,7 +180,7 @@ Status PgStore::LoadImage(LedgerImage& image) {
   }
   {
     auto r = db_.Query(
-        "SELECT grant_id, car_id, epoch, path, granted_seq FROM grants "
+        "SELECT grant_id, car_id, epoch, path, granted_seq, request_id FROM grants "
         "WHERE state = 'active' ORDER BY grant_id");
     if (!r.ok()) return r.status();
     for (int i = 0; i < r->size(); ++i) {
@@ -186,9 +191,7 @@ Status PgStore::LoadImage(LedgerImage& image) {
                                                 .epoch = r->Int(i, 2), .path = std::move(*parsed),
                                                 .state = GrantState::kActive,
                                                 .granted_seq = r->Int(i, 4),
-                                                // Not stored here yet (SQLite migration
-                                                // 0005): a cut then re-queues under a new id.
-                                                .request_id = std::nullopt});
+                                                .request_id = r->OptionalInt(i, 5)});
     }
   }
   {
@@ -283,7 +286,7 @@ Status PgStore::ApplyOne(const Change& change) {
   for (const GrantRecord& g : change.put_grants) {
     VALET_RETURN_IF_ERROR(Run("put_grant", {P(g.grant_id), P(g.car_id), P(g.epoch),
                                             P(FormatPath(g.path)), P(GrantStateName(g.state)),
-                                            P(g.granted_seq)}));
+                                            P(g.granted_seq), P(g.request_id)}));
   }
   for (const RequestRecord& r : change.put_requests) {
     VALET_RETURN_IF_ERROR(Run("put_request", {P(r.request_id), P(r.car_id), P(FormatPath(r.path)),

@@ -72,6 +72,21 @@ TYPED_TEST(StoreTest, CarsKeepTheirRobotAndDoubtAcrossALoad) {
   EXPECT_EQ(image->cars[1], (CarRecord{"car-2", 2, false, true, RobotId{4}, true}));
 }
 
+// Migration 0005 (pipelined grants): a grant keeps the request it answers.
+TYPED_TEST(StoreTest, GrantsKeepTheRequestTheyAnswerAcrossALoad) {
+  Change c;
+  c.put_grants.push_back(GrantRecord{7, "car-1", 1, {5, 6}, GrantState::kActive, 2, RequestId{41}});
+  c.put_grants.push_back(GrantRecord{8, "car-2", 1, {6, 10}, GrantState::kActive, 2, std::nullopt});
+  c.audit.push_back(Row(2, "grant"));
+  ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
+  auto image = this->store_->Load();
+  ASSERT_TRUE(image.ok()) << image.status().ToString();
+  ASSERT_EQ(image->active_grants.size(), 2u);
+  EXPECT_EQ(image->active_grants[0].request_id, RequestId{41});
+  EXPECT_EQ(image->active_grants[0].path, (std::vector<VertexId>{5, 6}));
+  EXPECT_EQ(image->active_grants[1].request_id, std::nullopt);
+}
+
 TYPED_TEST(StoreTest, AFailingChangeInAGroupRollsBackTheWholeGroup) {
   Change good;
   good.insert_holds.push_back(HoldRecord{6, "car-2", HoldKind::kOccupied, std::nullopt, 2});

@@ -1,4 +1,4 @@
--- Version 5 (PostgreSQL only; SQLite has one server per file): which of the
+-- Version 6 (PostgreSQL only; SQLite has one server per file): which of the
 -- valet-server processes on this database is active (issue 17).
 -- The active holds the lease row until expires_at and renews it; a standby
 -- takes it over once it has lapsed, bumping epoch. Every write transaction
