@@ -109,6 +109,14 @@ grpc::Status HandleListCars(RpcCore& core, const v1::ListCarsRequest& /*request*
     if (session) {
       if (session->sink && !session->lost) info->set_session_id(session->session_id);
       info->set_last_report_ms(session->last_report_ms);
+      if (session->map_pose) {
+        v1::CarPose* pose = info->mutable_pose();
+        pose->set_x(session->map_pose->x());
+        pose->set_y(session->map_pose->y());
+        pose->set_heading_rad(session->map_pose->heading_rad());
+        pose->set_next_vertex_id(session->map_pose->next_vertex_id());
+        pose->set_at_ms(session->map_pose_ms);
+      }
     }
     if (grant != nullptr) ToProto(*grant, snap.holds, info->mutable_grant());
   }

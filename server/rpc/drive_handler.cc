@@ -208,12 +208,15 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
       return Status::InvalidArgument("hello is only the first message of a stream; open a new "
                                      "Drive to resync");
     case v1::CarReport::kPose:
-      // Checked, then kept as the session's last pose, for a resync only
-      // (rules.h, C4): the car's vertex comes from arrivals. A car sending
-      // NaN or a vertex the lot lacks is broken and should hear so.
+      // Checked, then kept as the session's last pose, for a resync (rules.h,
+      // C4) and operators' maps (ListCars): the car's vertex comes from
+      // arrivals. A car sending NaN or a vertex the lot lacks is broken and
+      // should hear so.
       VALET_RETURN_IF_ERROR(CheckPose(core, r.pose()));
       core.sessions().Touch(s.session_id, [&](CarSession& cs) {
         cs.pose = Point{r.pose().x(), r.pose().y()};
+        cs.map_pose = r.pose();
+        cs.map_pose_ms = cs.last_report_ms;
       });
       return Status::Ok();
     case v1::CarReport::kHeartbeat:

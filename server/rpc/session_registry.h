@@ -46,6 +46,10 @@ struct CarSession {
   std::optional<VertexId> resync_told;
   SteadyClock::time_point last_report;
   std::int64_t last_report_ms = 0;  // wall clock, for operators
+  // The last pose report of this session with its heading, for operators'
+  // maps (ListCars' pose); never used to decide anything.
+  std::optional<v1::Pose> map_pose;
+  std::int64_t map_pose_ms = 0;  // wall clock of that report
   bool lost = false;
   bool paused = false;
   bool obstructed = false;

@@ -108,6 +108,37 @@ TEST_F(AdminTest, ListCarsAndListGrants_ShowTheGrantWithThePartStillAhead) {
   EXPECT_EQ(grants.grants(0).ahead_size(), 2);
 }
 
+TEST_F(AdminTest, ListCars_ShowsTheLastReportedPoseOfTheSession) {
+  auto a = Car("car-a", 1);
+  EXPECT_FALSE(Cars()["car-a"].has_pose()) << "no pose reported yet";
+  v1::ReservePathReply r;
+  ASSERT_TRUE(a->ReservePath({1, 6, 10, 14}, false, &r).ok());
+  for (const double x : {21.0, 22.5}) {
+    v1::CarReport pose;
+    pose.mutable_pose()->set_x(x);
+    pose.mutable_pose()->set_y(30.25);
+    pose.mutable_pose()->set_heading_rad(1.5);
+    pose.mutable_pose()->set_next_vertex_id(6);
+    ASSERT_TRUE(a->Report(pose));
+  }
+  // The server applies a stream's reports in order but after Report
+  // returns: poll until the second one shows.
+  v1::CarInfo info;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  do {
+    info = Cars()["car-a"];
+  } while ((!info.has_pose() || info.pose().x() != 22.5) &&
+           std::chrono::steady_clock::now() < deadline);
+  ASSERT_TRUE(info.has_pose());
+  EXPECT_DOUBLE_EQ(info.pose().x(), 22.5);
+  EXPECT_DOUBLE_EQ(info.pose().y(), 30.25);
+  EXPECT_DOUBLE_EQ(info.pose().heading_rad(), 1.5);
+  EXPECT_EQ(info.pose().next_vertex_id(), 6);
+  EXPECT_GT(info.pose().at_ms(), 0);
+  EXPECT_LE(info.pose().at_ms(), info.last_report_ms());
+  EXPECT_EQ(info.vertex_id(), 1) << "a pose never moves the car's vertex";
+}
+
 TEST_F(AdminTest, SendCar_ReservesAndPushesNavigateToTheCar) {
   auto a = Car("car-a", 1);
   v1::SendCarReply reply;
