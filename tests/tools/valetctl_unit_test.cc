@@ -205,6 +205,62 @@ TEST(SvgRender, IsWellFormedWithOneCircleAVertexAndOneLineAnEdge) {
   EXPECT_NE(svg.find("Legend"), std::string::npos);
 }
 
+TEST(SvgRender, DrawsACarAtItsPoseWithItsHeadingStaleFadedAndWhatAWaiterWaitsFor) {
+  Scene scene = GeometryOf(SeedLot());
+  SceneCar moving{"car-1", 1, 0.8, "driving"};
+  moving.pose = ScenePose{30, 20, 0};  // halfway from 1 (20,20) to 2 (40,20), heading +x
+  SceneCar waiting{"car-2", 13, 0.5, "waiting"};
+  waiting.waiting = "→ 10: vertex 10 reserved by car-1";
+  waiting.stale = true;
+  scene.cars = {moving, waiting};
+  const std::string svg = RenderSvg(scene);
+  const auto xml = valet::testing::CheckXml(svg);
+  ASSERT_TRUE(xml.ok) << xml.error;
+  EXPECT_EQ(xml.counts.at("circle"), 16) << "cars add no circle";
+  EXPECT_EQ(xml.counts.at("polygon"), 1) << "one arrow: only car-1 has a pose";
+  // 800 px for 100 units from x=50: x=30 is drawn at 290; y=20 at 80+80*8 = 720.
+  EXPECT_NE(svg.find(R"(data-car="car-1" data-state="driving" data-x="290.0" data-y="720.0")"),
+            std::string::npos);
+  EXPECT_NE(svg.find(R"(<g class="car stale" data-car="car-2")"), std::string::npos);
+  EXPECT_NE(svg.find(">car-2 50% waiting stale<"), std::string::npos);
+  EXPECT_NE(svg.find(">→ 10: vertex 10 reserved by car-1<"), std::string::npos);
+  EXPECT_NE(svg.find(R"(data-vertex="9" data-state="free")"), std::string::npos);
+}
+
+TEST(LotScene, FromServerTakesThePoseAndMarksASilentCarStale) {
+  v1::GetLotReply lot;
+  lot.set_name("seed-16");
+  lot.mutable_policy()->set_heartbeat_timeout_s(3);
+  v1::ListVerticesReply vertices;
+  for (int id : {1, 2}) {
+    auto* v = vertices.add_vertices();
+    v->set_vertex_id(id);
+    v->set_x(20.0 * id);
+    v->set_y(20);
+  }
+  v1::ListCarsReply cars;
+  auto* fresh = cars.add_cars();
+  fresh->set_car_id("car-1");
+  fresh->set_state(v1::CAR_DRIVING);
+  fresh->set_vertex_id(1);
+  fresh->set_last_report_ms(10'000);
+  fresh->mutable_pose()->set_x(30);
+  fresh->mutable_pose()->set_y(20);
+  auto* silent = cars.add_cars();
+  silent->set_car_id("car-2");
+  silent->set_state(v1::CAR_IDLE);
+  silent->set_vertex_id(2);
+  silent->set_last_report_ms(10'000 - 1'600);  // more than half of 3 s ago
+  const Scene scene = SceneFromServer(lot, vertices, cars, {}, 10'000);
+  ASSERT_EQ(scene.cars.size(), 2u);
+  ASSERT_TRUE(scene.cars[0].pose.has_value());
+  EXPECT_DOUBLE_EQ(scene.cars[0].pose->x, 30);
+  EXPECT_FALSE(scene.cars[0].stale);
+  EXPECT_FALSE(scene.cars[1].pose.has_value());
+  EXPECT_TRUE(scene.cars[1].stale);
+  EXPECT_FALSE(SceneFromServer(lot, vertices, cars, {}).cars[1].stale) << "no now: nothing judged";
+}
+
 TEST(SvgRender, FlipsYSoTheEntranceRowIsAtTheBottom) {
   const std::string svg = RenderSvg(GeometryOf(SeedLot()));
   // Vertex 1 is at y=20, vertex 13 at y=80: 13 must be drawn higher (smaller SVG y).

@@ -12,6 +12,7 @@ add_library(valetctl_lib STATIC
   proto_rows.cc
   query_commands.cc
   render_command.cc
+  server_scene.cc
   svg_render.cc
   time_text.cc
   vertex_commands.cc

@@ -52,7 +52,8 @@ void GrantPaths::Feed(const AuditRecord& row) {
 }
 
 Scene SceneFromServer(const v1::GetLotReply& lot, const v1::ListVerticesReply& vertices,
-                      const v1::ListCarsReply& cars, const v1::ListGrantsReply& grants) {
+                      const v1::ListCarsReply& cars, const v1::ListGrantsReply& grants,
+                      std::int64_t now_ms) {
   Scene scene = GeometryOf(lot, vertices);
   for (std::size_t i = 0; i < scene.vertices.size(); ++i) {
     scene.vertices[i].state = VertexStateText(vertices.vertices(static_cast<int>(i)).state());
@@ -60,7 +61,18 @@ Scene SceneFromServer(const v1::GetLotReply& lot, const v1::ListVerticesReply& v
   }
   for (const v1::CarInfo& c : cars.cars()) {
     if (c.state() == v1::CAR_LEFT || c.vertex_id() == 0) continue;  // not in the lot
-    scene.cars.push_back(SceneCar{c.car_id(), c.vertex_id(), c.battery(), CarStateText(c.state())});
+    SceneCar car{c.car_id(), c.vertex_id(), c.battery(), CarStateText(c.state())};
+    if (c.has_pose()) car.pose = ScenePose{c.pose().x(), c.pose().y(), c.pose().heading_rad()};
+    if (now_ms > 0) {
+      const double silent_ms = static_cast<double>(now_ms - c.last_report_ms());
+      car.stale = c.state() == v1::CAR_LOST || c.state() == v1::CAR_DISCONNECTED ||
+                  silent_ms > lot.policy().heartbeat_timeout_s() * 500;
+    }
+    if (c.state() == v1::CAR_WAITING && c.waiting_target() != 0) {
+      car.waiting = "→ " + std::to_string(c.waiting_target()) +
+                    (c.stalled().empty() ? ": " + c.waiting_for() : ": stalled: " + c.stalled());
+    }
+    scene.cars.push_back(std::move(car));
   }
   for (const v1::Grant& g : grants.grants()) {
     const std::vector<std::int32_t> path(g.path().begin(), g.path().end());

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,11 +28,21 @@ struct SceneVertex {
   std::vector<std::int32_t> neighbours;
 };
 
+// Where a car last said it was (ListCars' pose).
+struct ScenePose {
+  double x = 0;  // simulator units, y up
+  double y = 0;
+  double heading_rad = 0;  // counter-clockwise from +x
+};
+
 struct SceneCar {
   std::string id;
-  std::int32_t vertex = 0;  // where it is drawn
+  std::int32_t vertex = 0;  // where it is drawn when it has no pose
   double battery = -1;      // fraction; -1 unknown (offline: not in the database)
   std::string state;        // "driving", "lost", ... ; empty when unknown
+  std::optional<ScenePose> pose = std::nullopt;  // drawn there, pointing its heading
+  bool stale = false;       // has not reported for a while (or is lost): drawn faded
+  std::string waiting = std::string();  // "→ 10: vertex 10 reserved by car-2" while it waits
 };
 
 struct ScenePath {
@@ -71,9 +82,13 @@ class GrantPaths {
   std::map<GrantId, Entry> grants_;
 };
 
-// A live server's view: GetLot, ListVertices, ListCars, ListGrants.
+// A live server's view: GetLot, ListVertices, ListCars, ListGrants. With
+// `now_ms`, a connected car that has not reported for half the lot's
+// heartbeat timeout is marked stale (it is about to be lost), as is a lost
+// or disconnected one; 0 judges nothing.
 Scene SceneFromServer(const v1::GetLotReply& lot, const v1::ListVerticesReply& vertices,
-                      const v1::ListCarsReply& cars, const v1::ListGrantsReply& grants);
+                      const v1::ListCarsReply& cars, const v1::ListGrantsReply& grants,
+                      std::int64_t now_ms = 0);
 
 // The lot's geometry without any state, from a lot file or a server.
 Scene GeometryOf(const Lot& lot);

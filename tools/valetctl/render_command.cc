@@ -4,21 +4,18 @@
 #include <fstream>
 #include <memory>
 
-#include "server/ledger/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "tools/valetctl/commands.h"
 #include "tools/valetctl/db_snapshot.h"
 #include "tools/valetctl/lot_scene.h"
 #include "tools/valetctl/png_render.h"
 #include "tools/valetctl/proto_rows.h"
+#include "tools/valetctl/server_scene.h"
 #include "tools/valetctl/svg_render.h"
 #include "tools/valetctl/time_text.h"
 
 namespace valet::ctl {
 namespace {
-
-// The most rows one QueryAudit call may return (the server's limit).
-constexpr int kAuditPage = 100000;
 
 struct RenderArgs {
   std::string svg;
@@ -29,103 +26,10 @@ struct RenderArgs {
   std::string at;
 };
 
-// Replays rows up to a time and remembers the grants' paths on the way.
-struct PastState {
-  AuditReplay replay;
-  GrantPaths grants;
-  AuditSeq last_seq = 0;
-  void Feed(const AuditRecord& row) {
-    replay.Feed(row);
-    grants.Feed(row);
-    last_seq = row.seq;
-  }
-  std::vector<HoldRecord> Holds() const {
-    std::vector<HoldRecord> out;
-    for (const auto& [v, h] : replay.holds()) out.push_back(h);
-    return out;
-  }
-};
-
-std::string AsOf(std::int64_t at_ms, const PastState& past) {
-  return "as of " + LocalHumanTime(at_ms) + " (audit log replayed through seq " +
-         std::to_string(past.last_seq) + ")";
-}
-
-void NoteViolations(Ctl& ctl, const PastState& past) {
-  if (past.replay.violations().empty()) return;
-  *ctl.err << "valetctl: the audit log does not replay cleanly (first at seq "
-           << past.replay.violations().front().seq << ": " << past.replay.violations().front().what
-           << "); the picture shows the replay; check it with valetctl audit verify --db FILE\n";
-}
-
-Result<Scene> FromServer(Ctl& ctl, AdminClient& client, const std::optional<std::int64_t>& at,
-                         Outcome* failed) {
-  v1::GetLotReply lot;
-  v1::ListVerticesReply vertices;
-  {
-    grpc::ClientContext c;
-    client.Prepare(c);
-    if (auto s = client.stub().GetLot(&c, {}, &lot); !s.ok()) {
-      *failed = client.Failed("GetLot", s);
-      return Status::Cancelled("");
-    }
-  }
-  {
-    grpc::ClientContext c;
-    client.Prepare(c);
-    if (auto s = client.stub().ListVertices(&c, {}, &vertices); !s.ok()) {
-      *failed = client.Failed("ListVertices", s);
-      return Status::Cancelled("");
-    }
-  }
-  if (!at) {
-    v1::ListCarsReply cars;
-    v1::ListGrantsReply grants;
-    {
-      grpc::ClientContext c;
-      client.Prepare(c);
-      if (auto s = client.stub().ListCars(&c, {}, &cars); !s.ok()) {
-        *failed = client.Failed("ListCars", s);
-        return Status::Cancelled("");
-      }
-    }
-    {
-      grpc::ClientContext c;
-      client.Prepare(c);
-      if (auto s = client.stub().ListGrants(&c, {}, &grants); !s.ok()) {
-        *failed = client.Failed("ListGrants", s);
-        return Status::Cancelled("");
-      }
-    }
-    Scene scene = SceneFromServer(lot, vertices, cars, grants);
-    scene.when = "now (" + LocalHumanTime(NowMs()) + ")";
-    return scene;
-  }
-  PastState past;
-  while (true) {
-    grpc::ClientContext c;
-    client.Prepare(c);
-    v1::QueryAuditRequest request;
-    request.set_until_ms(*at + 1);  // rows with at_ms <= at
-    request.set_after_seq(past.last_seq);
-    request.set_limit(kAuditPage);
-    auto reader = client.stub().QueryAudit(&c, request);
-    v1::AuditEvent e;
-    int rows = 0;
-    while (reader->Read(&e)) {
-      past.Feed(FromProto(e));
-      ++rows;
-    }
-    if (auto s = reader->Finish(); !s.ok()) {
-      *failed = client.Failed("QueryAudit", s);
-      return Status::Cancelled("");
-    }
-    if (rows < kAuditPage) break;
-  }
-  NoteViolations(ctl, past);
-  auto scene = WithHolds(GeometryOf(lot, vertices), past.Holds(), past.grants);
-  if (scene.ok()) scene->when = AsOf(*at, past);
-  return scene;
+void NoteViolations(Ctl& ctl, const std::optional<std::string>& violation) {
+  if (!violation) return;
+  *ctl.err << "valetctl: " << *violation
+           << "; the picture shows the replay; check it with valetctl audit verify --db FILE\n";
 }
 
 Result<Scene> FromDatabase(Ctl& ctl, const RenderArgs& a, const std::optional<std::int64_t>& at) {
@@ -144,7 +48,7 @@ Result<Scene> FromDatabase(Ctl& ctl, const RenderArgs& a, const std::optional<st
   }));
   std::vector<HoldRecord> holds;
   if (at) {
-    NoteViolations(ctl, past);
+    NoteViolations(ctl, FirstViolation(past));
     holds = past.Holds();
   } else {
     auto table = (*source)->ReadHolds();
@@ -178,10 +82,11 @@ Outcome Render(Ctl& ctl, const RenderArgs& a) {
   if (a.db.empty()) {
     AdminClient client = ctl.Client();
     Outcome failed;
-    auto got = FromServer(ctl, client, at, &failed);
+    auto got = SceneOfServer(client, at, &failed);
     if (!failed.ok()) return failed;
     if (!got.ok()) return Outcome::Refused(got.status().message());
-    scene = std::move(*got);
+    NoteViolations(ctl, got->violation);
+    scene = std::move(got->scene);
     scene.source = "valet-server at " + client.address();
   } else {
     auto got = FromDatabase(ctl, a, at);

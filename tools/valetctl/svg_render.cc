@@ -1,6 +1,7 @@
 #include "tools/valetctl/svg_render.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include <fmt/format.h>
@@ -167,9 +168,9 @@ std::string RenderSvg(const Scene& scene) {
     const RoleStyle& role = RoleOf(v.role);
     const bool has_role = v.role != "none";
     s += fmt::format(
-        R"(<circle cx="{:.1f}" cy="{:.1f}" r="{:.1f}" fill="{}" stroke="{}" stroke-width="{}">)"
+        R"(<circle class="vertex" data-vertex="{}" data-state="{}" cx="{:.1f}" cy="{:.1f}" r="{:.1f}" fill="{}" stroke="{}" stroke-width="{}">)"
         "<title>{}</title></circle>\n",
-        f.X(v.x), f.Y(v.y), r, st.fill, role.stroke, has_role ? 3.5 : 1.5,
+        v.id, st.state, f.X(v.x), f.Y(v.y), r, st.fill, role.stroke, has_role ? 3.5 : 1.5,
         XmlEscape(fmt::format("vertex {} ({}) at {:g},{:g}: {}{}", v.id, role.label, v.x, v.y,
                               v.state, v.holder.empty() ? "" : " by " + v.holder)));
     s += fmt::format(
@@ -185,25 +186,70 @@ std::string RenderSvg(const Scene& scene) {
   }
   s += "</g>\n";
 
-  // Cars: a badge above the vertex they stand on, in the car's colour.
+  // Cars: at their reported pose as an arrow along their heading, else at
+  // the vertex they stand on; a badge above, in the car's colour; what a
+  // waiting car waits for below it. Each car is one <g class="car"> whose
+  // data-x/data-y is where it is drawn, so a page can follow it.
   s += "<g id=\"cars\" font-size=\"12\">\n";
   for (const SceneCar& c : scene.cars) {
-    const auto it = by_id.find(c.vertex);
-    if (it == by_id.end()) continue;
+    double cx = 0;
+    double cy = 0;
+    if (c.pose) {
+      cx = f.X(c.pose->x);
+      cy = f.Y(c.pose->y);
+    } else {
+      const auto it = by_id.find(c.vertex);
+      if (it == by_id.end()) continue;
+      cx = f.X(it->second->x);
+      cy = f.Y(it->second->y);
+    }
     const std::string label = c.id + " " + BatteryText(c.battery) +
-                              (c.state.empty() || c.state == "idle" ? "" : " " + c.state);
+                              (c.state.empty() || c.state == "idle" ? "" : " " + c.state) +
+                              (c.stale ? " stale" : "");
     const double w = 8 + 7.0 * static_cast<double>(label.size());
     const double h = 18;
-    const double x = f.X(it->second->x) - w / 2;
-    const double y = f.Y(it->second->y) - r - h - 3;
+    const double x = cx - w / 2;
+    const double y = cy - r - h - 3;
     s += fmt::format(
-        R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" rx="5" fill="{}" stroke="#212121"/>)"
+        R"(<g class="car{}" data-car="{}" data-state="{}" data-x="{:.1f}" data-y="{:.1f}"{}>)"
+        "<title>{}</title>\n",
+        c.stale ? " stale" : "", XmlEscape(c.id), XmlEscape(c.state), cx, cy,
+        c.stale ? R"( opacity="0.45")" : "",
+        XmlEscape(c.id + (c.state.empty() ? "" : " " + c.state) +
+                  (c.pose ? fmt::format(" at {:.1f},{:.1f}", c.pose->x, c.pose->y)
+                          : " on vertex " + std::to_string(c.vertex)) +
+                  (c.stale ? " (not reporting)" : "") +
+                  (c.waiting.empty() ? "" : " waits " + c.waiting)));
+    if (c.pose) {
+      // An arrow of the vertex radius's size; SVG's y is down, so the
+      // heading (counter-clockwise, y up) turns clockwise on the page.
+      const double a = -c.pose->heading_rad;
+      const double len = std::max(r * 0.9, 6.0);
+      auto at = [&](double along, double across) {
+        return fmt::format("{:.1f},{:.1f}", cx + along * std::cos(a) - across * std::sin(a),
+                           cy + along * std::sin(a) + across * std::cos(a));
+      };
+      s += fmt::format(
+          R"(<polygon points="{} {} {} {}" fill="{}" stroke="#212121" stroke-width="1.5"{}/>)"
+          "\n",
+          at(len, 0), at(-len * 0.6, len * 0.6), at(-len * 0.3, 0), at(-len * 0.6, -len * 0.6),
+          colour_of(c.id), c.stale ? R"( stroke-dasharray="3 2")" : "");
+    }
+    s += fmt::format(
+        R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{}" rx="5" fill="{}" stroke="#212121"{}/>)"
         "\n",
-        x, y, w, h, colour_of(c.id));
+        x, y, w, h, colour_of(c.id), c.stale ? R"( stroke-dasharray="4 3")" : "");
     s += fmt::format(
         R"(<text x="{:.1f}" y="{:.1f}" text-anchor="middle" fill="#ffffff" font-weight="bold">{}</text>)"
         "\n",
         x + w / 2, y + 13, XmlEscape(label));
+    if (!c.waiting.empty()) {
+      s += fmt::format(
+          R"(<text class="waiting" x="{:.1f}" y="{:.1f}" text-anchor="middle" font-size="11" fill="#b71c1c">{}</text>)"
+          "\n",
+          cx, cy + r + 14, XmlEscape(c.waiting.size() > 60 ? c.waiting.substr(0, 57) + "..." : c.waiting));
+    }
+    s += "</g>\n";
   }
   s += "</g>\n";
 

@@ -5,7 +5,10 @@
 //
 // Contract the tests rely on: every <circle> is a vertex and every <line> an
 // edge (the legend uses rects and polylines), so counting them checks the
-// picture against the lot.
+// picture against the lot. Each vertex circle carries data-vertex (its id)
+// and data-state; each car is one <g class="car"> with data-car, data-state
+// and data-x/data-y (where it is drawn, in SVG px): the dashboard's page
+// finds what was clicked and follows cars by them.
 #ifndef VALET_TOOLS_VALETCTL_SVG_RENDER_H_
 #define VALET_TOOLS_VALETCTL_SVG_RENDER_H_
 
