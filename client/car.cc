@@ -104,9 +104,14 @@ WheelSpeeds Car::Tick(const dss::RobotPose& pose, SteadyTime now, std::uint64_t 
   WatchObstruction(pose, navigator_.driving() && !off_path, now, &obstructed);
 
   UpdateHello();
-  if ((navigator_.driving() || off_path) &&
-      now - last_pose_report_ >= options_.pose_report_every) {
+  // Every pose_report_every while it moves, and once more the tick it stops,
+  // so an operator's map shows where it came to rest, not a pose from
+  // before it got there.
+  const bool moving = navigator_.driving() || off_path;
+  if ((moving && now - last_pose_report_ >= options_.pose_report_every) ||
+      (!moving && reported_moving_)) {
     last_pose_report_ = now;
+    reported_moving_ = moving;
     v1::CarReport report;
     v1::Pose* p = report.mutable_pose();
     p->set_x(pose.x);

@@ -37,7 +37,9 @@ struct CarOptions {
   double cruise_speed_per_s = 10;
   double battery = 1;
   double charge_per_s = 0.02;
-  std::chrono::milliseconds pose_report_every{500};  // while driving (or off the path)
+  // While driving (or off the path): 5 a second, the rate an operator's
+  // live map (valetctl dashboard) redraws at.
+  std::chrono::milliseconds pose_report_every{200};
   // Simulated time between two poses messages (dss and valet-sim: 100 ms,
   // whatever the wall-clock rate): the pose-jump bound scales with it.
   double sim_tick_s = 0.1;
@@ -119,6 +121,7 @@ class Car {
   Eigen::Vector2d position_ = Eigen::Vector2d::Zero();  // the latest pose's
   std::optional<SteadyTime> last_tick_;
   SteadyTime last_pose_report_{};
+  bool reported_moving_ = false;  // the last pose sent was of a moving car
   std::string logged_state_;
 };
 
