@@ -2,6 +2,7 @@
 
 #include <signal.h>
 
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -31,10 +32,16 @@ std::string Tail(const std::string& s, std::size_t n = 6000) {
   return s.size() > n ? s.substr(s.size() - n) : s;
 }
 
+// The bearer token of a lot started with Options::operator_token.
+void Authorize(grpc::ClientContext& ctx, const std::string& token) {
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+}
+
 template <typename Reply, typename Call>
-grpc::Status Unary(Call call, Reply* reply) {
+grpc::Status Unary(const std::string& token, Call call, Reply* reply) {
   grpc::ClientContext ctx;
   ctx.set_deadline(SystemClock::now() + 10s);
+  Authorize(ctx, token);
   return call(&ctx, reply);
 }
 
@@ -50,7 +57,8 @@ std::array<double, 3> OffLot(int i) { return {6.0 + 10.0 * i, 6.0, 0.0}; }
 
 // --- EventLog ---
 
-EventLog::EventLog(v1::Admin::Stub* admin) {
+EventLog::EventLog(v1::Admin::Stub* admin, const std::string& token) {
+  Authorize(context_, token);
   reader_ = admin->WatchEvents(&context_, v1::WatchEventsRequest{});
   // Subscribed once the server's initial metadata is in: nothing is missed.
   reader_->WaitForInitialMetadata();
@@ -136,6 +144,11 @@ void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Optio
   options_ = options;
   StartSim(spawn, "127.0.0.1:0");
   if (!sim_) return;
+  if (!options.operator_token.empty()) {
+    tokens_file_ = dir_.Write("operators.tokens", options.operator_token + "\n").string();
+    std::filesystem::permissions(tokens_file_, std::filesystem::perms::owner_read |
+                                                   std::filesystem::perms::owner_write);
+  }
   std::string why;
   server_ = ChildProcess::Start(
       {.binary = VALET_SERVER_BIN,
@@ -160,7 +173,7 @@ void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Optio
                  ? grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials())
                  : transport::OpenChannel(server_list_, transport::ClientTlsPem{});
   admin_ = v1::Admin::NewStub(channel_);
-  events_ = std::make_unique<EventLog>(admin_.get());
+  events_ = std::make_unique<EventLog>(admin_.get(), options.operator_token);
 }
 
 std::vector<std::string> LotHarness::ServerArgs(const std::string& listen) const {
@@ -170,6 +183,10 @@ std::vector<std::string> LotHarness::ServerArgs(const std::string& listen) const
   if (!options_.db.empty()) {
     args.push_back("--lease-ms");
     args.push_back(options_.lease_ms);
+  }
+  if (!tokens_file_.empty()) {
+    args.push_back("--operator-tokens");
+    args.push_back(tokens_file_);
   }
   return args;
 }
@@ -354,7 +371,7 @@ std::optional<v1::CarInfo> LotHarness::FindCar(const std::string& id) {
 std::map<std::string, v1::CarInfo> LotHarness::Cars() {
   v1::ListCarsReply reply;
   std::map<std::string, v1::CarInfo> out;
-  if (!Unary([&](grpc::ClientContext* c, v1::ListCarsReply* r) {
+  if (!Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::ListCarsReply* r) {
         return admin_->ListCars(c, {}, r);
       }, &reply).ok()) {
     return out;
@@ -369,7 +386,7 @@ grpc::Status LotHarness::SendCar(const std::string& car, int target, v1::SendCar
   request.set_car_id(car);
   request.set_target_vertex_id(target);
   request.set_reason("e2e test");
-  return Unary([&](grpc::ClientContext* c, v1::SendCarReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::SendCarReply* r) {
     return admin_->SendCar(c, request, r);
   }, reply != nullptr ? reply : &ignored);
 }
@@ -391,7 +408,7 @@ grpc::Status LotHarness::BlockVertex(int vertex, const std::string& reason) {
   request.set_vertex_id(vertex);
   request.set_reason(reason);
   v1::BlockVertexReply reply;
-  return Unary([&](grpc::ClientContext* c, v1::BlockVertexReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::BlockVertexReply* r) {
     return admin_->BlockVertex(c, request, r);
   }, &reply);
 }
@@ -401,7 +418,7 @@ grpc::Status LotHarness::UnblockVertex(int vertex, const std::string& reason) {
   request.set_vertex_id(vertex);
   request.set_reason(reason);
   v1::UnblockVertexReply reply;
-  return Unary([&](grpc::ClientContext* c, v1::UnblockVertexReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::UnblockVertexReply* r) {
     return admin_->UnblockVertex(c, request, r);
   }, &reply);
 }
@@ -410,7 +427,7 @@ grpc::Status LotHarness::RequestPickup(const std::string& car, v1::RequestPickup
   v1::RequestPickupReply ignored;
   v1::RequestPickupRequest request;
   request.set_car_id(car);
-  return Unary([&](grpc::ClientContext* c, v1::RequestPickupReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::RequestPickupReply* r) {
     return admin_->RequestPickup(c, request, r);
   }, reply != nullptr ? reply : &ignored);
 }
@@ -419,7 +436,7 @@ grpc::Status LotHarness::Shutdown(const std::string& reason) {
   v1::ShutdownReply reply;
   v1::ShutdownRequest request;
   request.set_reason(reason);
-  return Unary([&](grpc::ClientContext* c, v1::ShutdownReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::ShutdownReply* r) {
     return admin_->Shutdown(c, request, r);
   }, &reply);
 }

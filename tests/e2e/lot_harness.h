@@ -39,7 +39,8 @@ inline constexpr double kTwoRobotRadii = 7.4;
 // Every WatchEvents event since the harness subscribed, kept in order.
 class EventLog {
  public:
-  explicit EventLog(v1::Admin::Stub* admin);
+  // `token`: the operator's bearer token; empty: none.
+  EventLog(v1::Admin::Stub* admin, const std::string& token = "");
   ~EventLog();
   // Waits until an audit row satisfying `match` is in the log (also one seen
   // before the call); returns it.
@@ -84,6 +85,9 @@ class LotHarness : public ::testing::Test {
     std::string db{};
     int standbys = 0;
     std::string lease_ms = "1000";
+    // Not empty: valet-server runs with --operator-tokens holding it, and
+    // every Admin call of the harness carries it.
+    std::string operator_token = "";
   };
   // `spawn` holds each robot's (x, y, angle); robot i is car-i unless a car
   // is started under another name.
@@ -156,6 +160,7 @@ class LotHarness : public ::testing::Test {
   int sim_starts_ = 0;
   std::string lot_file_;
   std::string db_file_;
+  std::string tokens_file_;  // --operator-tokens, when Options::operator_token is set
   std::unique_ptr<ChildProcess> sim_;
   std::unique_ptr<ChildProcess> server_;
   std::vector<std::unique_ptr<ChildProcess>> standbys_;

@@ -47,3 +47,28 @@ valet_add_test(NAME valetctl_pg_test LABEL integration TIMEOUT 300
   SOURCES valetctl_pg_test.cc
   LIBS valetctl_test_support valet_pg_cluster)
 add_dependencies(valetctl_pg_test valet-server valetctl)
+
+# The dashboard's HTTP API against a real valet-server, in process (issue 18).
+valet_add_test(NAME dashboard_http_test LABEL unit
+  SOURCES dashboard_http_test.cc
+  LIBS valetctl_test_support valetctl_lib)
+add_dependencies(dashboard_http_test valet-server)
+
+# The dashboard in Debian's chromium, headless (issue 18): the e2e lot, the
+# valetctl binary and node running tests/browser/dashboard_test.mjs. Node
+# is looked up here; a missing one still builds the test, which then fails
+# naming scripts/install-deps (it never skips).
+# valet_e2e_harness is defined by tests/e2e, after this folder; the guard is
+# the one tests/e2e uses for it.
+if(TARGET valet_test_process AND TARGET valet-car)
+  find_program(VALET_NODE node)
+  if(NOT VALET_NODE)
+    set(VALET_NODE /usr/bin/node)
+  endif()
+  valet_add_test(NAME dashboard_browser_test LABEL browser TIMEOUT 360
+    SOURCES dashboard_browser_test.cc
+    LIBS valet_e2e_harness valet_test_process)
+  target_compile_definitions(dashboard_browser_test PRIVATE
+    VALETCTL_BIN="$<TARGET_FILE:valetctl>" NODE_BIN="${VALET_NODE}")
+  add_dependencies(dashboard_browser_test valetctl valet-server valet-sim valet-car)
+endif()

@@ -1,5 +1,15 @@
 # valetctl: the operator CLI. Everything but main is a library so the unit
 # tests link the formatting, time parsing and SVG rendering directly.
+# The dashboard's page, embedded (cmake/EmbedDashboard.cmake).
+file(GLOB dashboard_page CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/dashboard/page/*")
+set(dashboard_assets "${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.cc")
+add_custom_command(
+  OUTPUT "${dashboard_assets}"
+  COMMAND ${CMAKE_COMMAND} "-DOUT=${dashboard_assets}" "-DDIR=${CMAKE_CURRENT_SOURCE_DIR}/dashboard/page"
+          -P "${PROJECT_SOURCE_DIR}/cmake/EmbedDashboard.cmake"
+  DEPENDS ${dashboard_page} "${PROJECT_SOURCE_DIR}/cmake/EmbedDashboard.cmake"
+  COMMENT "Embedding tools/valetctl/dashboard/page/*")
+
 add_library(valetctl_lib STATIC
   admin_client.cc
   app.cc
@@ -16,12 +26,21 @@ add_library(valetctl_lib STATIC
   svg_render.cc
   time_text.cc
   vertex_commands.cc
-  watch_command.cc)
+  watch_command.cc
+  dashboard/dashboard_api.cc
+  dashboard/dashboard_command.cc
+  dashboard/http_routes.cc
+  dashboard/live_feed.cc
+  "${dashboard_assets}")
 target_include_directories(valetctl_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valetctl_lib
   PUBLIC valet_proto valet_transport valet_ledger valet_store valet_lot valet_common gRPC::grpc++
          CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt SQLite::SQLite3 Threads::Threads)
 valet_target_defaults(valetctl_lib)
+# cpp-httplib for the dashboard, as server/metrics finds it (Debian's libcpp-httplib-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VALETCTL_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+target_link_libraries(valetctl_lib PUBLIC PkgConfig::VALETCTL_HTTPLIB)
 
 add_executable(valetctl main.cc)
 target_link_libraries(valetctl PRIVATE valetctl_lib)

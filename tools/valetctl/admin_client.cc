@@ -75,6 +75,12 @@ void AdminClient::Prepare(grpc::ClientContext& context) const {
   Authorize(context);
 }
 
+void AdminClient::PrepareAs(grpc::ClientContext& context,
+                            const std::optional<std::string>& token) const {
+  context.set_deadline(std::chrono::system_clock::now() + timeout_);
+  if (token) transport::AddBearer(context, *token);
+}
+
 void AdminClient::Authorize(grpc::ClientContext& context) const {
   if (connection_.token) transport::AddBearer(context, *connection_.token);
 }

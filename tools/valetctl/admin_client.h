@@ -42,6 +42,10 @@ class AdminClient {
   // Adds `authorization: Bearer TOKEN` when a token was given; for calls
   // without a deadline (watch).
   void Authorize(grpc::ClientContext& context) const;
+  // As Prepare, but with `token` (none: no token at all) instead of the
+  // connection's: the dashboard's actions carry the operator token the
+  // person gave the page, not the one the dashboard reads with.
+  void PrepareAs(grpc::ClientContext& context, const std::optional<std::string>& token) const;
 
   // `rpc` failed with `status`: the exit code (3 when the server could not
   // be reached, 1 when it refused) and a message naming cause and fix.

@@ -68,6 +68,7 @@ int RunValetctl(int argc, const char* const* argv, std::ostream& out, std::ostre
   AddWatchCommand(app, ctl);
   AddAuditCommands(app, ctl);
   AddRenderCommand(app, ctl);
+  AddDashboardCommand(app, ctl);
   for (CLI::App* sub : app.get_subcommands({})) sub->fallthrough();
 
   try {

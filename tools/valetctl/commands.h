@@ -49,6 +49,7 @@ void AddVertexCommands(CLI::App& app, Ctl& ctl);    // block, unblock, release
 void AddWatchCommand(CLI::App& app, Ctl& ctl);      // watch
 void AddAuditCommands(CLI::App& app, Ctl& ctl);     // audit, audit verify
 void AddRenderCommand(CLI::App& app, Ctl& ctl);     // render
+void AddDashboardCommand(CLI::App& app, Ctl& ctl);  // dashboard
 
 }  // namespace valet::ctl
 

@@ -31,14 +31,6 @@ std::string Upper(std::string s) {
   return s;
 }
 
-nlohmann::ordered_json ObjectOf(const std::vector<Column>& columns, const Record& record) {
-  nlohmann::ordered_json obj = nlohmann::ordered_json::object();
-  for (std::size_t i = 0; i < columns.size() && i < record.size(); ++i) {
-    obj[columns[i].name] = record[i].value;
-  }
-  return obj;
-}
-
 void PrintCsvLine(std::ostream& out, const std::vector<std::string>& fields) {
   for (std::size_t i = 0; i < fields.size(); ++i) {
     if (i > 0) out << ',';
@@ -58,6 +50,14 @@ std::size_t StreamWidth(const std::string& name) {
 }
 
 }  // namespace
+
+nlohmann::ordered_json ObjectOf(const std::vector<Column>& columns, const Record& record) {
+  nlohmann::ordered_json obj = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < columns.size() && i < record.size(); ++i) {
+    obj[columns[i].name] = record[i].value;
+  }
+  return obj;
+}
 
 std::optional<Format> ParseFormat(std::string_view name) {
   if (name == "table") return Format::kTable;

@@ -71,6 +71,10 @@ class Printer {
 void PrintObject(Format format, std::ostream& out, const std::vector<Column>& columns,
                  const Record& record);
 
+// One record as the object `--format json` prints: column name → machine
+// value, in column order (also the dashboard's JSON rows).
+nlohmann::ordered_json ObjectOf(const std::vector<Column>& columns, const Record& record);
+
 // RFC 4180: quoted when it holds a comma, quote, CR or LF; quotes doubled.
 std::string CsvField(std::string_view text);
 

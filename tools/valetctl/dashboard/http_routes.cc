@@ -1,0 +1,189 @@
+#include "tools/valetctl/dashboard/http_routes.h"
+
+#include <httplib.h>
+#include <sys/socket.h>
+
+#include <charconv>
+#include <set>
+
+#include "common/random_id.h"
+#include "tools/valetctl/dashboard/assets.h"
+
+namespace valet::ctl::dashboard {
+namespace {
+
+// How long an idle event stream waits before a keep-alive comment, so
+// proxies and the browser see the connection alive.
+constexpr std::chrono::seconds kKeepAlive{15};
+// Threads serving requests: each open page holds one for its event stream.
+constexpr std::size_t kThreads = 24;
+
+void Send(httplib::Response& res, const ApiReply& reply) {
+  res.status = reply.status;
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(reply.body.dump(), "application/json; charset=utf-8");
+}
+
+void Refuse(httplib::Response& res, int status, const std::string& message) {
+  const char* code = status == 403   ? "FORBIDDEN"
+                     : status == 404 ? "NOT_FOUND"
+                     : status == 415 ? "UNSUPPORTED_MEDIA_TYPE"
+                                     : "BAD_REQUEST";
+  Send(res, ApiReply::Error(status, message, code));
+}
+
+Params QueryOf(const httplib::Request& req) {
+  Params out;
+  for (const auto& [k, v] : req.params) out[k] = v;
+  return out;
+}
+
+bool IsLoopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& listen,
+                                                            DashboardApi& api, LiveFeed& feed) {
+  const std::size_t colon = listen.rfind(':');
+  int port = -1;
+  if (colon != std::string::npos && colon > 0) {
+    const char* begin = listen.data() + colon + 1;
+    const char* end = listen.data() + listen.size();
+    auto [ptr, ec] = std::from_chars(begin, end, port);
+    if (ec != std::errc() || ptr != end || begin == end) port = -1;
+  }
+  if (port < 0 || port > 65535) {
+    return Status::InvalidArgument("--listen '" + listen +
+                                   "' is not HOST:PORT (for example 127.0.0.1:8080)");
+  }
+  std::string host = listen.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (!IsLoopback(host)) {
+    return Status::InvalidArgument(
+        "--listen " + listen +
+        " is not a loopback address: the dashboard serves plain HTTP and acts with an operator "
+        "token, so it listens on this machine only (127.0.0.1:PORT); from elsewhere reach it "
+        "through an SSH tunnel (ssh -L 8080:127.0.0.1:8080 HOST)");
+  }
+  std::unique_ptr<DashboardHttp> d(new DashboardHttp());
+  d->host_ = host;
+  d->csrf_ = RandomHexId();
+  d->server_ = std::make_unique<httplib::Server>();
+  httplib::Server& s = *d->server_;
+  // As for /metrics: SO_REUSEADDR only, so a second dashboard cannot share a port in use.
+  s.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
+  s.new_task_queue = [] { return new httplib::ThreadPool(kThreads); };
+  DashboardHttp* self = d.get();
+
+  s.set_pre_routing_handler([self](const httplib::Request& req, httplib::Response& res) {
+    const std::string port_text = std::to_string(self->port_);
+    const std::set<std::string> hosts = {"127.0.0.1:" + port_text, "localhost:" + port_text,
+                                         "[::1]:" + port_text, self->host_ + ":" + port_text};
+    const std::string asked = req.get_header_value("Host");
+    if (hosts.count(asked) == 0) {
+      Refuse(res, 403,
+             "Host '" + asked + "' is not this dashboard's address; open http://127.0.0.1:" +
+                 port_text + "/");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (req.method != "GET" && req.method != "HEAD") {
+      const std::string origin = req.get_header_value("Origin");
+      if (!origin.empty() && origin != "http://" + asked) {
+        Refuse(res, 403, "Origin '" + origin + "' is not this dashboard (http://" + asked +
+                             "): actions are taken only from its own page");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (req.get_header_value(kCsrfHeader) != self->csrf_) {
+        Refuse(res, 403, std::string("missing or wrong ") + kCsrfHeader +
+                             " header: actions are taken only from the dashboard's own page "
+                             "(reload it if the dashboard was restarted)");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (req.get_header_value("Content-Type").rfind("application/json", 0) != 0) {
+        Refuse(res, 415, "send the action as Content-Type: application/json");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
+  for (const Asset& a : Assets()) {
+    const std::string path(a.path);
+    auto serve = [a](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-cache");
+      res.set_header("X-Content-Type-Options", "nosniff");
+      res.set_header("Content-Security-Policy",
+                     "default-src 'self'; img-src 'self' data:; style-src 'self'; "
+                     "frame-ancestors 'none'");
+      res.set_content(std::string(a.content), std::string(a.content_type));
+    };
+    s.Get(path, serve);
+    if (path == "/index.html") s.Get("/", serve);
+  }
+
+  s.Get("/api/session", [&api, self](const httplib::Request&, httplib::Response& res) {
+    Send(res, api.Session(self->csrf_));
+  });
+  s.Get("/api/lot", [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Lot()); });
+  s.Get("/api/vertices",
+        [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Vertices()); });
+  s.Get("/api/cars", [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Cars()); });
+  s.Get("/api/grants",
+        [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Grants()); });
+  s.Get("/api/stats", [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Stats()); });
+  s.Get("/api/verify",
+        [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Verify()); });
+  s.Get("/api/audit", [&api](const httplib::Request& req, httplib::Response& res) {
+    Send(res, api.Audit(QueryOf(req)));
+  });
+  s.Get("/api/map", [&api](const httplib::Request& req, httplib::Response& res) {
+    Send(res, api.Map(QueryOf(req)));
+  });
+  s.Get("/api/events", [&feed](const httplib::Request&, httplib::Response& res) {
+    auto sub = feed.Subscribe();
+    res.set_header("Cache-Control", "no-store");
+    res.set_chunked_content_provider(
+        "text/event-stream", [sub](std::size_t, httplib::DataSink& sink) {
+          const auto frame = sub->Next(kKeepAlive);
+          if (sub->closed()) {
+            sink.done();
+            return false;
+          }
+          const std::string out = frame ? *frame : std::string(": keep-alive\n\n");
+          return sink.write(out.data(), out.size());
+        });
+  });
+  s.Post(R"(/api/actions/([a-z_]+))", [&api](const httplib::Request& req, httplib::Response& res) {
+    std::optional<std::string> token;
+    if (req.has_header(kTokenHeader)) token = req.get_header_value(kTokenHeader);
+    Send(res, api.Action(req.matches[1], req.body, token));
+  });
+  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;  // a route's own answer
+    if (res.status == 404) {
+      Refuse(res, 404, "no such page or API: " + req.method + " " + req.path +
+                           " (the API is under /api/; actions are POST /api/actions/NAME)");
+    }
+  });
+
+  const bool bound = port == 0 ? (d->port_ = s.bind_to_any_port(host)) > 0 : s.bind_to_port(host, port);
+  if (!bound) {
+    return Status::Unavailable("cannot listen on " + listen +
+                               " (in use, or not this host's address); pick another with --listen");
+  }
+  if (port != 0) d->port_ = port;
+  d->thread_ = std::thread([self] { self->server_->listen_after_bind(); });
+  return d;
+}
+
+DashboardHttp::~DashboardHttp() {
+  if (server_) server_->stop();
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace valet::ctl::dashboard
