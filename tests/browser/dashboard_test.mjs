@@ -52,9 +52,28 @@ async function fill(page, selector, value) {
   await page.type(selector, value);
 }
 
+// Clicks the vertex where a person would: at its centre on the screen. The
+// map is redrawn while cars move, so the element clicked may be a newer
+// one at the same place; a click that landed between two drawings is
+// tried again (the page says which vertex it selected).
 async function clickVertex(page, vertex) {
-  await page.click(`#map circle[data-vertex="${vertex}"]`);
-  await page.waitForFunction((v) => document.getElementById('act-vertex').value === v, WAIT, String(vertex));
+  for (let attempt = 1; ; ++attempt) {
+    const at = await page.evaluate((v) => {
+      document.getElementById('act-vertex').value = '';
+      const c = document.querySelector(`#map circle[data-vertex="${v}"]`);
+      c.scrollIntoView({ block: 'center' });
+      const r = c.getBoundingClientRect();
+      return { x: r.x + r.width / 2, y: r.y + r.height / 2 };
+    }, String(vertex));
+    await page.mouse.click(at.x, at.y);
+    try {
+      await page.waitForFunction((v) => document.getElementById('act-vertex').value === v,
+        { timeout: 5000, polling: 100 }, String(vertex));
+      return;
+    } catch (e) {
+      if (attempt === 5) throw new Error(`five clicks on vertex ${vertex} did not select it`);
+    }
+  }
 }
 
 async function action(page, name, reason, expect) {

@@ -177,7 +177,16 @@ Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& l
                                " (in use, or not this host's address); pick another with --listen");
   }
   if (port != 0) d->port_ = port;
-  d->thread_ = std::thread([self] { self->server_->listen_after_bind(); });
+  d->thread_ = std::thread([self] {
+    self->server_->listen_after_bind();
+    self->listen_returned_ = true;
+  });
+  // cpp-httplib's stop() does nothing before the listen loop has started:
+  // a dashboard stopped right after Start would then never stop (found by
+  // dashboard_http_test on a loaded machine). Return once it runs.
+  while (!s.is_running() && !d->listen_returned_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   return d;
 }
 

@@ -10,6 +10,7 @@
 #ifndef VALET_TOOLS_VALETCTL_DASHBOARD_HTTP_ROUTES_H_
 #define VALET_TOOLS_VALETCTL_DASHBOARD_HTTP_ROUTES_H_
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
@@ -41,6 +42,7 @@ class DashboardHttp {
   DashboardHttp() = default;
   std::unique_ptr<httplib::Server> server_;
   std::thread thread_;
+  std::atomic<bool> listen_returned_{false};
   std::string host_;
   int port_ = 0;
   std::string csrf_;

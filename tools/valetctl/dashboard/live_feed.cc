@@ -169,7 +169,9 @@ void LiveFeed::Poll() {
     const std::int64_t now = NowMs();
     Scene scene = SceneFromServer(*lot, vertices, cars, grants, now);
     scene.source = "valet-server at " + client_.address();
-    scene.when = "live (" + LocalHumanTime(now) + ")";
+    // No clock in the picture: an unchanged lot draws the same SVG, which
+    // the page then leaves alone (a vertex being clicked is not replaced).
+    scene.when = "live";
     Json state = {{"at_ms", now}, {"lot", lot->name()}, {"svg", RenderSvg(scene)}};
     Json car_rows = Json::array();
     std::map<std::string, int> by_state;

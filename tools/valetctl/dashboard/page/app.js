@@ -112,7 +112,10 @@ function describe(name, r) {
 }
 
 // ---- the map
+let shownSvg = '';
 function showSvg(svg) {
+  if (svg === shownSvg) return;  // nothing moved: keep the elements (and a click on them)
+  shownSvg = svg;
   $('map').innerHTML = svg.replace(/^<\?xml[^>]*>\s*/, '');
   if (selectedVertex !== null) {
     const c = $('map').querySelector('circle[data-vertex="' + selectedVertex + '"]');
@@ -140,7 +143,7 @@ function onState(s) {
   $('lot-name').textContent = s.lot;
   if (!replaying) {
     showSvg(s.svg);
-    $('map-when').textContent = 'live';
+    $('map-when').textContent = 'live, ' + new Date(s.at_ms).toLocaleTimeString();
   }
   document.body.dataset.stateAt = s.at_ms;
   showCars(s.cars);
