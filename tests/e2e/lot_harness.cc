@@ -398,7 +398,7 @@ grpc::Status LotHarness::ResyncCar(const std::string& car, int vertex, const std
   request.set_car_id(car);
   request.set_vertex_id(vertex);
   request.set_reason(reason);
-  return Unary([&](grpc::ClientContext* c, v1::ResyncCarReply* r) {
+  return Unary(options_.operator_token, [&](grpc::ClientContext* c, v1::ResyncCarReply* r) {
     return admin_->ResyncCar(c, request, r);
   }, reply != nullptr ? reply : &ignored);
 }
