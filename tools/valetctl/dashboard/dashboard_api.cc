@@ -448,6 +448,32 @@ ApiReply DashboardApi::Action(const std::string& name, const std::string& text,
               {"waiting_for", std::move(waiting_for)}};
     return r;
   }
+  if (name == "resync") {
+    auto body = Body::Parse(text, {"car", "vertex", "reason"}, &bad);
+    std::string car, reason;
+    std::int32_t vertex = 0;
+    if (!body || !body->Str("car", &car, &bad) || !body->Vertex(&vertex, &bad) ||
+        !body->Str("reason", &reason, &bad) || !NeedReason(reason, &bad)) {
+      return bad;
+    }
+    if (car.empty()) return BadRequest("car: name the car to resync, e.g. {\"car\": \"car-1\"}");
+    v1::ResyncCarRequest req;
+    req.set_car_id(car);
+    req.set_vertex_id(vertex);
+    req.set_reason(reason);
+    v1::ResyncCarReply reply;
+    grpc::ClientContext c;
+    prepare(c);
+    if (auto s = client_.stub().ResyncCar(&c, req, &reply); !s.ok()) {
+      return Refused("ResyncCar", s, true);
+    }
+    r.body = {{"car", car},
+              {"vertex", vertex},
+              {"released", Ids(reply.released())},
+              {"distance", reply.distance()},
+              {"reason", reason}};
+    return r;
+  }
   if (name == "dropoff") {
     auto body = Body::Parse(text, {"car"}, &bad);
     std::string car;
@@ -573,8 +599,8 @@ ApiReply DashboardApi::Action(const std::string& name, const std::string& text,
   }
   return ApiReply::Error(404,
                          "no action '" + name +
-                             "'; the actions are send, dropoff, pickup, pause, resume, shutdown, "
-                             "block, unblock, release",
+                             "'; the actions are send, resync, dropoff, pickup, pause, resume, "
+                             "shutdown, block, unblock, release",
                          "NOT_FOUND");
 }
 

@@ -56,8 +56,8 @@ class DashboardApi {
   // without one (then actions need no token).
   ApiReply Session(const std::string& csrf_token);
 
-  // POST /api/actions/NAME with a JSON object `body`: send, dropoff, pickup,
-  // pause, resume, shutdown, block, unblock, release. `operator_token` is
+  // POST /api/actions/NAME with a JSON object `body`: send, resync, dropoff,
+  // pickup, pause, resume, shutdown, block, unblock, release. `operator_token` is
   // the X-Valet-Operator-Token header (none: the call carries no token).
   ApiReply Action(const std::string& name, const std::string& body,
                   const std::optional<std::string>& operator_token);

@@ -67,7 +67,7 @@ async function loadSession() {
 
 // ---- actions
 const NEEDS = {
-  send: ['car', 'vertex', 'reason'], pause: ['car?', 'reason'], resume: ['car?', 'reason'],
+  send: ['car', 'vertex', 'reason'], resync: ['car', 'vertex', 'reason'], pause: ['car?', 'reason'], resume: ['car?', 'reason'],
   block: ['vertex', 'reason'], unblock: ['vertex', 'reason'], release: ['vertex', 'reason'],
   dropoff: ['car'], pickup: ['car?'], shutdown: ['reason'],
 };
@@ -98,6 +98,8 @@ function describe(name, r) {
   switch (name) {
     case 'send': return r.car + ' → ' + r.target + ': ' + r.outcome +
       (r.grant ? ' (grant ' + r.grant + ', path ' + r.path.join(',') + ')' : ' for ' + r.waiting_for.join('; '));
+    case 'resync': return r.car + ' resynced on ' + r.vertex + ' (pose ' + r.distance.toFixed(2) +
+      ' from its centre; released ' + (r.released.join(',') || 'nothing') + ')';
     case 'pause': return 'paused ' + (r.paused.join(', ') || 'no connected car');
     case 'resume': return 'resumed ' + (r.resumed.join(', ') || 'no connected car');
     case 'block': return 'vertex ' + r.vertex + ' blocked';
