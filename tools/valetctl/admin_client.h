@@ -26,6 +26,9 @@ struct Connection {
   std::optional<std::string> token;  // sent as a bearer token
 };
 
+// "NOT_FOUND" for NOT_FOUND: the name an operator looks up in the docs.
+std::string_view CodeName(grpc::StatusCode code);
+
 class AdminClient {
  public:
   AdminClient(std::string address, std::chrono::milliseconds timeout, Connection connection = {});

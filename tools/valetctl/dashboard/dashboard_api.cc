@@ -143,27 +143,6 @@ int HttpStatusOf(grpc::StatusCode code) {
   }
 }
 
-std::string CodeNameOf(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
-  }
-}
-
 ApiReply DashboardApi::Refused(const char* rpc, const grpc::Status& status,
                                bool with_page_token) {
   std::string message = client_.Failed(rpc, status).message;
@@ -173,25 +152,21 @@ ApiReply DashboardApi::Refused(const char* rpc, const grpc::Status& status,
               status.error_message() + "; enter the operator token on the page to act";
   }
   return ApiReply::Error(HttpStatusOf(status.error_code()), message,
-                         CodeNameOf(status.error_code()));
+                         std::string(CodeName(status.error_code())));
 }
 
 ApiReply DashboardApi::Lot() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::GetLotReply lot;
-  if (auto s = client_.stub().GetLot(&c, {}, &lot); !s.ok()) return Refused("GetLot", s, false);
+  if (auto refused = Fetch("GetLot", &v1::Admin::Stub::GetLot, lot)) return *refused;
   ApiReply r;
   r.body = ObjectOf(LotColumns(), LotRecord(lot));
   return r;
 }
 
 ApiReply DashboardApi::Vertices() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::ListVerticesReply reply;
-  if (auto s = client_.stub().ListVertices(&c, {}, &reply); !s.ok()) {
-    return Refused("ListVertices", s, false);
+  if (auto refused = Fetch("ListVertices", &v1::Admin::Stub::ListVertices, reply)) {
+    return *refused;
   }
   std::vector<Record> rows;
   for (const auto& v : reply.vertices()) rows.push_back(VertexRecord(v));
@@ -201,12 +176,8 @@ ApiReply DashboardApi::Vertices() {
 }
 
 ApiReply DashboardApi::Cars() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::ListCarsReply reply;
-  if (auto s = client_.stub().ListCars(&c, {}, &reply); !s.ok()) {
-    return Refused("ListCars", s, false);
-  }
+  if (auto refused = Fetch("ListCars", &v1::Admin::Stub::ListCars, reply)) return *refused;
   Json cars = Json::array();
   for (const auto& car : reply.cars()) {
     Json row = ObjectOf(CarColumns(), CarRecord(car));
@@ -227,12 +198,8 @@ ApiReply DashboardApi::Cars() {
 }
 
 ApiReply DashboardApi::Grants() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::ListGrantsReply reply;
-  if (auto s = client_.stub().ListGrants(&c, {}, &reply); !s.ok()) {
-    return Refused("ListGrants", s, false);
-  }
+  if (auto refused = Fetch("ListGrants", &v1::Admin::Stub::ListGrants, reply)) return *refused;
   std::vector<Record> rows;
   for (const auto& g : reply.grants()) rows.push_back(GrantRecord(g));
   ApiReply r;
@@ -241,12 +208,8 @@ ApiReply DashboardApi::Grants() {
 }
 
 ApiReply DashboardApi::Stats() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::GetStatsReply reply;
-  if (auto s = client_.stub().GetStats(&c, {}, &reply); !s.ok()) {
-    return Refused("GetStats", s, false);
-  }
+  if (auto refused = Fetch("GetStats", &v1::Admin::Stub::GetStats, reply)) return *refused;
   ApiReply r;
   r.body = ObjectOf(StatsColumns(), StatsRecord(reply));
   return r;
@@ -320,12 +283,8 @@ ApiReply DashboardApi::Audit(const Params& query) {
 }
 
 ApiReply DashboardApi::Verify() {
-  grpc::ClientContext c;
-  client_.Prepare(c);
   v1::VerifyAuditReply v;
-  if (auto s = client_.stub().VerifyAudit(&c, {}, &v); !s.ok()) {
-    return Refused("VerifyAudit", s, false);
-  }
+  if (auto refused = Fetch("VerifyAudit", &v1::Admin::Stub::VerifyAudit, v)) return *refused;
   ApiReply r;
   r.body["ok"] = v.ok();
   r.body["rows"] = v.rows();

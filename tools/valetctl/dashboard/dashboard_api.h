@@ -64,6 +64,19 @@ class DashboardApi {
 
  private:
   ApiReply Refused(const char* rpc, const grpc::Status& status, bool with_page_token);
+  // One unary Admin read with the dashboard's own token; the error reply to
+  // send instead when valet-server refused it.
+  template <typename Request, typename Reply>
+  using UnaryCall = grpc::Status (v1::Admin::Stub::*)(grpc::ClientContext*, const Request&,
+                                                      Reply*);
+  template <typename Request, typename Reply>
+  std::optional<ApiReply> Fetch(const char* rpc, UnaryCall<Request, Reply> call, Reply& reply) {
+    grpc::ClientContext context;
+    client_.Prepare(context);
+    const grpc::Status s = (client_.stub().*call)(&context, Request{}, &reply);
+    if (!s.ok()) return Refused(rpc, s, false);
+    return std::nullopt;
+  }
 
   AdminClient& client_;
 };
