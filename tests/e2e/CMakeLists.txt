@@ -31,6 +31,8 @@ valet_add_test(NAME e2e_presence_test LABEL e2e TIMEOUT 120
 
 # Issue 17: three valet-servers on one PostgreSQL database (a private cluster),
 # the active SIGKILLed twice while cars on missions drive.
-valet_add_test(NAME e2e_failover_test LABEL e2e TIMEOUT 300
+# SERIAL: it SIGKILLs and SIGSTOPs servers against take-over bounds, and its
+# load made RaceTest and PresenceTest time out beside it in a full ctest -j2.
+valet_add_test(NAME e2e_failover_test LABEL e2e TIMEOUT 300 SERIAL
   SOURCES failover_test.cc
   LIBS valet_e2e_harness valet_pg_cluster)

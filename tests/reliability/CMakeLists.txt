@@ -27,7 +27,9 @@ add_dependencies(drain_swarm_test valet-server)
 
 # Several valet-servers on one PostgreSQL database (issue 17): standby
 # answers, the frozen active fenced, a database restart under load.
-valet_add_test(NAME ha_test LABEL integration TIMEOUT 300
+# SERIAL: it SIGKILLs and SIGSTOPs servers against take-over bounds, and its
+# load made RaceTest and PresenceTest time out beside it in a full ctest -j2.
+valet_add_test(NAME ha_test LABEL integration TIMEOUT 300 SERIAL
   SOURCES ha_test.cc
   LIBS valet_rpc_test_support valet_pg_cluster valet_test_process valet_ledger valet_proto
        valet_grpc_std_protos valet_transport gRPC::grpc++)
