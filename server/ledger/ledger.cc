@@ -463,9 +463,9 @@ Status Ledger::StopAt(const std::string& car_id, Epoch epoch, VertexId vertex,
   });
 }
 
-Status Ledger::Quarantine(const std::string& car_id, std::string reason) {
+Status Ledger::Quarantine(const std::string& car_id, Epoch epoch, std::string reason) {
   return CallStatus(
-      [&](Txn& txn, GrantedList& g) { return rules::Quarantine(txn, car_id, reason, g); });
+      [&](Txn& txn, GrantedList& g) { return rules::Quarantine(txn, car_id, epoch, reason, g); });
 }
 
 Result<PoseOutcome> Ledger::FollowPose(const std::string& car_id, Epoch epoch,

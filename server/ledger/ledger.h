@@ -228,8 +228,10 @@ class Ledger {
   // the path is released.
   Status StopAt(const std::string& car_id, Epoch epoch, VertexId vertex, std::string reason);
   // The car's stream is lost: everything it holds stays blocked, quarantined,
-  // until it resyncs (Attach) or an operator force-releases.
-  Status Quarantine(const std::string& car_id, std::string reason);
+  // until it resyncs (Attach) or an operator force-releases. `epoch` is the
+  // lost session's: once the car has a newer one it is Aborted, and changes
+  // nothing (the end of a replaced stream must not quarantine its successor).
+  Status Quarantine(const std::string& car_id, Epoch epoch, std::string reason);
   // The car reports it is not where its grant says (OFF_PATH): the ledger
   // follows the robot, not the plan (rules.h, C1-C3). `at` are the vertices
   // whose radius or lane corridor contains its reported pose

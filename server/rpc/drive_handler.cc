@@ -443,11 +443,15 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
   // user is driven away: the parking manager lets it leave instead.
   if (core.sessions().Close(session.session_id) && !core.draining()) {
     if (!handed_over && !core.lot_stopped()) {
-      Status q = core.ledger().Quarantine(session.car_id, "stream closed");
-      if (!q.ok()) {
+      Status q = core.ledger().Quarantine(session.car_id, session.epoch, "stream closed");
+      if (q.ok()) {
+        core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
+      } else if (q.code() == Code::kAborted) {
+        // The car said hello again between our Close and the quarantine.
+        spdlog::info("event=quarantine_skipped car={} why=\"{}\"", session.car_id, q.message());
+      } else {
         spdlog::error("event=quarantine_failed car={} why=\"{}\"", session.car_id, q.message());
       }
-      core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
     }
     core.ToManager([car = session.car_id, epoch = session.epoch](ParkingManager& m) {
       m.OnSessionEnded(car, epoch, "stream closed");

@@ -53,9 +53,13 @@ void HeartbeatWatchdog::Sweep() {
                             " ms (heartbeat_timeout_s)" +
                             (s.sink ? "" : " after the server started; the car did not reconnect");
     if (s.sink) s.sink->Cancel();
-    Status q = core_.ledger().Quarantine(s.car_id, why);
+    Status q = core_.ledger().Quarantine(s.car_id, s.epoch, why);
     if (!q.ok()) {
-      spdlog::error("event=quarantine_failed car={} why=\"{}\"", s.car_id, q.message());
+      if (q.code() == Code::kAborted) {  // it reconnected while we swept
+        spdlog::info("event=quarantine_skipped car={} why=\"{}\"", s.car_id, q.message());
+      } else {
+        spdlog::error("event=quarantine_failed car={} why=\"{}\"", s.car_id, q.message());
+      }
       continue;
     }
     core_.PublishCarEvent(s.car_id, "lost", "reason=heartbeat_missed");

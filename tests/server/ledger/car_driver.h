@@ -120,7 +120,7 @@ class CarDriver {
  private:
   std::optional<std::string> Drive() {
     if (Chance(0.03)) {  // the stream drops, then the car reports again
-      Status lost = ledger_.Quarantine(car_, "test: stream dropped");
+      Status lost = ledger_.Quarantine(car_, epoch_, "test: stream dropped");
       if (!lost.ok()) return Fail("quarantine", lost);
       return Resync(vertex_);
     }

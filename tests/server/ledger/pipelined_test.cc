@@ -142,7 +142,7 @@ TEST_F(PipelinedTest, NeverFollowed_AStandingCarABlockALostCarAGrantsLastVertex)
   EXPECT_EQ(Reserve("car-c", c, {3, 7, 8}).kind, Kind::kDenied);
   ASSERT_TRUE(ledger().Unblock(7, "test").ok());
   // A lost car's quarantined holds.
-  ASSERT_TRUE(ledger().Quarantine("car-a", "test").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "test").ok());
   EXPECT_EQ(Reserve("car-b", b, {2, 6, 5}).kind, Kind::kDenied);
 }
 
@@ -190,14 +190,14 @@ TEST_F(PipelinedTest, Cut_ALostLeaderCutsItsFollowerAndItsOwnClaims) {
   ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
   const Grant gb = Reserve("car-b", b, {2, 6, 10, 13}).grant;
   const Grant gc = Reserve("car-c", c, {5, 6, 7, 8}).grant;  // behind car-b on 6
-  ASSERT_TRUE(ledger().Quarantine("car-b", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-b", b, "stream lost").ok());
   // car-b is lost: its own claims go (nothing re-queued), and car-c, behind
   // it, now follows car-a directly.
   auto own = board().CutOf(gb.grant_id);
   ASSERT_TRUE(own);
   EXPECT_EQ(own->requeued, std::nullopt);
   EXPECT_FALSE(board().CutOf(gc.grant_id, milliseconds(200)));
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream lost").ok());
   auto cut = board().CutOf(gc.grant_id);
   ASSERT_TRUE(cut);
   EXPECT_EQ(cut->reason, "car-a is lost (vertex 6 is quarantined)");

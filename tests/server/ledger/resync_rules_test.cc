@@ -176,7 +176,7 @@ TEST_F(ResyncRulesTest, RefusesACarThatDrivesAGrant) {
 
 TEST_F(ResyncRulesTest, RefusesALostCarAndOneThatLeft) {
   const Epoch a = Enter("car-a", 1);
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream closed").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream closed").ok());
   auto lost = ledger().ResyncCar(Order(a, 1, Point{20, 20}));
   EXPECT_EQ(lost.status().code(), Code::kFailedPrecondition);
   EXPECT_NE(lost.status().message().find("car-a is lost"), std::string::npos);
