@@ -123,7 +123,10 @@ NavTick Navigator::Tick(const Eigen::Vector2d& position) {
   const double distance = DistanceTo(next, position);
   if (!arrived_at_next_ && distance <= radius) {
     tick.events.push_back({NavEvent::Kind::kArrived, next});
-    occupied_.push_back(next);
+    // A grant may pass again a vertex the robot has not left yet (rules.h R6): it is one hold.
+    if (std::find(occupied_.begin(), occupied_.end(), next) == occupied_.end()) {
+      occupied_.push_back(next);
+    }
     last_vertex_ = next;
     if (final_vertex) {
       arrived_at_next_ = true;

@@ -258,6 +258,21 @@ void AuditReplay::Feed(const AuditRecord& row) {
     it->second.kind = HoldKind::kOccupied;
     it->second.since_seq = row.seq;
     if (row.detail.find("grant_done=1") != std::string::npos) EndGrant(car);
+  } else if (row.kind == "keep") {
+    // R6: the car's occupied hold becomes a reservation of its active grant.
+    if (!need_vertex()) return;
+    auto it = holds_.find(*vertex);
+    auto g = grants_.find(car);
+    if (it == holds_.end() || it->second.holder != car ||
+        it->second.kind != HoldKind::kOccupied || g == grants_.end() || !g->second.active ||
+        std::find(g->second.path.begin() + 1, g->second.path.end(), *vertex) ==
+            g->second.path.end()) {
+      Violation(row, car + " kept vertex " + std::to_string(*vertex) +
+                         " for a grant that does not pass it, or without occupying it");
+      return;
+    }
+    it->second.kind = HoldKind::kReserved;
+    it->second.since_seq = row.seq;
   } else if (row.kind == "release") {
     if (need_vertex()) Drop(row, *vertex, car);
     if (row.detail.find("grant_revoked=1") != std::string::npos) EndGrant(car);

@@ -146,6 +146,24 @@ void ReleaseHold(Txn& txn, VertexId vertex, const std::string& why) {
   txn.EraseHold(vertex);
 }
 
+// R6: `hold` (the car's, occupied since an earlier grant) lies on
+// `grant`'s path beyond its start: keep it reserved for that grant.
+bool KeepForGrant(Txn& txn, const HoldRecord& hold, const GrantRecord& grant) {
+  if (hold.kind != HoldKind::kOccupied || hold.grant_id == grant.grant_id ||
+      std::find(grant.path.begin() + 1, grant.path.end(), hold.vertex_id) == grant.path.end()) {
+    return false;
+  }
+  HoldRecord kept = hold;
+  kept.kind = HoldKind::kReserved;
+  kept.grant_id = grant.grant_id;
+  kept.since_seq = txn.Audit({.kind = "keep", .car_id = hold.holder, .vertex_id = hold.vertex_id,
+                              .grant_id = grant.grant_id, .request_id = std::nullopt,
+                              .detail = "reason=grant " + std::to_string(grant.grant_id) +
+                                        " passes it again"});
+  txn.UpdateHold(std::move(kept));
+  return true;
+}
+
 void EndGrant(Txn& txn, const GrantRecord& grant, GrantState state) {
   GrantRecord g = grant;
   g.state = state;
@@ -431,7 +449,7 @@ bool IsHoldKind(std::string_view kind) {
   static const std::set<std::string_view> kKinds = {
       "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
       "stop", "quarantine", "in_doubt", "leave", "block", "unblock", "force_release", "deadlock",
-      "stall", "close_grants", "occupy", "handoff", "cut"};
+      "stall", "close_grants", "occupy", "handoff", "cut", "keep"};
   return kKinds.count(kind) > 0;
 }
 
@@ -634,14 +652,19 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
     }
     return hold.status();
   }
-  if ((*hold)->kind == HoldKind::kOccupied) return Status::Ok();  // repeated report
+  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  // R6: entering again, on this grant, a vertex it never left since an
+  // earlier one is an arrival of this grant (it may be the target).
+  if ((*hold)->kind == HoldKind::kOccupied &&
+      (grant == nullptr || !KeepForGrant(txn, **hold, *grant))) {
+    return Status::Ok();  // repeated report
+  }
   if ((*hold)->kind == HoldKind::kQuarantined) {
     return Status::FailedPrecondition("vertex " + V(vertex) + " is in doubt (quarantined): " +
                                       car_id + " has no reservation for it and must not drive "
                                       "onto it; a robot may stand there");
   }
-  HoldRecord h = **hold;
-  const GrantRecord* grant = s.ActiveGrantOf(car_id);
+  HoldRecord h = *s.FindHold(vertex);
   if (grant != nullptr) {
     // F3: a car enters a claimed vertex only once it is handed over, so it
     // cannot be beyond one either.
@@ -686,6 +709,11 @@ Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
         "vertex " + V(vertex) + " is in doubt (quarantined): " + car_id +
         " reporting it left does not say no other robot stands there; an operator confirms "
         "it is empty with Admin.ForceRelease");
+  }
+  // R6: the robot left a vertex its grant drives back through: it stays
+  // the car's, reserved for that grant.
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id); g != nullptr && KeepForGrant(txn, **hold, *g)) {
+    return Status::Ok();
   }
   if (UsableHolds(s, car_id) == 1) {
     return Status::FailedPrecondition(
@@ -736,11 +764,17 @@ Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
   return Status::Ok();
 }
 
-Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason,
+Status Quarantine(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
                   Granted& granted) {
   const LedgerState& s = txn.state();
   const CarRecord* car = s.FindCar(car_id);
   if (car == nullptr) return Status::NotFound("unknown car '" + car_id + "'");
+  // A session's end is news only while it is the car's session: a process
+  // that reconnected (a newer epoch) already stands where it says.
+  if (epoch != car->epoch) {
+    return Status::Aborted("stale epoch " + std::to_string(epoch) + " for " + car_id + " (current " +
+                           std::to_string(car->epoch) + "): a newer session owns the car");
+  }
   if (!car->active) return Status::FailedPrecondition(car_id + " has left the lot");
   if (car->lost) return Status::Ok();  // already quarantined
   CarRecord lost = *car;

@@ -51,6 +51,16 @@
 //    each new one once (`deadlock`, `stall`), so the lot never freezes
 //    silently. The parking manager resolves what it can (make_room).
 //
+// R6 Revisits. A grant may pass a vertex its car still occupies since an
+//    earlier grant (a car that has just arrived is sent back through the
+//    vertex behind it, as make_room does). That hold stays the car's for the
+//    new grant: the car's report that its robot left it (Release) keeps it
+//    reserved for the grant (a `keep` row), and a report that it entered it
+//    again without leaving (Arrive) makes it that grant's arrival, after a
+//    `keep` row. Why: the robot will be on that vertex again; freeing it on
+//    the first report would let another car be granted a vertex a granted
+//    robot is about to drive onto (rpc race_test found exactly that).
+//
 // PIPELINED GRANTS (lot policy `pipelining`; false — the default until the
 // car client drives only to cleared vertices, issue 14 part 4 — keeps R2 as
 // written: every vertex of path[1:] free or the car's own). Issue 14.
@@ -181,7 +191,7 @@ Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
                Granted& granted);
 Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
               const std::string& reason, Granted& granted);
-Status Quarantine(Txn& txn, const std::string& car_id, const std::string& reason,
+Status Quarantine(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
                   Granted& granted);
 // The ledger follows the car, not the plan: rules C1-C3 (issue 20).
 //

@@ -531,8 +531,12 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     // Only cars the manager parked (parked, or charged and resting): a car
     // charging, awaiting space or driven by its own client is not moved for
     // others; the stall row tells the operator.
+    // A car that blocks with the vertex behind it (it has just arrived and
+    // not yet reported leaving the one before) frees it by itself; sending
+    // it aside now would take it back through that vertex (rules.h R6).
     const bool movable = seen != nullptr && seen->connected && !seen->halted &&
-                         seen->ahead.empty() && seen->waiting.empty() && Ready(car.phase);
+                         seen->ahead.empty() && seen->waiting.empty() && Ready(car.phase) &&
+                         seen->vertex == stall.at;
     if (!movable) continue;
     const std::string key = "stall " + stall.car_id + " " + stall.blocker;
     std::set<VertexId> clear(stall.path.begin(), stall.path.end());

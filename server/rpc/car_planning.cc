@@ -6,17 +6,19 @@ namespace valet::rpc {
 
 Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
                                 VertexId hint) {
-  std::optional<VertexId> found;
+  const HoldRecord* latest = nullptr;
   for (const HoldRecord& h : snapshot.holds) {
     if (h.holder != car || h.kind != HoldKind::kOccupied) continue;
-    if (h.vertex_id == hint) return hint;
-    if (!found) found = h.vertex_id;
+    if (latest == nullptr || h.since_seq > latest->since_seq ||
+        (h.since_seq == latest->since_seq && h.vertex_id == hint)) {
+      latest = &h;
+    }
   }
-  if (!found) {
+  if (latest == nullptr) {
     return Status::FailedPrecondition(car + " occupies no vertex; it must reopen Fleet.Drive "
                                             "from the vertex it stands on");
   }
-  return *found;
+  return latest->vertex_id;
 }
 
 Result<std::vector<VertexId>> PlanForCar(const Lot& lot, const LedgerSnapshot& snapshot,

@@ -12,7 +12,11 @@
 namespace valet::rpc {
 
 // The vertex `car` occupies. A car between two vertices occupies both until
-// it reports leaving the first; `hint` (its last arrival) then decides.
+// it reports leaving the first; the one it entered last (the later `arrive`
+// row) is where it is, as the ledger committed it — a session's own record
+// of the arrival is set only after that commit, and the manager may plan in
+// between (a car at 52 was sent from the 50 behind it). `hint` (the
+// session's vertex) breaks a tie of holds taken in one row (a resync).
 // FAILED_PRECONDITION when it occupies none.
 Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
                                 VertexId hint);

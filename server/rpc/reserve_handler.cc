@@ -3,6 +3,8 @@
 // or the call ends — then withdraw it, so it never lingers (invariant 3).
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "server/rpc/car_planning.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
@@ -13,12 +15,20 @@ namespace {
 using std::chrono::steady_clock;
 using std::chrono::system_clock;
 
-steady_clock::time_point SteadyDeadline(const grpc::ServerContext* context) {
+// When the wait for a grant ends: a little before the call's deadline, so
+// that a grant found at the last moment still reaches the caller. A reply
+// sent as the client's deadline fires is lost, and its car would hold a
+// path it never hears of (rpc race_test saw a lot freeze on one). A fifth
+// of the time left, between 20 ms and half a second.
+steady_clock::time_point WaitDeadline(const grpc::ServerContext* context) {
   const system_clock::time_point deadline = context->deadline();
   const system_clock::time_point now = system_clock::now();
   // No deadline is "infinite future"; keep the arithmetic from overflowing.
   if (deadline - now > std::chrono::hours(24 * 365)) return steady_clock::time_point::max();
-  return steady_clock::now() + std::chrono::duration_cast<steady_clock::duration>(deadline - now);
+  const auto left = std::chrono::duration_cast<steady_clock::duration>(deadline - now);
+  const auto margin = std::clamp<steady_clock::duration>(left / 5, std::chrono::milliseconds(20),
+                                                         std::chrono::milliseconds(500));
+  return steady_clock::now() + left - std::min(margin, left);
 }
 
 Result<std::vector<VertexId>> RequestedPath(RpcCore& core, const CarSession& session,
@@ -119,7 +129,7 @@ grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
       break;
   }
   for (const Conflict& c : outcome->conflicts) ToProto(c, reply->add_waited_for());
-  const steady_clock::time_point until = SteadyDeadline(context);
+  const steady_clock::time_point until = WaitDeadline(context);
   auto granted = core.board().Wait(outcome->request_id, until, [&] {
     return context->IsCancelled() || !core.AcceptingWork().ok();
   });

@@ -270,7 +270,7 @@ TEST_F(LedgerTest, QuarantineKeepsEverythingBlockedUntilResync) {
   const Epoch b = Enter("car-b", 2);
   Reserve("car-a", a, {1, 6, 10, 14});
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream lost").ok());
   for (const auto& [v, kind] : KindsOf("car-a")) EXPECT_EQ(kind, HoldKind::kQuarantined) << v;
   EXPECT_EQ(KindsOf("car-a").size(), 4u);
   EXPECT_EQ(Reserve("car-b", b, {2, 6, 5}).kind, Kind::kDenied);
@@ -284,10 +284,69 @@ TEST_F(LedgerTest, QuarantineKeepsEverythingBlockedUntilResync) {
   EXPECT_TRUE(ledger().Arrive("car-a", back->epoch, 10).ok());
 }
 
+// The race CI caught: a replaced stream's end, landing after its successor's
+// hello, quarantined the successor's spot. The lost session's epoch fences it.
+TEST_F(LedgerTest, Quarantine_OfAReplacedSessionIsAbortedAndChangesNothing) {
+  const Epoch old = Enter("car-a", 1);
+  const Epoch now = Enter("car-a", 1);  // the same robot's new process, same spot
+  ASSERT_GT(now, old);
+  const AuditSeq before = ledger().Snapshot().last_seq;
+  EXPECT_EQ(ledger().Quarantine("car-a", old, "stream closed").code(), Code::kAborted);
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{1, HoldKind::kOccupied}}));
+  EXPECT_EQ(ledger().Snapshot().last_seq, before);
+  EXPECT_FALSE(ledger().Snapshot().cars[0].lost);
+  EXPECT_TRUE(ledger().Quarantine("car-a", now, "stream closed").ok());
+  EXPECT_TRUE(ledger().Snapshot().cars[0].lost);
+}
+
+// R6: car-a has just arrived at 5 and still occupies 6 when it is sent back
+// through 6; its robot leaving 6 keeps 6 reserved for the new grant.
+TEST_F(LedgerTest, Revisit_LeavingAVertexTheNewGrantPassesAgainKeepsItReserved) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 3);
+  Reserve("car-a", a, {1, 6, 5});
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 1).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 5).ok());  // grant done; 6 still occupied
+  ASSERT_EQ(Reserve("car-a", a, {5, 6, 2}).kind, Kind::kGranted);
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());  // the robot left 6 for 5
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{2, HoldKind::kReserved},
+                                                             {5, HoldKind::kOccupied},
+                                                             {6, HoldKind::kReserved}}));
+  const ReserveOutcome other = Reserve("car-b", b, {3, 7, 6, 1});
+  ASSERT_EQ(other.kind, Kind::kDenied);
+  EXPECT_EQ(other.conflicts[0].Describe(), "vertex 6 reserved by car-a");
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 5).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 2).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());  // passed on this grant: freed
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{2, HoldKind::kOccupied}}));
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+  EXPECT_EQ(Reserve("car-b", b, {3, 7, 6, 1}).kind, Kind::kGranted);
+}
+
+// R6: the robot turns back into 6 before it ever left its radius; that
+// entry is an arrival of the new grant, so leaving 6 afterwards frees it.
+TEST_F(LedgerTest, Revisit_EnteringAgainWithoutLeavingIsTheNewGrantsArrival) {
+  const Epoch a = Enter("car-a", 1);
+  Reserve("car-a", a, {1, 6, 5});
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 1).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 5).ok());
+  const ReserveOutcome back = Reserve("car-a", a, {5, 6, 2});
+  ASSERT_EQ(back.kind, Kind::kGranted);
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 5).ok());
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 2).ok());
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{2, HoldKind::kOccupied}}));
+  EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
+}
+
 TEST_F(LedgerTest, ResyncAtTheTargetCompletesTheGrant) {
   const Epoch a = Enter("car-a", 1);
   Reserve("car-a", a, {1, 6, 5});
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream lost").ok());
   auto back = ledger().Attach("car-a", 5);  // it kept driving and reports from its target
   ASSERT_TRUE(back.ok());
   EXPECT_TRUE(ledger().Snapshot().active_grants.empty());
@@ -319,7 +378,7 @@ TEST_F(LedgerTest, OperatorBlockUnblockAndForceRelease) {
   // Not while car-a is connected: 5 is reserved ahead of it (rules.h, P4).
   EXPECT_EQ(ledger().ForceRelease(5, "car broke down before 5").code(),
             Code::kFailedPrecondition);
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream lost").ok());
   ASSERT_TRUE(ledger().ForceRelease(5, "car broke down before 5").ok());
   EXPECT_EQ(Holders().count(5), 0u);
   EXPECT_TRUE(ledger().Snapshot().active_grants.empty());  // its target is gone
@@ -357,7 +416,7 @@ TEST_F(LedgerTest, Resync_SameRobotAlongItsGrantReleasesWhatItDroveOver) {
   auto a = ledger().Attach("car-a", 1, 0);
   ASSERT_TRUE(a.ok());
   Reserve("car-a", a->epoch, {1, 6, 10, 14});
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a->epoch, "stream lost").ok());
   auto back = ledger().Attach("car-a", 10, 0);
   ASSERT_TRUE(back.ok());
   EXPECT_TRUE(back->in_doubt.empty());
@@ -370,7 +429,7 @@ TEST_F(LedgerTest, Resync_AnotherRobotAlongTheGrantLeavesEverythingElseInDoubt) 
   ASSERT_TRUE(a.ok());
   Reserve("car-a", a->epoch, {1, 6, 10, 14});
   ASSERT_TRUE(ledger().Arrive("car-a", a->epoch, 6).ok());
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a->epoch, "stream lost").ok());
   auto back = ledger().Attach("car-a", 6, 1);  // robot 1 now says it is car-a
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->in_doubt, (std::vector<VertexId>{1, 10, 14}));
@@ -390,7 +449,7 @@ TEST_F(LedgerTest, Resync_OffItsGrantKeepsTheOldVerticesInDoubtUntilAnOperatorCo
   ASSERT_TRUE(a.ok());
   const Epoch b = Enter("car-b", 9);
   Reserve("car-a", a->epoch, {1, 6, 5});
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", a->epoch, "stream lost").ok());
   // The same robot reappears on 2, which it never had: moved by hand, or
   // the hello is wrong. Either way a robot may still stand on 1.
   auto back = ledger().Attach("car-a", 2, 0);
@@ -449,8 +508,9 @@ TEST_F(LedgerTest, MarkInDoubt_QuarantinesEverythingAndRefusesTheCarUntilItResyn
 }
 
 TEST_F(LedgerTest, RobotIdSurvivesARestartOfTheLedger) {
-  ASSERT_TRUE(ledger().Attach("car-a", 1, 3).ok());
-  ASSERT_TRUE(ledger().Quarantine("car-a", "stream lost").ok());
+  auto entered = ledger().Attach("car-a", 1, 3);
+  ASSERT_TRUE(entered.ok());
+  ASSERT_TRUE(ledger().Quarantine("car-a", entered->epoch, "stream lost").ok());
   Reopen();
   ASSERT_EQ(ledger().Snapshot().cars.size(), 1u);
   EXPECT_EQ(ledger().Snapshot().cars[0].robot_id, std::optional<RobotId>(3));

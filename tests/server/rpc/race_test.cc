@@ -69,9 +69,12 @@ std::vector<int> FreeTargets(v1::Admin::Stub& admin, const std::vector<int>& tar
 // One car per start vertex, one client thread each, each making up to
 // `attempts` reservations to random free targets from `targets` (even cars
 // wait up to 300 ms, odd cars fail fast and retry) and driving every grant
-// vertex by vertex. Waits may end in DEADLINE_EXCEEDED: cars waiting for
-// each other's vertices can block one another until a deadline (see the
-// report on FIFO-order cycles); this test is about exclusivity.
+// vertex by vertex, and every grant the parking manager sends them. A
+// fail-fast call gets a deadline far beyond its answer time: on a loaded
+// two-core machine a gen-1000 reservation can take longer than 300 ms to be
+// planned, and such a deadline measured the machine, not the ledger. Waits
+// may end in DEADLINE_EXCEEDED: cars waiting for each other's vertices can
+// block one another until a deadline; this test is about exclusivity.
 //
 // Every car makes `attempts` reservations, and the cars go on (up to ten
 // times as many) until `min_grants` were granted in all: how many requests
@@ -104,13 +107,43 @@ RaceResult Race(const std::shared_ptr<grpc::Channel>& channel, const std::vector
         std::lock_guard lock(mu);
         return result.grants >= min_grants;
       };
+      // Drives a grant vertex by vertex, as a car must, checking it first
+      // against the model; returns where the car ends up.
+      auto drive = [&](const v1::Grant& g) {
+        {
+          std::lock_guard lock(mu);
+          ++result.grants;
+          if (std::string bad = model.Grant(car.car_id(), g); !bad.empty()) {
+            result.violations.push_back(bad);
+          }
+        }
+        for (int k = 1; k < g.path_size(); ++k) {
+          grpc::Status arrived = car.Arrive(g.path(k));
+          model.Drop(car.car_id(), g.path(k - 1));
+          grpc::Status left = car.Release(g.path(k - 1));
+          if (!arrived.ok() || !left.ok()) {
+            std::lock_guard again(mu);
+            result.violations.push_back(car.car_id() + " could not drive its grant: " +
+                                        arrived.error_message() + left.error_message());
+          }
+        }
+        return g.path(g.path_size() - 1);
+      };
       for (int attempt = 0; attempt < 10 * attempts && (attempt < attempts || !enough());
            ++attempt) {
+        // The parking manager moves a standing car aside when a waiting car
+        // needs its vertex (make_room): a live car drives that Navigate
+        // before it asks for anything of its own (it holds that grant).
+        if (auto sent = car.Await([](const v1::ServerCommand& c) { return c.has_navigate(); },
+                                  0ms)) {
+          here = drive(sent->navigate().grant());
+          continue;
+        }
         const std::vector<int> free = FreeTargets(*admin, targets);
         const int target = free[rng() % free.size()];
         if (target == here) continue;
         v1::ReservePathReply reply;
-        grpc::Status s = car.ReserveTarget(target, wait, &reply, 300ms);
+        grpc::Status s = car.ReserveTarget(target, wait, &reply, wait ? 300ms : 10000ms);
         {
           std::lock_guard lock(mu);
           if (s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
@@ -125,23 +158,8 @@ RaceResult Race(const std::shared_ptr<grpc::Channel>& channel, const std::vector
             }
             continue;
           }
-          ++result.grants;
-          if (std::string bad = model.Grant(car.car_id(), reply.grant()); !bad.empty()) {
-            result.violations.push_back(bad);
-          }
         }
-        const v1::Grant& g = reply.grant();
-        for (int k = 1; k < g.path_size(); ++k) {
-          grpc::Status arrived = car.Arrive(g.path(k));
-          model.Drop(car.car_id(), g.path(k - 1));
-          grpc::Status left = car.Release(g.path(k - 1));
-          if (!arrived.ok() || !left.ok()) {
-            std::lock_guard again(mu);
-            result.violations.push_back(car.car_id() + " could not drive its grant: " +
-                                        arrived.error_message() + left.error_message());
-          }
-        }
-        here = g.path(g.path_size() - 1);
+        here = drive(reply.grant());
       }
     });
   }
