@@ -231,6 +231,34 @@ void Car::OnCommand(const v1::ServerCommand& command, SteadyTime now) {
     case v1::ServerCommand::kResync:
       OnResync(command.resync());
       return;
+    case v1::ServerCommand::kCleared: {
+      const v1::Cleared& c = command.cleared();
+      if (Status s = navigator_.Clear(c.grant_id(), c.vertex_id()); !s.ok()) {
+        spdlog::warn("event=cleared_ignored car={} grant={} vertex={} why=\"{}\"",
+                     options_.car_id, c.grant_id(), c.vertex_id(), s.message());
+        return;
+      }
+      spdlog::info("event=cleared car={} grant={} vertex={} from={}", options_.car_id,
+                   c.grant_id(), c.vertex_id(), c.from());
+      return;
+    }
+    case v1::ServerCommand::kCut: {
+      const v1::GrantCut& c = command.cut();
+      const std::vector<VertexId> path(c.grant().path().begin(), c.grant().path().end());
+      if (Status s = navigator_.Cut(c.grant().grant_id(), path); !s.ok()) {
+        spdlog::error("event=cut_refused car={} grant={} why=\"{}\"", options_.car_id,
+                      c.grant().grant_id(), s.message());
+        ReportException(false, v1::WARNING, v1::OTHER, s.message().substr(0, 200));
+        return;
+      }
+      // The rest of the way waits again in its old place (a Navigate comes);
+      // without a requeue the mission ends here.
+      if (c.requeued_request_id() == 0) mission_target_.reset();
+      spdlog::warn("event=cut car={} grant={} stop_at={} before={} requeued={} reason=\"{}\"",
+                   options_.car_id, c.grant().grant_id(), path.empty() ? 0 : path.back(),
+                   c.before(), c.requeued_request_id(), c.reason());
+      return;
+    }
     case v1::ServerCommand::kRejected:
       spdlog::warn("event=report_rejected car={} report={} code={} why=\"{}\"", options_.car_id,
                    command.rejected().report(), command.rejected().code(),
@@ -291,7 +319,9 @@ void Car::Drive(const v1::Grant& grant, const std::string& why) {
     return;
   }
   const std::vector<VertexId> path(grant.path().begin(), grant.path().end());
-  if (Status s = navigator_.Follow(grant.grant_id(), path); !s.ok()) {
+  std::vector<VertexId> claims;
+  for (const v1::Claim& c : grant.claims()) claims.push_back(c.vertex_id());
+  if (Status s = navigator_.Follow(grant.grant_id(), path, claims); !s.ok()) {
     spdlog::error("event=grant_refused car={} grant={} why=\"{}\"", options_.car_id,
                   grant.grant_id(), s.message());
     ReportException(false, v1::WARNING, v1::OTHER, s.message().substr(0, 200));
@@ -300,8 +330,8 @@ void Car::Drive(const v1::Grant& grant, const std::string& why) {
   battery_.StopCharging();
   charge_pending_ = false;
   mission_target_ = path.back();
-  spdlog::info("event=drive car={} grant={} path={} from={} why=\"{}\"", options_.car_id,
-               grant.grant_id(), FormatPath(grant), navigator_.last_vertex(), why);
+  spdlog::info("event=drive car={} grant={} path={} claims={} from={} why=\"{}\"", options_.car_id,
+               grant.grant_id(), FormatPath(grant), claims.size(), navigator_.last_vertex(), why);
 }
 
 void Car::HandleNavEvents(const NavTick& nav) {

@@ -25,7 +25,8 @@ Status Navigator::StandOn(VertexId vertex) {
   return Status::Ok();
 }
 
-Status Navigator::Follow(std::int64_t grant_id, const std::vector<VertexId>& path) {
+Status Navigator::Follow(std::int64_t grant_id, const std::vector<VertexId>& path,
+                         const std::vector<VertexId>& claims) {
   // Arrived at the old grant's target and still coming to rest there: the
   // server counted that grant done on the arrival and may send the next one
   // at once. It starts where the old one ended, so it takes over.
@@ -51,11 +52,60 @@ Status Navigator::Follow(std::int64_t grant_id, const std::vector<VertexId>& pat
                                       " does not pass vertex " + std::to_string(last_vertex_) +
                                       ", where the car stands");
   }
+  for (VertexId v : claims) {
+    if (std::find(here + 1, path.end(), v) == path.end()) {
+      return Status::InvalidArgument("navigator: grant " + std::to_string(grant_id) +
+                                     " claims vertex " + std::to_string(v) +
+                                     ", which is not on its path ahead of the car");
+    }
+  }
   grant_id_ = grant_id;
   path_ = path;
+  claims_ = claims;
+  resting_ = false;
   next_ = static_cast<std::size_t>(here - path.begin()) + 1;
   arrived_at_next_ = false;
   return Status::Ok();
+}
+
+Status Navigator::Clear(std::int64_t grant_id, VertexId vertex) {
+  auto it = std::find(claims_.begin(), claims_.end(), vertex);
+  if (!driving() || grant_id != grant_id_ || it == claims_.end()) {
+    return Status::FailedPrecondition("navigator: vertex " + std::to_string(vertex) +
+                                      " is not a claim of grant " + std::to_string(grant_id) +
+                                      " being driven");
+  }
+  claims_.erase(it);
+  resting_ = false;
+  return Status::Ok();
+}
+
+Status Navigator::Cut(std::int64_t grant_id, const std::vector<VertexId>& path) {
+  if (!driving() || grant_id != grant_id_ || path.empty() || path.size() > path_.size() ||
+      !std::equal(path.begin(), path.end(), path_.begin()) || path.size() < next_) {
+    return Status::FailedPrecondition("navigator: grant " + std::to_string(grant_id) +
+                                      " cannot be cut to that path: it is not the grant being "
+                                      "driven, or the car is already beyond its end");
+  }
+  path_.resize(path.size());
+  std::erase_if(claims_, [&](VertexId v) {
+    return std::find(path_.begin(), path_.end(), v) == path_.end();
+  });
+  if (next_ == path_.size()) {
+    // Resting at (or coming to) the new end, which it arrived at already.
+    stop_here_pending_ = true;
+    resting_ = false;
+  }
+  return Status::Ok();
+}
+
+std::size_t Navigator::Limit() const {
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    if (std::find(claims_.begin(), claims_.end(), path_[i]) != claims_.end()) {
+      return i == 0 ? 0 : i - 1;
+    }
+  }
+  return path_.empty() ? 0 : path_.size() - 1;
 }
 
 std::optional<VertexId> Navigator::StopAtNextVertex() {
@@ -66,9 +116,11 @@ std::optional<VertexId> Navigator::StopAtNextVertex() {
     path_.resize(next_);
     next_ = path_.size();
     stop_here_pending_ = true;
+    claims_.clear();
     return path_.back();
   }
   path_.resize(next_ + 1);
+  std::erase_if(claims_, [&](VertexId v) { return v != path_.back(); });
   return path_.back();
 }
 
@@ -118,6 +170,19 @@ NavTick Navigator::Tick(const Eigen::Vector2d& position) {
   }
   if (!driving()) return tick;
 
+  const std::size_t limit = Limit();
+  if (next_ > limit) {
+    // Waiting for a claim: come to rest within path_[limit], then stand.
+    const VertexId hold = path_[limit];
+    const double distance = DistanceTo(hold, position);
+    if (!resting_ && (distance <= kParkedFraction * radius || distance > last_distance_)) {
+      resting_ = true;
+    }
+    last_distance_ = distance;
+    if (resting_ || paused_ || halted_) return tick;
+    tick.steer = Steer{lot_->Find(hold)->position, true};
+    return tick;
+  }
   const VertexId next = path_[next_];
   const bool final_vertex = next_ + 1 == path_.size();
   const double distance = DistanceTo(next, position);
@@ -141,8 +206,13 @@ NavTick Navigator::Tick(const Eigen::Vector2d& position) {
   }
   last_distance_ = distance;
   if (paused_ || halted_) return tick;
+  if (next_ > Limit()) {
+    // Just arrived at the last cleared vertex: slow to rest within it.
+    tick.steer = Steer{lot_->Find(path_[next_ - 1])->position, true};
+    return tick;
+  }
   const VertexId steer_to = path_[next_];
-  tick.steer = Steer{lot_->Find(steer_to)->position, next_ + 1 == path_.size()};
+  tick.steer = Steer{lot_->Find(steer_to)->position, next_ == Limit()};
   return tick;
 }
 

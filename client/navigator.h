@@ -4,7 +4,10 @@
 //
 // The rules it keeps (docs/design.md invariants 3 and 5):
 // - It steers only toward the next vertex of its grant, so it never drives
-//   onto a vertex it was not granted.
+//   onto a vertex it was not granted; of a pipelined grant, only up to the
+//   vertex before its first claim, where it comes to rest (no overshoot)
+//   until the claim is cleared — and it does not slow down for a claim
+//   cleared before it gets there.
 // - Arrival at a vertex is reported when the robot enters its radius; the
 //   navigator then steers on toward the next vertex.
 // - A vertex is reported left (released) only once the robot is outside its
@@ -63,7 +66,20 @@ class Navigator {
   // vertex in order. FAILED_PRECONDITION while a grant is being driven or
   // when the path does not contain the standing vertex; INVALID_ARGUMENT for
   // a vertex the lot does not have. A path ending where it stands is done at once.
-  Status Follow(std::int64_t grant_id, const std::vector<VertexId>& path);
+  // `claims` (pipelined grants, rules.h F2): vertices of the path the car
+  // may not enter yet, in path order; it drives to the vertex before the
+  // first of them and comes to rest there until Clear hands it over.
+  Status Follow(std::int64_t grant_id, const std::vector<VertexId>& path,
+                const std::vector<VertexId>& claims = {});
+  // The server cleared `vertex` of grant `grant_id` (ServerCommand.cleared):
+  // the car may drive on to it. FAILED_PRECONDITION for another grant or a
+  // vertex that is not one of its claims.
+  Status Clear(std::int64_t grant_id, VertexId vertex);
+  // The server cut grant `grant_id` to `path` (ServerCommand.cut), a prefix
+  // of it: the car stops at its last vertex (at once, when it is resting
+  // there already). FAILED_PRECONDITION for another grant or a path that is
+  // not a prefix reaching beyond where the car is.
+  Status Cut(std::int64_t grant_id, const std::vector<VertexId>& path);
 
   void Pause() { paused_ = true; }
   void Resume() { paused_ = false; }
@@ -77,6 +93,9 @@ class Navigator {
   NavTick Tick(const Eigen::Vector2d& position);
 
   bool driving() const { return next_ < path_.size(); }
+  // Resting at the last cleared vertex of its grant, waiting for a claim.
+  bool waiting_for_clearance() const { return driving() && next_ > Limit(); }
+  const std::vector<VertexId>& claims() const { return claims_; }
   bool paused() const { return paused_; }
   bool halted() const { return halted_; }
   std::int64_t grant_id() const { return grant_id_; }
@@ -95,10 +114,15 @@ class Navigator {
  private:
   double DistanceTo(VertexId v, const Eigen::Vector2d& position) const;
   void Finish(NavTick& tick);
+  // The index on path_ of the last vertex the car may enter: the one before
+  // its first claim, else the target.
+  std::size_t Limit() const;
 
   const LotMap* lot_;
   std::int64_t grant_id_ = 0;
   std::vector<VertexId> path_;
+  std::vector<VertexId> claims_;       // of path_, in path order: not to be entered yet
+  bool resting_ = false;               // came to rest at path_[Limit()], waiting for a claim
   std::size_t next_ = 0;               // index in path_ of the vertex driven to; == size: not driving
   bool arrived_at_next_ = false;       // final vertex: arrived, still coming to rest
   bool stop_here_pending_ = false;     // cut at a vertex it is inside of: done on the next Tick

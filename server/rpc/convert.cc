@@ -87,6 +87,22 @@ void ToProto(const GrantRecord& grant, const std::vector<HoldRecord>& holds, v1:
       out->add_ahead(grant.path[i]);
     }
   }
+  // Claims (F2): beyond the last vertex the car occupies, the ones it does
+  // not hold yet; the one holding it is the car ahead.
+  std::size_t front = 0;
+  for (std::size_t i = 0; i < grant.path.size(); ++i) {
+    auto h = std::find_if(holds.begin(), holds.end(),
+                          [&](const HoldRecord& r) { return r.vertex_id == grant.path[i]; });
+    if (h != holds.end() && h->holder == grant.car_id && h->kind == HoldKind::kOccupied) front = i;
+  }
+  for (std::size_t i = front + 1; i < grant.path.size(); ++i) {
+    auto h = std::find_if(holds.begin(), holds.end(),
+                          [&](const HoldRecord& r) { return r.vertex_id == grant.path[i]; });
+    if (h != holds.end() && h->holder == grant.car_id) continue;
+    v1::Claim* c = out->add_claims();
+    c->set_vertex_id(grant.path[i]);
+    if (h != holds.end()) c->set_after(h->holder);
+  }
 }
 
 void ToProto(const Grant& grant, v1::Grant* out) {
@@ -94,7 +110,45 @@ void ToProto(const Grant& grant, v1::Grant* out) {
   out->set_car_id(grant.car_id);
   out->set_epoch(grant.epoch);
   for (VertexId v : grant.path) out->add_path(v);
-  for (std::size_t i = 1; i < grant.path.size(); ++i) out->add_ahead(grant.path[i]);
+  for (std::size_t i = 1; i < grant.path.size(); ++i) {
+    const bool claimed = std::any_of(grant.claims.begin(), grant.claims.end(),
+                                     [&](const Claim& c) { return c.vertex == grant.path[i]; });
+    if (!claimed) out->add_ahead(grant.path[i]);
+  }
+  for (const Claim& c : grant.claims) {
+    v1::Claim* out_claim = out->add_claims();
+    out_claim->set_vertex_id(c.vertex);
+    out_claim->set_after(c.after);
+  }
+}
+
+v1::ServerCommand NavigateCommand(const Grant& grant, const std::string& reason) {
+  v1::ServerCommand cmd;
+  ToProto(grant, cmd.mutable_navigate()->mutable_grant());
+  cmd.mutable_navigate()->set_reason(reason);
+  return cmd;
+}
+
+v1::ServerCommand ClearedCommand(const HandOff& handoff) {
+  v1::ServerCommand cmd;
+  v1::Cleared* out = cmd.mutable_cleared();
+  out->set_grant_id(handoff.grant_id);
+  out->set_vertex_id(handoff.vertex);
+  out->set_from(handoff.from);
+  return cmd;
+}
+
+v1::ServerCommand CutCommand(const Cut& cut) {
+  v1::ServerCommand cmd;
+  v1::GrantCut* out = cmd.mutable_cut();
+  v1::Grant* g = out->mutable_grant();
+  g->set_grant_id(cut.grant_id);
+  g->set_car_id(cut.car_id);
+  for (VertexId v : cut.path) g->add_path(v);
+  out->set_before(cut.before);
+  out->set_requeued_request_id(cut.requeued.value_or(0));
+  out->set_reason(cut.reason);
+  return cmd;
 }
 
 void ToProto(const Conflict& c, v1::Conflict* out) {

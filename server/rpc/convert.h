@@ -13,6 +13,7 @@
 #include "server/lot/lot.h"
 #include "server/store/records.h"
 #include "valet/v1/admin.pb.h"
+#include "valet/v1/fleet.pb.h"
 #include "valet/v1/types.pb.h"
 
 namespace valet::rpc {
@@ -27,7 +28,12 @@ v1::VertexState ToProto(HoldKind kind);
 void ToProto(const Policy& policy, v1::Policy* out);
 // `holds` (any order) decides which part of the path is still ahead.
 void ToProto(const GrantRecord& grant, const std::vector<HoldRecord>& holds, v1::Grant* out);
-void ToProto(const Grant& grant, v1::Grant* out);  // a fresh grant: everything after path[0] is ahead
+// A fresh grant: everything after path[0] but its claims is ahead.
+void ToProto(const Grant& grant, v1::Grant* out);
+// The Drive commands a grant's life sends its car.
+v1::ServerCommand NavigateCommand(const Grant& grant, const std::string& reason);
+v1::ServerCommand ClearedCommand(const HandOff& handoff);
+v1::ServerCommand CutCommand(const Cut& cut);
 void ToProto(const Conflict& conflict, v1::Conflict* out);
 void ToProto(const AuditRecord& row, v1::AuditEvent* out);
 

@@ -6,17 +6,6 @@
 #include "server/rpc/convert.h"
 
 namespace valet::rpc {
-namespace {
-
-v1::ServerCommand NavigateCommand(const Grant& grant, const std::string& reason) {
-  v1::ServerCommand cmd;
-  ToProto(grant, cmd.mutable_navigate()->mutable_grant());
-  cmd.mutable_navigate()->set_reason(reason);
-  return cmd;
-}
-
-}  // namespace
-
 Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
   if (car_id.empty()) return Status::InvalidArgument("car_id is empty");
   bool known = false;

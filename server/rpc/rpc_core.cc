@@ -25,6 +25,36 @@ LedgerListener RpcCore::Listener() {
     events_.Publish(e);
   };
   l.on_granted = [this](RequestId request, const Grant& grant) { board_.Post(request, grant); };
+  // Pipelined grants (rules.h F3, F4): the follower hears at once that it
+  // may enter, or that its grant now ends earlier.
+  l.on_handoff = [this](const HandOff& h) {
+    if (!sessions_.Push(h.car_id, ClearedCommand(h))) {
+      spdlog::warn("event=cleared_undelivered car={} grant={} vertex={} why=\"not connected; "
+                   "its Welcome on reconnect carries the grant's claims\"",
+                   h.car_id, h.grant_id, h.vertex);
+    }
+  };
+  l.on_cut = [this](const Cut& cut) {
+    if (!sessions_.Push(cut.car_id, CutCommand(cut))) {
+      spdlog::warn("event=cut_undelivered car={} grant={} before={}", cut.car_id, cut.grant_id,
+                   cut.before);
+    }
+    if (!cut.requeued) return;
+    // The re-queued rest is granted under the old request id, after the
+    // call that asked for it has returned: it reaches the car as a Navigate.
+    auto push = [this, car = cut.car_id](const Grant& grant) {
+      if (!sessions_.Push(car, NavigateCommand(grant, "the rest of a cut grant"))) {
+        spdlog::warn("event=navigate_undelivered car={} grant={} why=\"not connected\"", car,
+                     grant.grant_id);
+      }
+    };
+    // An earlier grant of that request nobody took is stale now.
+    if (auto posted = board_.Take(*cut.requeued); posted && posted->grant_id > cut.grant_id) {
+      push(*posted);
+      return;
+    }
+    board_.WhenGranted(*cut.requeued, push);
+  };
   l.on_deadlock = [this](const std::vector<std::string>& cycle) {
     std::string text;
     for (const std::string& car : cycle) text += car + " ";

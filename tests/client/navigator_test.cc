@@ -144,5 +144,80 @@ TEST_F(NavigatorTest, NeverReleasesItsOnlyVertexWithoutAGrant) {
   EXPECT_EQ(nav_.occupied(), (std::vector<VertexId>{1}));
 }
 
+// Pipelined grants (rules.h F2, F3): a claim is a wall until it is cleared.
+TEST_F(NavigatorTest, Pipelined_DrivesOnlyToTheVertexBeforeItsFirstClaimAndRestsThere) {
+  ASSERT_TRUE(nav_.Follow(7, {1, 6, 10, 14}, {10}).ok());
+  const NavTick out = nav_.Tick(Toward(1, 6, 6));
+  ASSERT_TRUE(out.steer);
+  EXPECT_EQ(out.steer->target, At(6));
+  EXPECT_TRUE(out.steer->stop_at_target);  // 6 is as far as it may go: slow to rest
+  EXPECT_EQ(nav_.Tick(Toward(6, 1, 3.5)).events, (std::vector<NavEvent>{{Kind::kArrived, 6}}));
+  // Inside 6, never toward 10; at rest it stands still and reports nothing.
+  for (double d : {2.0, 1.0, 0.5}) {
+    const NavTick t = nav_.Tick(Toward(6, 1, d));
+    if (t.steer) {
+      EXPECT_EQ(t.steer->target, At(6));
+    }
+    EXPECT_TRUE(t.events.empty());
+  }
+  EXPECT_TRUE(nav_.waiting_for_clearance());
+  EXPECT_FALSE(nav_.Tick(Toward(6, 1, 0.5)).steer);
+  EXPECT_TRUE(nav_.driving());  // not done: the grant goes on to 14
+  // Cleared: on to 10, and to the target without another stop.
+  ASSERT_TRUE(nav_.Clear(7, 10).ok());
+  const NavTick go = nav_.Tick(Toward(6, 1, 0.5));
+  ASSERT_TRUE(go.steer);
+  EXPECT_EQ(go.steer->target, At(10));
+  EXPECT_FALSE(go.steer->stop_at_target);
+  EXPECT_FALSE(nav_.waiting_for_clearance());
+}
+
+TEST_F(NavigatorTest, Pipelined_AClaimClearedBeforeItGetsThereDoesNotSlowIt) {
+  ASSERT_TRUE(nav_.Follow(7, {1, 6, 10, 14}, {10}).ok());
+  ASSERT_TRUE(nav_.Tick(Toward(1, 6, 6)).steer->stop_at_target);
+  ASSERT_TRUE(nav_.Clear(7, 10).ok());
+  const NavTick t = nav_.Tick(Toward(1, 6, 8));
+  ASSERT_TRUE(t.steer);
+  EXPECT_EQ(t.steer->target, At(6));
+  EXPECT_FALSE(t.steer->stop_at_target);
+  EXPECT_EQ(nav_.Clear(7, 10).code(), Code::kFailedPrecondition);  // cleared once
+  EXPECT_EQ(nav_.Clear(8, 14).code(), Code::kFailedPrecondition);  // not its grant
+}
+
+TEST_F(NavigatorTest, Pipelined_ACutWhileRestingEndsTheGrantWhereItStands) {
+  ASSERT_TRUE(nav_.Follow(7, {1, 6, 10, 14}, {10, 14}).ok());
+  nav_.Tick(Toward(1, 6, 6));
+  nav_.Tick(Toward(6, 1, 3.5));
+  nav_.Tick(At(6));
+  ASSERT_TRUE(nav_.Cut(7, {1, 6}).ok());
+  const NavTick t = nav_.Tick(At(6));
+  EXPECT_EQ(t.events, (std::vector<NavEvent>{{Kind::kGrantDone, 6}}));
+  EXPECT_FALSE(nav_.driving());
+  EXPECT_EQ(nav_.standing(), 6);
+  EXPECT_TRUE(nav_.claims().empty());
+  // The rest arrives as a new grant from where it stands.
+  EXPECT_TRUE(nav_.Follow(9, {6, 10, 14}).ok());
+}
+
+TEST_F(NavigatorTest, Pipelined_ACutAheadOfTheCarStopsItAtTheNewEnd) {
+  ASSERT_TRUE(nav_.Follow(7, {1, 6, 10, 14}, {14}).ok());
+  nav_.Tick(Toward(1, 6, 6));
+  ASSERT_TRUE(nav_.Cut(7, {1, 6, 10}).ok());
+  EXPECT_EQ(nav_.Cut(7, {1, 5}).code(), Code::kFailedPrecondition);  // not a prefix
+  nav_.Tick(Toward(6, 1, 3.5));  // arrives at 6, on toward 10, now the end
+  const NavTick t = nav_.Tick(Toward(6, 10, 5));
+  ASSERT_TRUE(t.steer);
+  EXPECT_EQ(t.steer->target, At(10));
+  EXPECT_TRUE(t.steer->stop_at_target);
+  nav_.Tick(Toward(10, 6, 3.5));
+  EXPECT_EQ(nav_.Tick(At(10)).events, (std::vector<NavEvent>{{Kind::kGrantDone, 10}}));
+}
+
+TEST_F(NavigatorTest, Pipelined_RefusesAClaimThatIsNotAhead) {
+  EXPECT_EQ(nav_.Follow(7, {1, 6, 10}, {5}).code(), Code::kInvalidArgument);
+  EXPECT_EQ(nav_.Follow(7, {1, 6, 10}, {1}).code(), Code::kInvalidArgument);
+  EXPECT_FALSE(nav_.driving());
+}
+
 }  // namespace
 }  // namespace valet::car
