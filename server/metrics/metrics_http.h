@@ -5,14 +5,10 @@
 
 #include <memory>
 #include <string>
-#include <thread>
 
+#include "common/http_listener.h"
 #include "common/status.h"
 #include "server/metrics/registry.h"
-
-namespace httplib {
-class Server;
-}
 
 namespace valet::metrics {
 
@@ -23,15 +19,14 @@ class MetricsEndpoint {
   // it cannot be bound. `registry` must outlive the endpoint.
   static Result<std::unique_ptr<MetricsEndpoint>> Start(const std::string& listen,
                                                         const Registry& registry);
-  ~MetricsEndpoint();  // stops serving and joins the thread
+  // Destroying it stops serving and joins the thread.
 
-  int port() const { return port_; }
+  int port() const { return listener_->port(); }
 
  private:
-  MetricsEndpoint() = default;
-  std::unique_ptr<httplib::Server> server_;
-  std::thread thread_;
-  int port_ = 0;
+  explicit MetricsEndpoint(std::unique_ptr<HttpListener> listener)
+      : listener_(std::move(listener)) {}
+  std::unique_ptr<HttpListener> listener_;
 };
 
 }  // namespace valet::metrics

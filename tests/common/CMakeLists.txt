@@ -5,3 +5,7 @@ valet_add_test(NAME common_status_test LABEL unit
 valet_add_test(NAME common_credential_files_test LABEL unit
   SOURCES credential_files_test.cc
   LIBS valet_common)
+
+valet_add_test(NAME common_http_listener_test LABEL unit
+  SOURCES http_listener_test.cc
+  LIBS valet_http_listener)

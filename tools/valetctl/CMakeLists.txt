@@ -37,10 +37,8 @@ target_link_libraries(valetctl_lib
   PUBLIC valet_proto valet_transport valet_ledger valet_store valet_lot valet_common gRPC::grpc++
          CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt SQLite::SQLite3 Threads::Threads)
 valet_target_defaults(valetctl_lib)
-# cpp-httplib for the dashboard, as server/metrics finds it (Debian's libcpp-httplib-dev).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(VALETCTL_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-target_link_libraries(valetctl_lib PUBLIC PkgConfig::VALETCTL_HTTPLIB)
+# The dashboard serves through cpp-httplib (common/http_listener.h).
+target_link_libraries(valetctl_lib PUBLIC valet_http_listener)
 
 add_executable(valetctl main.cc)
 target_link_libraries(valetctl PRIVATE valetctl_lib)

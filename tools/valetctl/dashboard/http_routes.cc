@@ -1,9 +1,7 @@
 #include "tools/valetctl/dashboard/http_routes.h"
 
 #include <httplib.h>
-#include <sys/socket.h>
 
-#include <charconv>
 #include <set>
 
 #include "common/random_id.h"
@@ -42,48 +40,17 @@ bool IsLoopback(const std::string& host) {
   return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
 }
 
-}  // namespace
-
-Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& listen,
-                                                            DashboardApi& api, LiveFeed& feed) {
-  const std::size_t colon = listen.rfind(':');
-  int port = -1;
-  if (colon != std::string::npos && colon > 0) {
-    const char* begin = listen.data() + colon + 1;
-    const char* end = listen.data() + listen.size();
-    auto [ptr, ec] = std::from_chars(begin, end, port);
-    if (ec != std::errc() || ptr != end || begin == end) port = -1;
-  }
-  if (port < 0 || port > 65535) {
-    return Status::InvalidArgument("--listen '" + listen +
-                                   "' is not HOST:PORT (for example 127.0.0.1:8080)");
-  }
-  std::string host = listen.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  if (!IsLoopback(host)) {
-    return Status::InvalidArgument(
-        "--listen " + listen +
-        " is not a loopback address: the dashboard serves plain HTTP and acts with an operator "
-        "token, so it listens on this machine only (127.0.0.1:PORT); from elsewhere reach it "
-        "through an SSH tunnel (ssh -L 8080:127.0.0.1:8080 HOST)");
-  }
-  std::unique_ptr<DashboardHttp> d(new DashboardHttp());
-  d->host_ = host;
-  d->csrf_ = RandomHexId();
-  d->server_ = std::make_unique<httplib::Server>();
-  httplib::Server& s = *d->server_;
-  // As for /metrics: SO_REUSEADDR only, so a second dashboard cannot share a port in use.
-  s.set_socket_options([](socket_t sock) {
-    int yes = 1;
-    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-  });
+// The dashboard's routes on `s`, bound to `port` on `host`. `host`, `csrf`,
+// `api` and `feed` outlive the server.
+void SetRoutes(httplib::Server& s, int port, const std::string& host, const std::string& csrf,
+               DashboardApi& api, LiveFeed& feed) {
   s.new_task_queue = [] { return new httplib::ThreadPool(kThreads); };
-  DashboardHttp* self = d.get();
 
-  s.set_pre_routing_handler([self](const httplib::Request& req, httplib::Response& res) {
-    const std::string port_text = std::to_string(self->port_);
+  s.set_pre_routing_handler([&host, &csrf, port](const httplib::Request& req,
+                                                 httplib::Response& res) {
+    const std::string port_text = std::to_string(port);
     const std::set<std::string> hosts = {"127.0.0.1:" + port_text, "localhost:" + port_text,
-                                         "[::1]:" + port_text, self->host_ + ":" + port_text};
+                                         "[::1]:" + port_text, host + ":" + port_text};
     const std::string asked = req.get_header_value("Host");
     if (hosts.count(asked) == 0) {
       Refuse(res, 403,
@@ -98,7 +65,7 @@ Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& l
                              "): actions are taken only from its own page");
         return httplib::Server::HandlerResponse::Handled;
       }
-      if (req.get_header_value(kCsrfHeader) != self->csrf_) {
+      if (req.get_header_value(kCsrfHeader) != csrf) {
         Refuse(res, 403, std::string("missing or wrong ") + kCsrfHeader +
                              " header: actions are taken only from the dashboard's own page "
                              "(reload it if the dashboard was restarted)");
@@ -126,8 +93,8 @@ Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& l
     if (path == "/index.html") s.Get("/", serve);
   }
 
-  s.Get("/api/session", [&api, self](const httplib::Request&, httplib::Response& res) {
-    Send(res, api.Session(self->csrf_));
+  s.Get("/api/session", [&api, &csrf](const httplib::Request&, httplib::Response& res) {
+    Send(res, api.Session(csrf));
   });
   s.Get("/api/lot", [&api](const httplib::Request&, httplib::Response& res) { Send(res, api.Lot()); });
   s.Get("/api/vertices",
@@ -170,29 +137,34 @@ Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& l
                            " (the API is under /api/; actions are POST /api/actions/NAME)");
     }
   });
-
-  const bool bound = port == 0 ? (d->port_ = s.bind_to_any_port(host)) > 0 : s.bind_to_port(host, port);
-  if (!bound) {
-    return Status::Unavailable("cannot listen on " + listen +
-                               " (in use, or not this host's address); pick another with --listen");
-  }
-  if (port != 0) d->port_ = port;
-  d->thread_ = std::thread([self] {
-    self->server_->listen_after_bind();
-    self->listen_returned_ = true;
-  });
-  // cpp-httplib's stop() does nothing before the listen loop has started:
-  // a dashboard stopped right after Start would then never stop (found by
-  // dashboard_http_test on a loaded machine). Return once it runs.
-  while (!s.is_running() && !d->listen_returned_) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  return d;
 }
 
-DashboardHttp::~DashboardHttp() {
-  if (server_) server_->stop();
-  if (thread_.joinable()) thread_.join();
+}  // namespace
+
+Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& listen,
+                                                            DashboardApi& api, LiveFeed& feed) {
+  Result<HostPort> at = ParseHostPort(listen, "--listen", "127.0.0.1:8080");
+  if (!at.ok()) return at.status();
+  const std::string& host = at->host;
+  if (!IsLoopback(host)) {
+    return Status::InvalidArgument(
+        "--listen " + listen +
+        " is not a loopback address: the dashboard serves plain HTTP and acts with an operator "
+        "token, so it listens on this machine only (127.0.0.1:PORT); from elsewhere reach it "
+        "through an SSH tunnel (ssh -L 8080:127.0.0.1:8080 HOST)");
+  }
+  std::unique_ptr<DashboardHttp> d(new DashboardHttp());
+  d->host_ = host;
+  d->csrf_ = RandomHexId();
+  const DashboardHttp& self = *d;
+  auto listener = HttpListener::Start(*at, [&self, &api, &feed](httplib::Server& s, int port) {
+    SetRoutes(s, port, self.host(), self.csrf_token(), api, feed);
+  });
+  if (!listener.ok()) {
+    return Status::Unavailable(listener.status().message() + "; pick another with --listen");
+  }
+  d->listener_ = std::move(listener).value();
+  return d;
 }
 
 }  // namespace valet::ctl::dashboard

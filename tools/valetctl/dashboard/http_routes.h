@@ -10,18 +10,13 @@
 #ifndef VALET_TOOLS_VALETCTL_DASHBOARD_HTTP_ROUTES_H_
 #define VALET_TOOLS_VALETCTL_DASHBOARD_HTTP_ROUTES_H_
 
-#include <atomic>
 #include <memory>
 #include <string>
-#include <thread>
 
+#include "common/http_listener.h"
 #include "common/status.h"
 #include "tools/valetctl/dashboard/dashboard_api.h"
 #include "tools/valetctl/dashboard/live_feed.h"
-
-namespace httplib {
-class Server;
-}
 
 namespace valet::ctl::dashboard {
 
@@ -32,20 +27,17 @@ class DashboardHttp {
   // non-loopback address, UNAVAILABLE when it cannot bind.
   static Result<std::unique_ptr<DashboardHttp>> Start(const std::string& listen, DashboardApi& api,
                                                       LiveFeed& feed);
-  ~DashboardHttp();  // stops serving
+  // Destroying it stops serving (safe at any time, even right after Start).
 
-  int port() const { return port_; }
+  int port() const { return listener_->port(); }
   const std::string& host() const { return host_; }
   const std::string& csrf_token() const { return csrf_; }
 
  private:
   DashboardHttp() = default;
-  std::unique_ptr<httplib::Server> server_;
-  std::thread thread_;
-  std::atomic<bool> listen_returned_{false};
   std::string host_;
-  int port_ = 0;
   std::string csrf_;
+  std::unique_ptr<HttpListener> listener_;  // last: stops before the rest goes
 };
 
 // Header names the page sends.
