@@ -279,6 +279,45 @@ TEST_F(DashboardHttpTest, ActionsReachTheServerAndAreAudited) {
   EXPECT_TRUE(p["paused"].is_array());
 }
 
+// The actions ActionsReachTheServerAndAreAudited does not take: each reads
+// its own fields (and refuses others) and reaches valet-server.
+TEST_F(DashboardHttpTest, TheOtherActionsReadTheirFieldsAndReachTheServer) {
+  auto [sr, r] = Post("/api/actions/resume", R"({"reason":"drill over"})");
+  ASSERT_EQ(sr, 200) << r.dump();
+  EXPECT_TRUE(r["resumed"].is_array());
+  EXPECT_EQ(r["reason"], "drill over");
+
+  auto [sf0, f0] = Post("/api/actions/release", R"({"vertex":7})");
+  EXPECT_EQ(sf0, 400) << f0.dump();
+  EXPECT_NE(f0["error"].get<std::string>().find("reason: say why"), std::string::npos) << f0.dump();
+  auto [sf, f] = Post("/api/actions/release", R"({"vertex":7,"reason":"stale hold"})");
+  EXPECT_EQ(sf, 409) << f.dump();  // valet-server's answer: vertex 7 is free
+  EXPECT_NE(f["error"].get<std::string>().find("ForceRelease"), std::string::npos) << f.dump();
+
+  auto [sd0, d0] = Post("/api/actions/dropoff", "{}");
+  EXPECT_EQ(sd0, 400) << d0.dump();
+  EXPECT_NE(d0["error"].get<std::string>().find("drop-off"), std::string::npos) << d0.dump();
+  auto [sd1, d1] = Post("/api/actions/dropoff", R"({"car":"car-1","reason":"x"})");
+  EXPECT_EQ(sd1, 400) << d1.dump();
+  EXPECT_NE(d1["error"].get<std::string>().find("unknown field 'reason'"), std::string::npos)
+      << d1.dump();
+  auto [sd2, d2] = Post("/api/actions/dropoff", R"({"car":"car-zz"})");
+  EXPECT_EQ(sd2, 404) << d2.dump();  // valet-server's answer: no such car
+
+  auto [sp, p] = Post("/api/actions/pickup", R"({"vertex":1})");
+  EXPECT_EQ(sp, 400) << p.dump();
+  EXPECT_NE(p["error"].get<std::string>().find("unknown field 'vertex'"), std::string::npos)
+      << p.dump();
+
+  auto [ss0, s0] = Post("/api/actions/shutdown", "{}");
+  EXPECT_EQ(ss0, 400) << s0.dump();
+  EXPECT_NE(s0["error"].get<std::string>().find("reason: say why"), std::string::npos) << s0.dump();
+  auto [ss, sd] = Post("/api/actions/shutdown", R"({"reason":"end of the day"})");
+  ASSERT_EQ(ss, 200) << sd.dump();
+  EXPECT_EQ(sd["reason"], "end of the day");
+  EXPECT_TRUE(sd["stopping"].is_array());
+}
+
 TEST_F(DashboardHttpTest, OnATokenServerAnActionWithoutThePagesTokenGetsTheServersRefusal) {
   const std::string tokens = dir_.Write("ops.tokens", kToken + "\n").string();
   chmod(tokens.c_str(), 0600);

@@ -103,6 +103,29 @@ bool NeedReason(const std::string& reason, ApiReply* bad) {
   return false;
 }
 
+// An action's arguments. `fields` names the ones it takes, of car, vertex
+// and reason (any other field in the body is refused); a vertex and a
+// reason, when taken, are required, a car is "" when absent.
+struct ActionArgs {
+  std::string car;
+  std::int32_t vertex = 0;
+  std::string reason;
+};
+
+std::optional<ActionArgs> ParseArgs(const std::string& text, const std::set<std::string>& fields,
+                                    ApiReply* bad) {
+  auto body = Body::Parse(text, fields, bad);
+  if (!body) return std::nullopt;
+  ActionArgs a;
+  if (fields.count("car") != 0 && !body->Str("car", &a.car, bad)) return std::nullopt;
+  if (fields.count("vertex") != 0 && !body->Vertex(&a.vertex, bad)) return std::nullopt;
+  if (fields.count("reason") != 0 &&
+      (!body->Str("reason", &a.reason, bad) || !NeedReason(a.reason, bad))) {
+    return std::nullopt;
+  }
+  return a;
+}
+
 Json Ids(const google::protobuf::RepeatedField<std::int32_t>& ids) {
   Json out = Json::array();
   for (std::int32_t v : ids) out.push_back(v);
@@ -376,30 +399,26 @@ ApiReply DashboardApi::Action(const std::string& name, const std::string& text,
     if (!t.ok()) return BadRequest(t.status().message());
     token = std::move(*t);
   }
-  auto prepare = [&](grpc::ClientContext& c) { client_.PrepareAs(c, token); };
   ApiReply r;
   if (name == "send") {
-    auto body = Body::Parse(text, {"car", "vertex", "reason"}, &bad);
-    std::string car, reason;
-    std::int32_t vertex = 0;
-    if (!body || !body->Str("car", &car, &bad) || !body->Vertex(&vertex, &bad) ||
-        !body->Str("reason", &reason, &bad) || !NeedReason(reason, &bad)) {
-      return bad;
+    auto args = ParseArgs(text, {"car", "vertex", "reason"}, &bad);
+    if (!args) return bad;
+    if (args->car.empty()) {
+      return BadRequest("car: name the car to send, e.g. {\"car\": \"car-1\"}");
     }
-    if (car.empty()) return BadRequest("car: name the car to send, e.g. {\"car\": \"car-1\"}");
     v1::SendCarRequest req;
-    req.set_car_id(car);
-    req.set_target_vertex_id(vertex);
-    req.set_reason(reason);
+    req.set_car_id(args->car);
+    req.set_target_vertex_id(args->vertex);
+    req.set_reason(args->reason);
     v1::SendCarReply reply;
-    grpc::ClientContext c;
-    prepare(c);
-    if (auto s = client_.stub().SendCar(&c, req, &reply); !s.ok()) return Refused("SendCar", s, true);
+    if (auto refused = Act("SendCar", &v1::Admin::Stub::SendCar, req, reply, token)) {
+      return *refused;
+    }
     const bool granted = reply.has_grant() && reply.grant().grant_id() != 0;
     Json waiting_for = Json::array();
     for (const auto& w : reply.waiting_for()) waiting_for.push_back(w.description());
-    r.body = {{"car", car},
-              {"target", vertex},
+    r.body = {{"car", args->car},
+              {"target", args->vertex},
               {"request", reply.request_id()},
               {"outcome", granted ? "granted" : "waiting"},
               {"grant", granted ? Json(reply.grant().grant_id()) : Json(nullptr)},
@@ -408,59 +427,50 @@ ApiReply DashboardApi::Action(const std::string& name, const std::string& text,
     return r;
   }
   if (name == "resync") {
-    auto body = Body::Parse(text, {"car", "vertex", "reason"}, &bad);
-    std::string car, reason;
-    std::int32_t vertex = 0;
-    if (!body || !body->Str("car", &car, &bad) || !body->Vertex(&vertex, &bad) ||
-        !body->Str("reason", &reason, &bad) || !NeedReason(reason, &bad)) {
-      return bad;
+    auto args = ParseArgs(text, {"car", "vertex", "reason"}, &bad);
+    if (!args) return bad;
+    if (args->car.empty()) {
+      return BadRequest("car: name the car to resync, e.g. {\"car\": \"car-1\"}");
     }
-    if (car.empty()) return BadRequest("car: name the car to resync, e.g. {\"car\": \"car-1\"}");
     v1::ResyncCarRequest req;
-    req.set_car_id(car);
-    req.set_vertex_id(vertex);
-    req.set_reason(reason);
+    req.set_car_id(args->car);
+    req.set_vertex_id(args->vertex);
+    req.set_reason(args->reason);
     v1::ResyncCarReply reply;
-    grpc::ClientContext c;
-    prepare(c);
-    if (auto s = client_.stub().ResyncCar(&c, req, &reply); !s.ok()) {
-      return Refused("ResyncCar", s, true);
+    if (auto refused = Act("ResyncCar", &v1::Admin::Stub::ResyncCar, req, reply, token)) {
+      return *refused;
     }
-    r.body = {{"car", car},
-              {"vertex", vertex},
+    r.body = {{"car", args->car},
+              {"vertex", args->vertex},
               {"released", Ids(reply.released())},
               {"distance", reply.distance()},
-              {"reason", reason}};
+              {"reason", args->reason}};
     return r;
   }
   if (name == "dropoff") {
-    auto body = Body::Parse(text, {"car"}, &bad);
-    std::string car;
-    if (!body || !body->Str("car", &car, &bad)) return bad;
-    if (car.empty()) return BadRequest("car: name the car standing on a drop-off vertex");
+    auto args = ParseArgs(text, {"car"}, &bad);
+    if (!args) return bad;
+    if (args->car.empty()) return BadRequest("car: name the car standing on a drop-off vertex");
     v1::DropOffRequest req;
-    req.set_car_id(car);
+    req.set_car_id(args->car);
     v1::DropOffReply reply;
-    grpc::ClientContext c;
-    prepare(c);
-    if (auto s = client_.stub().DropOff(&c, req, &reply); !s.ok()) return Refused("DropOff", s, true);
-    r.body = {{"car", car},
+    if (auto refused = Act("DropOff", &v1::Admin::Stub::DropOff, req, reply, token)) {
+      return *refused;
+    }
+    r.body = {{"car", args->car},
               {"decision", reply.decision()},
               {"target", reply.target_vertex_id() == 0 ? Json(nullptr)
                                                        : Json(reply.target_vertex_id())}};
     return r;
   }
   if (name == "pickup") {
-    auto body = Body::Parse(text, {"car"}, &bad);
-    std::string car;
-    if (!body || !body->Str("car", &car, &bad)) return bad;
+    auto args = ParseArgs(text, {"car"}, &bad);
+    if (!args) return bad;
     v1::RequestPickupRequest req;
-    req.set_car_id(car);
+    req.set_car_id(args->car);
     v1::RequestPickupReply reply;
-    grpc::ClientContext c;
-    prepare(c);
-    if (auto s = client_.stub().RequestPickup(&c, req, &reply); !s.ok()) {
-      return Refused("RequestPickup", s, true);
+    if (auto refused = Act("RequestPickup", &v1::Admin::Stub::RequestPickup, req, reply, token)) {
+      return *refused;
     }
     r.body = {{"pickup", reply.pickup_id()},
               {"car", reply.car_id().empty() ? Json(nullptr) : Json(reply.car_id())},
@@ -471,86 +481,74 @@ ApiReply DashboardApi::Action(const std::string& name, const std::string& text,
     return r;
   }
   if (name == "pause" || name == "resume") {
-    auto body = Body::Parse(text, {"car", "reason"}, &bad);
-    std::string car, reason;
-    if (!body || !body->Str("car", &car, &bad) || !body->Str("reason", &reason, &bad) ||
-        !NeedReason(reason, &bad)) {
-      return bad;
-    }
-    grpc::ClientContext c;
-    prepare(c);
+    auto args = ParseArgs(text, {"car", "reason"}, &bad);
+    if (!args) return bad;
     Json cars;
     if (name == "pause") {
       v1::PauseRequest req;
-      req.set_car_id(car);
-      req.set_reason(reason);
+      req.set_car_id(args->car);
+      req.set_reason(args->reason);
       v1::PauseReply reply;
-      if (auto s = client_.stub().Pause(&c, req, &reply); !s.ok()) return Refused("Pause", s, true);
+      if (auto refused = Act("Pause", &v1::Admin::Stub::Pause, req, reply, token)) return *refused;
       cars = Strings(reply.cars());
     } else {
       v1::ResumeRequest req;
-      req.set_car_id(car);
-      req.set_reason(reason);
+      req.set_car_id(args->car);
+      req.set_reason(args->reason);
       v1::ResumeReply reply;
-      if (auto s = client_.stub().Resume(&c, req, &reply); !s.ok()) return Refused("Resume", s, true);
+      if (auto refused = Act("Resume", &v1::Admin::Stub::Resume, req, reply, token)) {
+        return *refused;
+      }
       cars = Strings(reply.cars());
     }
-    r.body = {{name == "pause" ? "paused" : "resumed", std::move(cars)}, {"reason", reason}};
+    r.body = {{name == "pause" ? "paused" : "resumed", std::move(cars)}, {"reason", args->reason}};
     return r;
   }
   if (name == "shutdown") {
-    auto body = Body::Parse(text, {"reason"}, &bad);
-    std::string reason;
-    if (!body || !body->Str("reason", &reason, &bad) || !NeedReason(reason, &bad)) return bad;
+    auto args = ParseArgs(text, {"reason"}, &bad);
+    if (!args) return bad;
     v1::ShutdownRequest req;
-    req.set_reason(reason);
+    req.set_reason(args->reason);
     v1::ShutdownReply reply;
-    grpc::ClientContext c;
-    prepare(c);
-    if (auto s = client_.stub().Shutdown(&c, req, &reply); !s.ok()) return Refused("Shutdown", s, true);
+    if (auto refused = Act("Shutdown", &v1::Admin::Stub::Shutdown, req, reply, token)) {
+      return *refused;
+    }
     r.body = {{"cars_told", reply.cars_told()},
               {"requests_withdrawn", reply.requests_withdrawn()},
               {"stopping", Strings(reply.stopping())},
               {"deadline", Rfc3339Utc(reply.deadline_ms())},
-              {"reason", reason}};
+              {"reason", args->reason}};
     return r;
   }
   if (name == "block" || name == "unblock" || name == "release") {
-    auto body = Body::Parse(text, {"vertex", "reason"}, &bad);
-    std::string reason;
-    std::int32_t vertex = 0;
-    if (!body || !body->Vertex(&vertex, &bad) || !body->Str("reason", &reason, &bad) ||
-        !NeedReason(reason, &bad)) {
-      return bad;
-    }
-    grpc::ClientContext c;
-    prepare(c);
-    r.body = {{"vertex", vertex}, {"reason", reason}};
+    auto args = ParseArgs(text, {"vertex", "reason"}, &bad);
+    if (!args) return bad;
+    r.body = {{"vertex", args->vertex}, {"reason", args->reason}};
     if (name == "block") {
       v1::BlockVertexRequest req;
-      req.set_vertex_id(vertex);
-      req.set_reason(reason);
+      req.set_vertex_id(args->vertex);
+      req.set_reason(args->reason);
       v1::BlockVertexReply reply;
-      if (auto s = client_.stub().BlockVertex(&c, req, &reply); !s.ok()) {
-        return Refused("BlockVertex", s, true);
+      if (auto refused = Act("BlockVertex", &v1::Admin::Stub::BlockVertex, req, reply, token)) {
+        return *refused;
       }
       r.body["blocked"] = true;
     } else if (name == "unblock") {
       v1::UnblockVertexRequest req;
-      req.set_vertex_id(vertex);
-      req.set_reason(reason);
+      req.set_vertex_id(args->vertex);
+      req.set_reason(args->reason);
       v1::UnblockVertexReply reply;
-      if (auto s = client_.stub().UnblockVertex(&c, req, &reply); !s.ok()) {
-        return Refused("UnblockVertex", s, true);
+      if (auto refused = Act("UnblockVertex", &v1::Admin::Stub::UnblockVertex, req, reply, token)) {
+        return *refused;
       }
       r.body["blocked"] = false;
     } else {
       v1::ForceReleaseRequest req;
-      req.set_vertex_id(vertex);
-      req.set_reason(reason);
+      req.set_vertex_id(args->vertex);
+      req.set_reason(args->reason);
       v1::ForceReleaseReply reply;
-      if (auto s = client_.stub().ForceRelease(&c, req, &reply); !s.ok()) {
-        return Refused("ForceRelease", s, true);
+      if (auto refused = Act("ForceRelease", &v1::Admin::Stub::ForceRelease, req, reply, token)) {
+        return *refused;
       }
       r.body["was_holder"] = reply.was_holder();
     }

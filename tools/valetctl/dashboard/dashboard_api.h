@@ -64,18 +64,35 @@ class DashboardApi {
 
  private:
   ApiReply Refused(const char* rpc, const grpc::Status& status, bool with_page_token);
-  // One unary Admin read with the dashboard's own token; the error reply to
-  // send instead when valet-server refused it.
   template <typename Request, typename Reply>
   using UnaryCall = grpc::Status (v1::Admin::Stub::*)(grpc::ClientContext*, const Request&,
                                                       Reply*);
+  // One unary Admin call on a prepared `context`; the error reply to send
+  // instead when valet-server refused it.
+  template <typename Request, typename Reply>
+  std::optional<ApiReply> Call(const char* rpc, UnaryCall<Request, Reply> call,
+                               grpc::ClientContext& context, const Request& request, Reply& reply,
+                               bool with_page_token) {
+    const grpc::Status s = (client_.stub().*call)(&context, request, &reply);
+    if (!s.ok()) return Refused(rpc, s, with_page_token);
+    return std::nullopt;
+  }
+  // A read with the dashboard's own token.
   template <typename Request, typename Reply>
   std::optional<ApiReply> Fetch(const char* rpc, UnaryCall<Request, Reply> call, Reply& reply) {
     grpc::ClientContext context;
     client_.Prepare(context);
-    const grpc::Status s = (client_.stub().*call)(&context, Request{}, &reply);
-    if (!s.ok()) return Refused(rpc, s, false);
-    return std::nullopt;
+    return Call(rpc, call, context, Request{}, reply, false);
+  }
+  // An action with the page's operator token (std::nullopt: none), never
+  // the dashboard's own: acting needs the operator who types it.
+  template <typename Request, typename Reply>
+  std::optional<ApiReply> Act(const char* rpc, UnaryCall<Request, Reply> call,
+                              const Request& request, Reply& reply,
+                              const std::optional<std::string>& token) {
+    grpc::ClientContext context;
+    client_.PrepareAs(context, token);
+    return Call(rpc, call, context, request, reply, true);
   }
 
   AdminClient& client_;
