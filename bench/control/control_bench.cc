@@ -128,7 +128,7 @@ int RunControlBench(const ControlOptions& options, std::ostream& out) {
                             {"answered_more_than_one_poses", c.skipped}, {"missions", c.missions},
                             {"bad_lines", c.bad_lines}, {"ok", c.ok}, {"exit_codes", c.exit_codes}});
   }
-  table.Print(out);
+  table.PrintMarkdown(out);
   if (!options.out.empty()) {
     json report = {{"bench", "control"}, {"command", options.command_line}, {"lot", options.lot},
                    {"sim_seconds", options.sim_seconds}, {"cells", report_cells}};

@@ -94,7 +94,7 @@ int RunFleetBench(const FleetBenchOptions& o, std::ostream& out) {
       << s.speed << " units/s, clearing " << s.clear_min_s << "-" << s.clear_max_s << " s, obstruction "
       << s.obstruction_per_step * 100 << "% per step for " << s.obstruction_min_s << "-" << s.obstruction_max_s
       << " s, dwell " << s.dwell_min_s << "-" << s.dwell_max_s << " s, tow " << s.tow_s << " s\n\n";
-  table.Print(out);
+  table.PrintMarkdown(out);
   for (const std::string& n : notes) out << "\nnote: " << n;
   out << "\n";
   if (!o.svg.empty()) {

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/xml_escape.h"
+
 namespace valet::bench {
 namespace {
 
@@ -18,17 +20,6 @@ std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);
   return buf;
-}
-
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
-  }
-  return out;
 }
 
 void Chart(std::ostream& out, const BarChart& chart, double y0) {
@@ -42,9 +33,10 @@ void Chart(std::ostream& out, const BarChart& chart, double y0) {
   const double plot_w = kWidth - kLeft - kRight, plot_h = kChartHeight - kTop - kBottom;
   const auto y = [&](double v) { return y0 + kTop + plot_h * (1 - v / top); };
   out << "<text x='" << kWidth / 2 << "' y='" << y0 + 22 << "' text-anchor='middle' font-size='15'>"
-      << Escape(chart.title) << "</text>\n";
+      << XmlEscape(chart.title) << "</text>\n";
   out << "<text x='16' y='" << y0 + kTop + plot_h / 2 << "' font-size='12' transform='rotate(-90 16 "
-      << y0 + kTop + plot_h / 2 << ")' text-anchor='middle'>" << Escape(chart.y_label) << "</text>\n";
+      << y0 + kTop + plot_h / 2 << ")' text-anchor='middle'>" << XmlEscape(chart.y_label)
+      << "</text>\n";
   for (int i = 0; i <= 4; ++i) {
     const double v = top * i / 4;
     out << "<line x1='" << kLeft << "' x2='" << kWidth - kRight << "' y1='" << y(v) << "' y2='" << y(v)
@@ -68,17 +60,18 @@ void Chart(std::ostream& out, const BarChart& chart, double y0) {
         continue;
       }
       out << "<rect x='" << x << "' y='" << y(v) << "' width='" << bar_w * 0.92 << "' height='"
-          << y(0) - y(v) << "' fill='" << kColours[s % 6] << "'><title>" << Escape(chart.series[s])
-          << ": " << Num(v) << "</title></rect>\n";
+          << y(0) - y(v) << "' fill='" << kColours[s % 6] << "'><title>"
+          << XmlEscape(chart.series[s]) << ": " << Num(v) << "</title></rect>\n";
     }
     out << "<text x='" << gx + group_w * 0.4 << "' y='" << y(0) + 16
-        << "' font-size='11' text-anchor='middle'>" << Escape(chart.groups[g].label) << "</text>\n";
+        << "' font-size='11' text-anchor='middle'>" << XmlEscape(chart.groups[g].label)
+        << "</text>\n";
   }
   for (std::size_t s = 0; s < chart.series.size(); ++s) {
     const double x = kLeft + 130 * static_cast<double>(s);
     out << "<rect x='" << x << "' y='" << y0 + kChartHeight - 30 << "' width='12' height='12' fill='"
         << kColours[s % 6] << "'/><text x='" << x + 16 << "' y='" << y0 + kChartHeight - 20
-        << "' font-size='12'>" << Escape(chart.series[s]) << "</text>\n";
+        << "' font-size='12'>" << XmlEscape(chart.series[s]) << "</text>\n";
   }
 }
 

@@ -55,15 +55,15 @@ class Bench {
     PrintFloor();
     if (!inprocess_.empty()) {
       out_ << "\n### In-process ledger (no gRPC), give-back = StopAt(path[0]), group commit on (max_group=64)\n\n";
-      inprocess_.Print(out_);
+      inprocess_.PrintMarkdown(out_);
     }
     if (!group_.empty()) {
       out_ << "\n### Group commit: max_group=1 vs 64, same cells back to back\n\n";
-      group_.Print(out_);
+      group_.PrintMarkdown(out_);
     }
     if (!grpc_.empty()) {
       out_ << "\n### Through valet-server (gRPC) vs in process, same ops (ReservePath + ReleaseVertex per reserved vertex)\n\n";
-      grpc_.Print(out_);
+      grpc_.PrintMarkdown(out_);
     }
     for (const std::string& n : notes_) out_ << "\nnote: " << n;
     out_ << "\n";
@@ -110,7 +110,7 @@ class Bench {
     }
     t.Add({pg_ ? "mean" : "mean (the ×floor divisor)",
            Int(floors_.empty() ? 0 : sqlite_sum / static_cast<double>(floors_.size())), "", "", ""});
-    t.Print(out_);
+    t.PrintMarkdown(out_);
     if (!pg_) return;
     out_ << "\n### PostgreSQL floor (synchronous_commit=on, one connection, BEGIN; INSERT; COMMIT) on "
          << pg::Redact(o_.pg_uri) << "; every cell below runs on this server\n\n";
@@ -119,7 +119,7 @@ class Bench {
       p.Add({w, Int(f.commits_per_s), Ms(f.commit.p50_ms), Ms(f.commit.p99_ms), Ms(f.commit.max_ms)});
     }
     p.Add({"mean (the ×floor divisor)", Int(FloorRate()), "", "", ""});
-    p.Print(out_);
+    p.PrintMarkdown(out_);
   }
 
   // Routes for a cell, or empty with a note when the lot cannot take them.

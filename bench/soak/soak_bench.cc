@@ -185,7 +185,7 @@ int RunSoakBench(const SoakOptions& options, std::ostream& out) {
     flat = ratios["rss"].get<double>() <= kFlatRss && ratios["threads"].get<double>() <= kFlatThreads &&
            ratios["fds"].get<double>() <= kFlatFds;
   }
-  table.Print(out);
+  table.PrintMarkdown(out);
   const int64_t missions = rows.empty() ? 0 : rows.back().missions - rows.front().missions;
   out << "\nmissions completed between start and end: " << missions << " (" << counts.completed
       << " in all, warm-up included); SendCar accepted " << counts.sent << " (" << counts.sent_waiting
@@ -206,7 +206,7 @@ int RunSoakBench(const SoakOptions& options, std::ostream& out) {
                  Int(static_cast<double>(s.uptime_ms()) / 1000.0)});
     }
     out << "\n";
-    stats.Print(out);
+    stats.PrintMarkdown(out);
   }
   if (sim_end) {
     out << "\nvalet-sim: " << sim_end->ticks << " ticks, " << sim_end->contacts

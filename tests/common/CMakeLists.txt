@@ -9,3 +9,7 @@ valet_add_test(NAME common_credential_files_test LABEL unit
 valet_add_test(NAME common_http_listener_test LABEL unit
   SOURCES http_listener_test.cc
   LIBS valet_http_listener)
+
+valet_add_test(NAME common_text_table_test LABEL unit
+  SOURCES text_table_test.cc
+  LIBS valet_common)

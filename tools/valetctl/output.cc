@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "common/text_table.h"
 #include "tools/valetctl/time_text.h"
 
 namespace valet::ctl {
@@ -29,14 +30,6 @@ std::string PlainText(const nlohmann::ordered_json& v) {
 std::string Upper(std::string s) {
   for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   return s;
-}
-
-void PrintCsvLine(std::ostream& out, const std::vector<std::string>& fields) {
-  for (std::size_t i = 0; i < fields.size(); ++i) {
-    if (i > 0) out << ',';
-    out << CsvField(fields[i]);
-  }
-  out << '\n';
 }
 
 // Fixed widths of a streamed table: wide enough for most values; a longer
@@ -99,17 +92,6 @@ Cell Cell::Strings(const std::vector<std::string>& items) {
   return Cell{arr, text.empty() ? "-" : text};
 }
 
-std::string CsvField(std::string_view text) {
-  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  out += '"';
-  return out;
-}
-
 Printer::Printer(Format format, std::ostream& out, std::vector<Column> columns, bool stream)
     : format_(format), out_(out), columns_(std::move(columns)), stream_(stream) {
   for (std::size_t i = 0; i < columns_.size(); ++i) {
@@ -127,12 +109,12 @@ void Printer::Row(const Record& record) {
       if (!header_done_) {
         std::vector<std::string> names;
         for (const Column& c : columns_) names.push_back(c.name);
-        PrintCsvLine(out_, names);
+        out_ << CsvLine(names);
         header_done_ = true;
       }
       std::vector<std::string> fields;
       for (const Cell& cell : record) fields.push_back(PlainText(cell.value));
-      PrintCsvLine(out_, fields);
+      out_ << CsvLine(fields);
       out_.flush();
       return;
     }
@@ -151,25 +133,11 @@ void Printer::Row(const Record& record) {
   if (!header_done_) {
     std::vector<std::string> names;
     for (std::size_t i : shown_) names.push_back(Upper(columns_[i].name));
-    PrintTableLine(names, widths);
+    out_ << AlignedLine(names, widths) << '\n';
     header_done_ = true;
   }
-  PrintTableLine(texts, widths);
+  out_ << AlignedLine(texts, widths) << '\n';
   out_.flush();
-}
-
-void Printer::PrintTableLine(const std::vector<std::string>& cells,
-                             const std::vector<std::size_t>& widths) {
-  std::string line;
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    line += cells[i];
-    if (i + 1 < cells.size()) {
-      const std::size_t pad = widths[i] > cells[i].size() ? widths[i] - cells[i].size() : 0;
-      line += std::string(pad + 2, ' ');
-    }
-  }
-  while (!line.empty() && line.back() == ' ') line.pop_back();
-  out_ << line << '\n';
 }
 
 void Printer::Finish() {
@@ -177,18 +145,11 @@ void Printer::Finish() {
   if (held_.empty() && header_done_) return;
   std::vector<std::string> names;
   for (std::size_t i : shown_) names.push_back(Upper(columns_[i].name));
-  std::vector<std::size_t> widths(names.size(), 0);
-  for (std::size_t i = 0; i < names.size(); ++i) widths[i] = names[i].size();
-  for (const auto& row : held_) {
-    for (std::size_t i = 0; i < row.size() && i < widths.size(); ++i) {
-      widths[i] = std::max(widths[i], row[i].size());
-    }
-  }
-  PrintTableLine(names, widths);
-  for (const auto& row : held_) PrintTableLine(row, widths);
+  TextTable table(std::move(names));
+  for (auto& row : held_) table.Add(std::move(row));
+  table.PrintAligned(out_);
   held_.clear();
   header_done_ = true;
-  out_.flush();
 }
 
 void PrintObject(Format format, std::ostream& out, const std::vector<Column>& columns,
@@ -204,8 +165,8 @@ void PrintObject(Format format, std::ostream& out, const std::vector<Column>& co
       names.push_back(columns[i].name);
       fields.push_back(PlainText(record[i].value));
     }
-    PrintCsvLine(out, names);
-    PrintCsvLine(out, fields);
+    out << CsvLine(names);
+    out << CsvLine(fields);
     return;
   }
   std::size_t width = 0;

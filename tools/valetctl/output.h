@@ -56,7 +56,6 @@ class Printer {
   void Finish();  // prints a held table; idempotent
 
  private:
-  void PrintTableLine(const std::vector<std::string>& cells, const std::vector<std::size_t>& widths);
   Format format_;
   std::ostream& out_;
   std::vector<Column> columns_;  // all of them: json and csv print every one
@@ -74,9 +73,6 @@ void PrintObject(Format format, std::ostream& out, const std::vector<Column>& co
 // One record as the object `--format json` prints: column name → machine
 // value, in column order (also the dashboard's JSON rows).
 nlohmann::ordered_json ObjectOf(const std::vector<Column>& columns, const Record& record);
-
-// RFC 4180: quoted when it holds a comma, quote, CR or LF; quotes doubled.
-std::string CsvField(std::string_view text);
 
 }  // namespace valet::ctl
 

@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "common/xml_escape.h"
+
 namespace valet::ctl {
 namespace {
 
@@ -72,21 +74,6 @@ std::string BatteryText(double battery) {
 }
 
 }  // namespace
-
-std::string XmlEscape(std::string_view text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string RenderSvg(const Scene& scene) {
   Frame f;

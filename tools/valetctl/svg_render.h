@@ -13,16 +13,12 @@
 #define VALET_TOOLS_VALETCTL_SVG_RENDER_H_
 
 #include <string>
-#include <string_view>
 
 #include "tools/valetctl/lot_scene.h"
 
 namespace valet::ctl {
 
 std::string RenderSvg(const Scene& scene);
-
-// &, <, >, " and ' as XML entities.
-std::string XmlEscape(std::string_view text);
 
 }  // namespace valet::ctl
 
