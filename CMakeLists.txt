@@ -36,12 +36,10 @@ set(VALET_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_compile_definitions(VALET_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Modules are added when present so that each can be built on its own.
-# tests/support and tests/sim_adapter come before bench: valet-bench's live
-# runs link their process runner and simulator client (valet_test_process,
-# valet_sim_test_support); tests/ comes after bench, whose targets its
-# bench folder tests.
-foreach(dir common proto server sim_adapter transport client tools
-            tests/support tests/sim_adapter bench tests)
+# support/ holds what tests and valet-bench both run on (the process
+# runner, the simulator client); tests/ comes after bench, whose targets
+# its bench folder tests.
+foreach(dir common proto server sim_adapter support transport client tools bench tests)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
     add_subdirectory(${dir})
   endif()

@@ -42,11 +42,10 @@ target_link_libraries(valet_bench_fleet PUBLIC valet_bench_support valet_ledger 
 valet_target_defaults(valet_bench_fleet)
 
 # The live benchmarks (soak, control) run real valet-sim, valet-server and
-# valet-car processes. They spawn them with the tests' ChildProcess and talk
-# to the simulator with the tests' SimClient, from the tests' libraries (the
-# top-level CMakeLists.txt adds tests/support and tests/sim_adapter first).
+# valet-car processes. They spawn them with support's ChildProcess and talk
+# to the simulator with its SimClient (support/).
 add_library(valet_bench_processes INTERFACE)
-target_link_libraries(valet_bench_processes INTERFACE valet_test_process valet_sim_test_support)
+target_link_libraries(valet_bench_processes INTERFACE valet_process valet_sim_client)
 
 add_library(valet_bench_live STATIC
   soak/live_lot.cc

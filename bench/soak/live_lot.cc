@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "tests/sim_adapter/sim_process.h"
+#include "support/sim_client.h"
 
 namespace valet::bench {
 namespace {
@@ -26,10 +26,10 @@ std::string Tail(const std::string& file, std::size_t n = 2000) {
   return all.size() > n ? all.substr(all.size() - n) : all;
 }
 
-std::unique_ptr<testing::ChildProcess> Spawn(testing::ChildProcess::Options options) {
+std::unique_ptr<support::ChildProcess> Spawn(support::ChildProcess::Options options) {
   std::string why;
   const std::string what = options.binary;
-  auto child = testing::ChildProcess::Start(std::move(options), &why);
+  auto child = support::ChildProcess::Start(std::move(options), &why);
   if (!child) throw std::runtime_error(what + " did not start: " + why);
   return child;
 }
@@ -128,7 +128,7 @@ LiveLot::~LiveLot() = default;
 std::optional<dss::StatsReport> LiveLot::SimStats() {
   // A fresh connection per question: a connection kept open between
   // questions would not read its poses, and the simulator would warn.
-  auto client = testing::SimClient::Connect(sim_port_);
+  auto client = support::SimClient::Connect(sim_port_);
   if (!client || !client->Send("stats\n")) return std::nullopt;
   return client->NextStats(10s);
 }

@@ -1,7 +1,7 @@
 // A whole lot of real processes for the live benchmarks (soak, control):
 // valet-sim with robots spawned on lot vertices, one valet-server, and one
 // valet-car per robot, each logging to its own file in the run directory.
-// Processes are spawned with the tests' ChildProcess (tests/support/process.h);
+// Processes are spawned with ChildProcess (support/process.h);
 // every wait is on an event with a deadline.
 #ifndef VALET_BENCH_SOAK_LIVE_LOT_H_
 #define VALET_BENCH_SOAK_LIVE_LOT_H_
@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "sim_adapter/protocol.h"
-#include "tests/support/process.h"
+#include "support/process.h"
 #include "valet/v1/admin.grpc.pb.h"
 
 namespace valet::bench {
@@ -86,9 +86,9 @@ class LiveLot {
   std::string server_log_;
   std::string sim_log_;
   std::vector<std::string> car_logs_;
-  std::unique_ptr<testing::ChildProcess> sim_;
-  std::unique_ptr<testing::ChildProcess> server_;
-  std::vector<std::unique_ptr<testing::ChildProcess>> cars_;
+  std::unique_ptr<support::ChildProcess> sim_;
+  std::unique_ptr<support::ChildProcess> server_;
+  std::vector<std::unique_ptr<support::ChildProcess>> cars_;
   uint16_t sim_port_ = 0;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Admin::Stub> admin_;

@@ -31,7 +31,7 @@ add_dependencies(drain_swarm_test valet-server)
 # load made RaceTest and PresenceTest time out beside it in a full ctest -j2.
 valet_add_test(NAME ha_test LABEL integration TIMEOUT 300 SERIAL
   SOURCES ha_test.cc
-  LIBS valet_rpc_test_support valet_pg_cluster valet_test_process valet_ledger valet_proto
+  LIBS valet_rpc_test_support valet_pg_cluster valet_process valet_ledger valet_proto
        valet_grpc_std_protos valet_transport gRPC::grpc++)
 target_include_directories(ha_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(ha_test valet-server)

@@ -9,8 +9,7 @@ valet_add_test(NAME sim_world_test LABEL unit
 # Integration tests run the real valet-sim binary on an ephemeral port.
 add_library(valet_sim_test_support STATIC sim_process.cc)
 target_include_directories(valet_sim_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_sim_test_support PUBLIC valet_test_process valet_sim_protocol
-  valet_sim_net)
+target_link_libraries(valet_sim_test_support PUBLIC valet_process valet_sim_client)
 target_compile_definitions(valet_sim_test_support PRIVATE
   VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>")
 valet_target_defaults(valet_sim_test_support)

@@ -1,6 +1,7 @@
-// Test support: runs a real valet-sim process and talks to it over TCP the
-// way any dss client would. Every wait has a deadline and returns as soon as
-// its event happens; nothing sleeps for a fixed time to synchronise.
+// Test support: runs a real valet-sim process; tests talk to it with
+// SimClient (support/sim_client.h), the way any dss client would. Every
+// wait has a deadline and returns as soon as its event happens; nothing
+// sleeps for a fixed time to synchronise.
 #ifndef VALET_TESTS_SIM_ADAPTER_SIM_PROCESS_H_
 #define VALET_TESTS_SIM_ADAPTER_SIM_PROCESS_H_
 
@@ -13,15 +14,16 @@
 #include <string>
 #include <vector>
 
-#include "sim_adapter/message_assembler.h"
-#include "sim_adapter/net.h"
-#include "sim_adapter/protocol.h"
-#include "tests/support/process.h"
+#include "support/sim_client.h"
+#include "tests/support/process.h"  // testing::ChildProcess, which its includers use
 
 namespace valet::testing {
 
 // Generous: only a failing test ever waits this long.
 inline constexpr std::chrono::seconds kDeadline{20};
+
+// The dss client tests talk to valet-sim with (valet-bench uses it too).
+using support::SimClient;
 
 class SimProcess {
  public:
@@ -44,27 +46,6 @@ class SimProcess {
   SimProcess() = default;
   std::unique_ptr<ChildProcess> child_;  // stderr kept in memory
   uint16_t port_ = 0;
-};
-
-class SimClient {
- public:
-  static std::optional<SimClient> Connect(uint16_t port);
-
-  bool Send(std::string_view bytes);
-  void Close() { fd_.Reset(); }
-  // The next message from the simulator, or nullopt at the deadline / EOF.
-  std::optional<std::string> NextMessage(std::chrono::milliseconds timeout = kDeadline);
-  // The next `poses` (skipping anything else); fails the test if it is malformed.
-  std::optional<dss::Poses> NextPoses(std::chrono::milliseconds timeout = kDeadline);
-  std::optional<dss::StatsReport> NextStats(std::chrono::milliseconds timeout = kDeadline);
-  // Reads poses until `done` holds for one of them; returns it.
-  std::optional<dss::Poses> PosesUntil(const std::function<bool(const dss::Poses&)>& done,
-                                       std::chrono::milliseconds timeout = kDeadline);
-
- private:
-  SimClient() = default;
-  net::UniqueFd fd_;
-  dss::MessageAssembler assembler_;
 };
 
 // Polls `condition` every millisecond until it holds or the deadline passes.

@@ -1,19 +1,18 @@
-# Test helpers shared across test folders. The top-level CMakeLists.txt adds
-# this folder before bench/, so valet-bench links valet_test_process too.
+# Test helpers shared across test folders (what valet-bench uses as well
+# lives in support/).
 add_library(valet_db_dump STATIC db_dump.cc)
 target_include_directories(valet_db_dump PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_db_dump PUBLIC SQLite::SQLite3)
 valet_target_defaults(valet_db_dump)
 
-# The child-process runner (ChildProcess, RunProcess).
-add_library(valet_test_process STATIC process.cc)
-target_include_directories(valet_test_process PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_test_process PUBLIC Threads::Threads)
-valet_target_defaults(valet_test_process)
+# The child-process runner is support/process.h (valet_process).
+# tests/client, tests/e2e and tests/server still link it by this name and
+# include tests/support/process.h, which gives them its testing:: names.
+add_library(valet_test_process ALIAS valet_process)
 
 valet_add_test(NAME support_process_test LABEL unit TIMEOUT 120
   SOURCES process_test.cc
-  LIBS valet_test_process)
+  LIBS valet_process)
 
 # A private PostgreSQL cluster for the tests (initdb, pg_ctl; see pg_cluster.h).
 add_library(valet_pg_cluster STATIC pg_cluster.cc)

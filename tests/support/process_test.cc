@@ -1,6 +1,6 @@
 // The child-process runner against /bin/sh: a chatty child never blocks,
 // exit codes and signals come back, stderr goes where it was asked to.
-#include "tests/support/process.h"
+#include "support/process.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -10,8 +10,10 @@
 
 #include "tests/support/temp_dir.h"
 
-namespace valet::testing {
+namespace valet::support {
 namespace {
+
+using testing::TempDir;
 
 using namespace std::chrono_literals;
 
@@ -115,4 +117,4 @@ TEST(RunProcessTest, KillsAChildPastItsTimeoutAndSaysSo) {
 }
 
 }  // namespace
-}  // namespace valet::testing
+}  // namespace valet::support

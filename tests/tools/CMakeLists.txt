@@ -17,7 +17,7 @@ target_compile_definitions(valetctl_test_support INTERFACE
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
   VALETCTL_BIN="$<TARGET_FILE:valetctl>")
 target_link_libraries(valetctl_test_support
-  INTERFACE valet_test_process valet_rpc_test_support valet_proto gRPC::grpc++
+  INTERFACE valet_process valet_rpc_test_support valet_proto gRPC::grpc++
             nlohmann_json::nlohmann_json GTest::gtest Threads::Threads)
 
 valet_add_test(NAME valetctl_integration_test LABEL integration TIMEOUT 300
@@ -60,14 +60,14 @@ add_dependencies(dashboard_http_test valet-server)
 # naming scripts/install-deps (it never skips).
 # valet_e2e_harness is defined by tests/e2e, after this folder; the guard is
 # the one tests/e2e uses for it.
-if(TARGET valet_test_process AND TARGET valet-car)
+if(TARGET valet_process AND TARGET valet-car)
   find_program(VALET_NODE node)
   if(NOT VALET_NODE)
     set(VALET_NODE /usr/bin/node)
   endif()
   valet_add_test(NAME dashboard_browser_test LABEL browser TIMEOUT 360
     SOURCES dashboard_browser_test.cc
-    LIBS valet_e2e_harness valet_test_process)
+    LIBS valet_e2e_harness valet_process)
   target_compile_definitions(dashboard_browser_test PRIVATE
     VALETCTL_BIN="$<TARGET_FILE:valetctl>" NODE_BIN="${VALET_NODE}")
   add_dependencies(dashboard_browser_test valetctl valet-server valet-sim valet-car)
