@@ -18,7 +18,7 @@ valet_add_test(NAME client_fetch_lot_test LABEL integration TIMEOUT 120
 if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
   valet_add_test(NAME client_car_process_test LABEL integration TIMEOUT 600
     SOURCES car_process_test.cc
-    LIBS valet_test_process valet_sim_test_support valet_proto gRPC::grpc++)
+    LIBS valet_process valet_sim_test_support valet_proto gRPC::grpc++)
   target_compile_definitions(client_car_process_test PRIVATE
     VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"
     VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
@@ -27,10 +27,10 @@ if(TARGET valet-server AND TARGET valet-sim AND TARGET valet_sim_test_support)
 endif()
 
 # valet-car over mTLS (certificates made by the openssl CLI at test time).
-if(TARGET valet_test_process AND TARGET valet_cert_test_support AND TARGET valet_transport)
+if(TARGET valet_process AND TARGET valet_cert_test_support AND TARGET valet_transport)
   valet_add_test(NAME client_car_tls_test LABEL integration TIMEOUT 300
     SOURCES car_tls_test.cc
-    LIBS valet_test_process valet_sim_test_support valet_cert_test_support valet_transport
+    LIBS valet_process valet_sim_test_support valet_cert_test_support valet_transport
          valet_proto gRPC::grpc++)
   target_compile_definitions(client_car_tls_test PRIVATE
     VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"

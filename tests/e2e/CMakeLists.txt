@@ -1,12 +1,12 @@
 # End-to-end: the user story and the paper's scenarios with real valet-sim,
 # valet-server and valet-car processes on seed-16 at accelerated ticks.
-if(NOT TARGET valet_test_process OR NOT TARGET valet-car)
+if(NOT TARGET valet_process OR NOT TARGET valet-car)
   return()
 endif()
 
 add_library(valet_e2e_harness STATIC lot_harness.cc)
 target_include_directories(valet_e2e_harness PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_e2e_harness PUBLIC valet_test_process valet_sim_test_support valet_transport
+target_link_libraries(valet_e2e_harness PUBLIC valet_process valet_sim_test_support valet_transport
   valet_ledger valet_proto gRPC::grpc++ GTest::gtest)
 target_compile_definitions(valet_e2e_harness PRIVATE
   VALET_SIM_BINARY="$<TARGET_FILE:valet-sim>"

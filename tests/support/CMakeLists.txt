@@ -5,11 +5,6 @@ target_include_directories(valet_db_dump PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_db_dump PUBLIC SQLite::SQLite3)
 valet_target_defaults(valet_db_dump)
 
-# The child-process runner is support/process.h (valet_process).
-# tests/client, tests/e2e and tests/server still link it by this name and
-# include tests/support/process.h, which gives them its testing:: names.
-add_library(valet_test_process ALIAS valet_process)
-
 valet_add_test(NAME support_process_test LABEL unit TIMEOUT 120
   SOURCES process_test.cc
   LIBS valet_process)

@@ -1,6 +1,5 @@
-// The child-process runner lives in support/process.h (valet-bench runs on
-// it too). The test folders that include this path keep their testing::
-// names through it; new code includes "support/process.h".
+// The child-process runner (support/process.h, shared with valet-bench)
+// under the names the tests use in namespace valet::testing.
 #ifndef VALET_TESTS_SUPPORT_PROCESS_H_
 #define VALET_TESTS_SUPPORT_PROCESS_H_
 

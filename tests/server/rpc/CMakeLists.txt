@@ -31,7 +31,7 @@ add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc drive_
 target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(valet_rpc_test_support PUBLIC
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")
-target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger gRPC::grpc++
+target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger valet_process gRPC::grpc++
   GTest::gtest)
 valet_target_defaults(valet_rpc_test_support)
 
@@ -64,8 +64,8 @@ if(TARGET valet_transport)
   add_dependencies(rpc_security_test valet-server)
   target_link_libraries(rpc_security_test PRIVATE valet_grpc_std_protos)  # health under mTLS
   valet_add_test(NAME rpc_security_startup_test LABEL integration TIMEOUT 300
-    SOURCES security_startup_test.cc ${PROJECT_SOURCE_DIR}/tests/support/process.cc
-    LIBS valet_cert_test_support)
+    SOURCES security_startup_test.cc
+    LIBS valet_cert_test_support valet_process)
   target_compile_definitions(rpc_security_startup_test PRIVATE
     VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")
   add_dependencies(rpc_security_startup_test valet-server)
