@@ -272,6 +272,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       return;
     }
     it->second.kind = HoldKind::kReserved;
+    it->second.grant_id = g->second.id;
     it->second.since_seq = row.seq;
   } else if (row.kind == "release") {
     if (need_vertex()) Drop(row, *vertex, car);
@@ -334,6 +335,17 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
     if (holds_.count(*vertex) == 0) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+    // A car claims only ahead of where it stands (rules.h F2, P1): resynced
+    // further along its grant, it no longer waits for what lies behind.
+    if (auto g = grants_.find(car); row.grant_id && g != grants_.end() && g->second.active) {
+      const auto& path = g->second.path;
+      auto at = std::find(path.begin(), path.end(), *vertex);
+      const std::set<VertexId> passed(path.begin(), at == path.end() ? at : at + 1);
+      for (auto it = queues_.begin(); it != queues_.end();) {
+        if (passed.count(it->first) > 0) std::erase(it->second, g->second.id);
+        it = it->second.empty() ? queues_.erase(it) : std::next(it);
+      }
+    }
   }
   if (row.kind == "stop") {
     if (auto cut = PathIn(row.detail); cut && !cut->empty()) {

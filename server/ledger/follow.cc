@@ -14,18 +14,30 @@ bool OnPath(const GrantRecord& g, VertexId v) {
 }  // namespace
 
 std::size_t Front(const LedgerState& s, const GrantRecord& g) {
-  std::optional<std::size_t> occupied;
+  std::optional<std::size_t> furthest;  // occupied or quarantined
+  std::optional<std::size_t> latest;    // occupied, reached last
+  AuditSeq latest_seq = 0;
+  bool in_doubt = false;
   std::optional<std::size_t> first_reserved;
   for (std::size_t i = 0; i < g.path.size(); ++i) {
     const HoldRecord* h = s.FindHold(g.path[i]);
     if (h == nullptr || h->holder != g.car_id) continue;
     if (h->kind == HoldKind::kReserved) {
       if (!first_reserved) first_reserved = i;
-    } else {
-      occupied = i;
+      continue;
+    }
+    furthest = i;
+    if (h->kind == HoldKind::kQuarantined) in_doubt = true;
+    if (h->kind == HoldKind::kOccupied && (!latest || h->since_seq > latest_seq)) {
+      latest = i;
+      latest_seq = h->since_seq;
     }
   }
-  if (occupied) return *occupied;
+  // A vertex occupied since an earlier grant may lie ahead on this one (R6):
+  // the robot is on the one it reached last. Quarantined holds say nothing
+  // of the order: the furthest is taken, so nothing behind it is claimed.
+  if (latest && !in_doubt) return *latest;
+  if (furthest) return *furthest;
   if (first_reserved) return *first_reserved == 0 ? 0 : *first_reserved - 1;
   return g.path.empty() ? 0 : g.path.size() - 1;
 }

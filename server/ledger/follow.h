@@ -17,9 +17,10 @@
 
 namespace valet::follow {
 
-// The index on g.path of where its car is: the furthest vertex of the path
-// it occupies (or holds quarantined); when it occupies none of them (it is
-// between two radii), the one before the first it holds reserved. A car
+// The index on g.path of where its car is: the vertex of the path it
+// reached last (the furthest it occupies or holds quarantined, when any is
+// quarantined); when it occupies none of them (it is between two radii),
+// the one before the first it holds reserved. A car
 // holding nothing on its path is taken to be at its end (it claims nothing).
 std::size_t Front(const LedgerState& s, const GrantRecord& g);
 

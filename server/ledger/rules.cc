@@ -149,8 +149,12 @@ void ReleaseHold(Txn& txn, VertexId vertex, const std::string& why) {
 // R6: `hold` (the car's, occupied since an earlier grant) lies on
 // `grant`'s path beyond its start: keep it reserved for that grant.
 bool KeepForGrant(Txn& txn, const HoldRecord& hold, const GrantRecord& grant) {
-  if (hold.kind != HoldKind::kOccupied || hold.grant_id == grant.grant_id ||
-      std::find(grant.path.begin() + 1, grant.path.end(), hold.vertex_id) == grant.path.end()) {
+  if (hold.kind != HoldKind::kOccupied || hold.grant_id == grant.grant_id) return false;
+  // Only ahead of where the robot is on the grant: one it has passed on
+  // this grant already is behind it for good.
+  auto at = std::find(grant.path.begin() + 1, grant.path.end(), hold.vertex_id);
+  if (at == grant.path.end() ||
+      static_cast<std::size_t>(at - grant.path.begin()) <= follow::Front(txn.state(), grant)) {
     return false;
   }
   HoldRecord kept = hold;

@@ -60,9 +60,12 @@
 //    `keep` row. Why: the robot will be on that vertex again; freeing it on
 //    the first report would let another car be granted a vertex a granted
 //    robot is about to drive onto (rpc race_test found exactly that).
+//    Only a vertex ahead of where the robot is on the grant (follow::Front,
+//    the vertex it reached last) is kept: one it passed on this grant is
+//    behind it for good, and is released like any other (keeping it would
+//    hold a vertex no robot will enter again; crash_storm_test found that).
 //
-// PIPELINED GRANTS (lot policy `pipelining`; false — the default until the
-// car client drives only to cleared vertices, issue 14 part 4 — keeps R2 as
+// PIPELINED GRANTS (lot policy `pipelining`, on by default; false keeps R2 as
 // written: every vertex of path[1:] free or the car's own). Issue 14.
 //
 // F1 Following. A path may be granted while vertices of it are held by cars
@@ -157,7 +160,9 @@ using Granted = std::vector<std::pair<RequestId, Grant>>;
 //    granted them. Every other vertex the car held (an off-grant reappearance,
 //    another robot, or a car in doubt) becomes quarantined: its robot, or
 //    another one, may still stand there. The resync row lists them
-//    ("in_doubt=2,5"); the audit replay applies the same.
+//    ("in_doubt=2,5"); the audit replay applies the same. Claims (F2) of
+//    that grant at or behind `vertex` are dropped with it: the robot is past
+//    them, so waiting to be handed them would hold nothing but a queue.
 // P2 Only an operator clears a doubt. A quarantined hold of a car that is
 //    not lost is released by ForceRelease alone: the car's own reports
 //    (Release, Arrive), its leaving the lot (Leave) and its next resync

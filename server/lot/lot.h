@@ -53,10 +53,7 @@ struct Policy {                           // lot-file [policy] table
   // Pipelined path grants (server/ledger/rules.h, F1-F5): a path may be
   // granted behind cars driving away from its vertices on their own grants.
   // false: the whole-path rule (every vertex free or the car's own).
-  // Off by default until the car client drives only to cleared vertices
-  // (issue 14, part 4): a car that drives its whole path would be refused
-  // entering a claimed vertex.
-  bool pipelining = false;
+  bool pipelining = true;
 };
 
 class Lot {

@@ -96,7 +96,7 @@ std::string FormatLotToml(const Lot& lot, std::string_view graph_file_name) {
   out += lot.policy().one_way_lanes ? "true" : "false";
   out += '\n';
   // Written only when not its default, as max_deviation.
-  if (lot.policy().pipelining) out += "pipelining = true\n";
+  if (!lot.policy().pipelining) out += "pipelining = false\n";
   return out;
 }
 

@@ -330,7 +330,7 @@ void Welcome(RpcCore& core, const Session& session, DriveOutbox& out,
       if (g.car_id == session.car_id) ToProto(g, snap.holds, w->mutable_grant());
     }
   }
-  out.Push(std::move(cmd));
+  out.Greet(std::move(cmd));
 }
 
 }  // namespace

@@ -11,6 +11,17 @@ DriveOutbox::DriveOutbox(WriteFn write, CancelFn cancel)
 
 DriveOutbox::~DriveOutbox() { Close(); }
 
+bool DriveOutbox::Greet(v1::ServerCommand welcome) {
+  {
+    MutexLock lock(mu_);
+    if (closing_ || broken_ || greeted_) return false;
+    queue_.push_front(std::move(welcome));
+    greeted_ = true;
+  }
+  cv_.NotifyOne();
+  return true;
+}
+
 bool DriveOutbox::Push(v1::ServerCommand command) {
   {
     MutexLock lock(mu_);
@@ -45,8 +56,8 @@ void DriveOutbox::Loop() {
     v1::ServerCommand next;
     {
       MutexLock lock(mu_);
-      while (!closing_ && queue_.empty()) cv_.Wait(mu_);
-      if (queue_.empty() || broken_) return;
+      while (!closing_ && (queue_.empty() || !greeted_)) cv_.Wait(mu_);
+      if (queue_.empty() || broken_ || !greeted_) return;
       next = std::move(queue_.front());
       queue_.pop_front();
     }

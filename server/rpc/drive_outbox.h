@@ -1,6 +1,7 @@
 // The server → car half of one Drive stream. Commands are queued by any
-// thread (handlers, the ledger's grant callback) and written in order by the
-// outbox's own thread, so no pusher ever waits on a slow car's flow control.
+// thread (handlers, the ledger's grant callback) and written in order, after
+// the welcome, by the outbox's own thread, so no pusher ever waits on a slow
+// car's flow control.
 #ifndef VALET_SERVER_RPC_DRIVE_OUTBOX_H_
 #define VALET_SERVER_RPC_DRIVE_OUTBOX_H_
 
@@ -36,6 +37,11 @@ class DriveOutbox final : public CommandSink {
   DriveOutbox(WriteFn write, CancelFn cancel);
   ~DriveOutbox() override;
 
+  // The stream's first command (the welcome): written before everything
+  // pushed before or after it. Until it is given, pushes wait (a hand-over
+  // for this car may commit between its registration and its welcome);
+  // closed without one, they are dropped. False once closing or broken.
+  bool Greet(v1::ServerCommand welcome);
   bool Push(v1::ServerCommand command) override;
   // Cancels the call unless the outbox is closed: after Close the call's
   // ServerContext may be gone.
@@ -52,6 +58,7 @@ class DriveOutbox final : public CommandSink {
   Mutex mu_;
   CondVar cv_;
   std::deque<v1::ServerCommand> queue_ VALET_GUARDED_BY(mu_);
+  bool greeted_ VALET_GUARDED_BY(mu_) = false;
   bool closing_ VALET_GUARDED_BY(mu_) = false;
   bool closed_ VALET_GUARDED_BY(mu_) = false;  // the call may be gone once set
   bool broken_ VALET_GUARDED_BY(mu_) = false;

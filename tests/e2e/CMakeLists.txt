@@ -17,6 +17,7 @@ add_dependencies(valet_e2e_harness valet-server valet-sim valet-car)
 
 valet_add_test(NAME e2e_test LABEL e2e TIMEOUT 120
   SOURCES user_story_test.cc precedence_test.cc obstruction_test.cc lost_car_test.cc
+    pipelined_lane_test.cc
   LIBS valet_e2e_harness)
 
 # Issue 20: a car off its corridor (valet-sim's place, a restarted simulator).
@@ -36,3 +37,11 @@ valet_add_test(NAME e2e_presence_test LABEL e2e TIMEOUT 120
 valet_add_test(NAME e2e_failover_test LABEL e2e TIMEOUT 300 SERIAL
   SOURCES failover_test.cc
   LIBS valet_e2e_harness valet_pg_cluster)
+
+# The same suites on the lot's other rule set, whole-path grants (issue 14):
+# the harness writes pipelining = false into its copy of seed-16.
+foreach(suite e2e_test e2e_presence_test)
+  gtest_discover_tests(${suite} TEST_SUFFIX .whole_path TEST_LIST ${suite}_whole_path
+    PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT VALET_E2E_PIPELINING=false
+    DISCOVERY_TIMEOUT 60)
+endforeach()

@@ -71,7 +71,8 @@ TEST_F(LostCarTest, KilledCarIsLostItsVerticesStayBlockedOthersCarryOnItResyncs)
            c.holds_size() == 1;
   })) << Logs();
   if (FindCar("car-a")->vertex_id() == 10) {
-    ASSERT_TRUE(SendCar("car-a", 13).ok());
+    const grpc::Status sent = SendCar("car-a", 13);
+    ASSERT_TRUE(sent.ok()) << sent.error_message() << Logs();
   }
   EXPECT_TRUE(RestsAt("car-a", 13)) << Logs();
   EXPECT_TRUE(RestsAt("car-b", 14)) << Logs();

@@ -2,6 +2,7 @@
 
 #include <signal.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -18,8 +19,7 @@ namespace {
 using namespace std::chrono_literals;
 using SystemClock = std::chrono::system_clock;
 
-const std::string kSourceLot = std::string(VALET_SOURCE_DIR) + "/lots/seed-16.toml";
-const std::string kSourceGraph = std::string(VALET_SOURCE_DIR) + "/lots/seed-16.graph";
+const std::string kLots = std::string(VALET_SOURCE_DIR) + "/lots/";
 
 std::string ReadAll(const std::string& path) {
   std::ifstream in(path);
@@ -133,13 +133,22 @@ std::string EventLog::Describe() const {
 
 // --- LotHarness ---
 
+bool LotHarness::Pipelined() {
+  const char* env = std::getenv("VALET_E2E_PIPELINING");
+  return env == nullptr || std::string(env) != "false";
+}
+
 void LotHarness::StartLot(const std::vector<std::array<double, 3>>& spawn, Options options) {
-  // A copy of seed-16 with the test's obstruction timeout; the graph beside it.
-  std::string lot = ReadAll(kSourceLot);
+  // A copy of the bundled lot with the test's obstruction timeout; the graph beside it.
+  std::string lot = ReadAll(kLots + options.lot + ".toml");
   lot = std::regex_replace(lot, std::regex("obstruction_timeout_s = [0-9.]+"),
                            "obstruction_timeout_s = " + std::to_string(options.obstruction_timeout_s));
-  dir_.Write("seed-16.graph", ReadAll(kSourceGraph));
-  lot_file_ = dir_.Write("seed-16.toml", lot).string();
+  // The suite runs twice (tests/e2e/CMakeLists.txt): on the default rules,
+  // and with VALET_E2E_PIPELINING=false on whole-path grants (rules.h R2).
+  // [policy] is the bundled lots' last table.
+  if (!Pipelined()) lot += "\npipelining = false\n";
+  dir_.Write(options.lot + ".graph", ReadAll(kLots + options.lot + ".graph"));
+  lot_file_ = dir_.Write(options.lot + ".toml", lot).string();
   db_file_ = options.db.empty() ? dir_.File("ledger.db") : options.db;
   options_ = options;
   StartSim(spawn, "127.0.0.1:0");

@@ -72,7 +72,8 @@ class LotHarness : public ::testing::Test {
  protected:
   struct Options {
     std::string dropoff = "operator";     // the server's --dropoff
-    double obstruction_timeout_s = 10;     // written into a copy of seed-16
+    std::string lot = "seed-16";           // a bundled lot (lots/NAME.toml and .graph)
+    double obstruction_timeout_s = 10;     // written into the lot's copy
     std::string shutdown_deadline_ms = "8000";
     std::string tick_ms = "25";            // 100 ms of simulated time per tick: 4x
     // The robot's own motor watchdog (simulated ms; 0 off): a crashed car
@@ -92,6 +93,9 @@ class LotHarness : public ::testing::Test {
   // `spawn` holds each robot's (x, y, angle); robot i is car-i unless a car
   // is started under another name.
   void StartLot(const std::vector<std::array<double, 3>>& spawn, Options options);
+  // Whether the lot runs pipelined grants (rules.h F1-F5, the default) or,
+  // with VALET_E2E_PIPELINING=false, whole-path grants.
+  static bool Pipelined();
   void StartLot(const std::vector<std::array<double, 3>>& spawn) { StartLot(spawn, Options{}); }
   void TearDown() override;
 

@@ -50,9 +50,11 @@ TEST_F(ObstructionTest, ObstructionThatClears_CarStopsThenDrivesOn) {
   Obstacle(kObstacleX, kObstacleY);
   ASSERT_TRUE(SendCar("car-a", 12).ok());
   ASSERT_TRUE(ObstructionReported("car-a", false)) << Logs();
-  const auto car = FindCar("car-a");
-  ASSERT_TRUE(car);
-  EXPECT_EQ(car->state(), v1::CAR_OBSTRUCTED);
+  // The exception's event comes first; ListCars shows it once the parking
+  // manager, on its own thread, has applied it.
+  EXPECT_TRUE(CarEventually("car-a", [](const v1::CarInfo& c) {
+    return c.state() == v1::CAR_OBSTRUCTED;
+  })) << Logs();
   ObstacleOff();
   ASSERT_TRUE(ObstructionReported("car-a", true)) << Logs();
   EXPECT_TRUE(RestsAt("car-a", 12)) << Logs();

@@ -1,6 +1,7 @@
 // The paper's precedence scenarios with real cars: whole-path grants keep a
 // circular wait from forming (figure 6), and a car is not granted a target
 // another car stands on until that car has left (figure 9).
+#include <optional>
 #include <set>
 
 #include "tests/e2e/lot_harness.h"
@@ -58,7 +59,7 @@ TEST_F(PrecedenceTest, Figure6CircularWaitTripleAllArriveWithWholePathGrants) {
 // car-a on drop-off (1) is sent to 5, where car-b stands: it waits. car-b
 // leaves through 6 although car-a asked for 6 first (car-a waits for car-b
 // itself), and car-a is granted only once car-b has released 5 and 6.
-TEST_F(PrecedenceTest, Figure9TargetOccupiedIsNotGrantedUntilItsCarHasLeft) {
+TEST_F(PrecedenceTest, Figure9TargetOccupiedIsNotEnteredUntilItsCarHasLeft) {
   StartLot({OnVertex(1, 0.785), OnVertex(5, 0)});
   StartCar(0, {"car-a"});
   StartCar(1, {"car-b"});
@@ -84,12 +85,23 @@ TEST_F(PrecedenceTest, Figure9TargetOccupiedIsNotGrantedUntilItsCarHasLeft) {
   const auto rows = events().Audit();
   const auto granted = OfKind(rows, "grant", "car-a");
   ASSERT_EQ(granted.size(), 1u) << Logs();
+  // Whole-path, car-a is granted only once car-b has released 6 and 5;
+  // pipelined, it may be granted behind car-b (rules.h F1) but enters each
+  // only after car-b released it. Either way: no arrival before the release.
   for (int v : {5, 6}) {
-    bool released_before = false;
+    std::optional<std::int64_t> released;
     for (const auto& r : OfKind(rows, "release", "car-b")) {
-      if (r.vertex_id() == v && r.seq() < granted[0].seq()) released_before = true;
+      if (r.vertex_id() == v && !released) released = r.seq();
     }
-    EXPECT_TRUE(released_before) << "car-a granted before car-b released " << v << Logs();
+    ASSERT_TRUE(released) << "car-b never released " << v << Logs();
+    for (const auto& r : OfKind(rows, "arrive", "car-a")) {
+      if (r.vertex_id() == v) {
+        EXPECT_GT(r.seq(), *released) << "car-a entered " << v << " before car-b left it" << Logs();
+      }
+    }
+    if (!Pipelined()) {
+      EXPECT_LT(*released, granted[0].seq()) << "car-a granted before car-b released " << v;
+    }
   }
 }
 

@@ -280,9 +280,11 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
   EXPECT_TRUE(RestsAt("car-a", 16)) << Logs() << CarProcess("car-a")->Log();
   EXPECT_TRUE(RestsAt("car-b", 15)) << Logs();
 
-  // Order in the audit log: while lost, nothing of car-a's was released; car-b's
-  // grant through 11 came only after car-a resynced and reported leaving 11.
-  std::int64_t a_left_11 = 0, b_grant_11 = 0;
+  // Order in the audit log: while lost, nothing of car-a's was released; car-b
+  // entered 11 only after car-a resynced and reported leaving it (whole-path,
+  // its grant through 11 came only then; pipelined, it may have been granted
+  // behind car-a before, rules.h F1).
+  std::int64_t a_left_11 = 0, b_grant_11 = 0, b_entered_11 = 0;
   for (const auto& e : events().Audit()) {
     // The resync itself releases what the car has left behind (audited
     // "reason=resync", just before its resync row); nothing else may.
@@ -296,9 +298,15 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
     if (e.kind() == "grant" && e.car_id() == "car-b" && PathHas(e.detail(), 11) && b_grant_11 == 0) {
       b_grant_11 = e.seq();
     }
+    if (e.kind() == "arrive" && e.car_id() == "car-b" && e.vertex_id() == 11 && b_entered_11 == 0) {
+      b_entered_11 = e.seq();
+    }
   }
   EXPECT_GT(a_left_11, resync->seq()) << events().Describe();
-  EXPECT_GT(b_grant_11, a_left_11) << events().Describe();
+  EXPECT_GT(b_entered_11, a_left_11) << events().Describe();
+  if (!Pipelined()) {
+    EXPECT_GT(b_grant_11, a_left_11) << events().Describe();
+  }
 
   // What operators saw of it: lost on its silence, then the same process
   // back under a new session and epoch, resumed where it stood — alive, so
@@ -388,15 +396,23 @@ TEST_F(CarSigstopTest, FrozenWhileStandingKeepsItsVertexAndResyncsOnIt) {
   EXPECT_TRUE(RestsAt("car-a", static_cast<int>(aside->vertex_id())))
       << Logs() << CarProcess("car-a")->Log();
   EXPECT_TRUE(RestsAt("car-b", 9)) << Logs();
-  std::int64_t a_left_9 = 0, b_grant = 0;
+  // car-b enters 9 only after car-a left it (pipelined, it may be granted
+  // behind car-a before that).
+  std::int64_t a_left_9 = 0, b_grant = 0, b_entered_9 = 0;
   for (const auto& e : events().Audit()) {
     if (e.kind() == "release" && e.car_id() == "car-a" && e.vertex_id() == 9 && a_left_9 == 0) {
       a_left_9 = e.seq();
     }
     if (e.kind() == "grant" && e.car_id() == "car-b" && b_grant == 0) b_grant = e.seq();
+    if (e.kind() == "arrive" && e.car_id() == "car-b" && e.vertex_id() == 9 && b_entered_9 == 0) {
+      b_entered_9 = e.seq();
+    }
   }
   EXPECT_GT(a_left_9, resync->seq()) << events().Describe();
-  EXPECT_GT(b_grant, a_left_9) << events().Describe();
+  EXPECT_GT(b_entered_9, a_left_9) << events().Describe();
+  if (!Pipelined()) {
+    EXPECT_GT(b_grant, a_left_9) << events().Describe();
+  }
   EXPECT_TRUE(CarProcess("car-a")->Alive());
   EXPECT_TRUE(Verify().ok());
 }

@@ -14,6 +14,7 @@
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdlib>
@@ -122,11 +123,32 @@ void RunCar(const std::string& car, std::int32_t start, const std::vector<std::i
     }
     client.StartHeartbeats();
     at = client.welcome().vertex_id();
-    std::vector<std::int32_t> ahead(client.welcome().grant().ahead().begin(),
-                                    client.welcome().grant().ahead().end());
+    // The grant it drives, and what of it is still claimed (rules.h F2): a
+    // claimed vertex is entered only once the server hands it over.
+    // (Welcome's grant.ahead lists only what it holds ahead, not its claims.)
+    v1::Grant grant = client.welcome().grant();
+    std::vector<std::int32_t> ahead;
+    if (auto here = std::find(grant.path().begin(), grant.path().end(), at);
+        here != grant.path().end()) {
+      ahead.assign(here + 1, grant.path().end());
+    }
+    std::set<std::int32_t> claimed;
+    auto adopt = [&](const v1::Grant& g) {
+      grant = g;
+      claimed.clear();
+      for (const v1::Claim& c : g.claims()) claimed.insert(c.vertex_id());
+    };
+    adopt(grant);
     std::set<std::int32_t> behind;
     while (!stop) {
       if (ahead.empty() && behind.empty()) {
+        // A cut grant's re-queued rest comes as a Navigate (F4): drive it.
+        if (auto nav = client.Await([](const v1::ServerCommand& c) { return c.has_navigate(); },
+                                    milliseconds(0))) {
+          adopt(nav->navigate().grant());
+          ahead.assign(grant.path().begin() + 1, grant.path().end());
+          continue;
+        }
         const std::int32_t target = targets[std::uniform_int_distribution<std::size_t>(
             0, targets.size() - 1)(rng)];
         if (target == at) continue;
@@ -134,7 +156,8 @@ void RunCar(const std::string& car, std::int32_t start, const std::vector<std::i
         grpc::Status r = client.ReserveTarget(target, /*wait=*/false, &reply, milliseconds(3000));
         if (r.ok()) {
           book.Acknowledge(reply.grant().grant_id());
-          ahead.assign(reply.grant().path().begin() + 1, reply.grant().path().end());
+          adopt(reply.grant());
+          ahead.assign(grant.path().begin() + 1, grant.path().end());
         } else if (ServerWentAway(r)) {
           break;
         } else if (r.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
@@ -154,6 +177,15 @@ void RunCar(const std::string& car, std::int32_t start, const std::vector<std::i
         break;
       }
       const std::int32_t next = ahead.front();
+      if (claimed.count(next) > 0) {
+        if (auto cut = client.AwaitCleared(grant, next, milliseconds(10000))) {
+          if (!cut->has_grant()) break;  // the server went away (or never handed it: reconnect)
+          // It stops on the last vertex it holds; the rest may come back.
+          ahead.erase(std::find(ahead.begin(), ahead.end(), cut->before()), ahead.end());
+          continue;
+        }
+        claimed.erase(next);
+      }
       grpc::Status r = client.Arrive(next);
       if (r.ok()) {
         behind.insert(at);

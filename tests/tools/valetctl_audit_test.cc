@@ -75,7 +75,7 @@ TEST_F(AuditTest, Audit_FiltersByCarVertexKindSeqLimitAndTime) {
 
   auto grants = JsonLines(Ctl({"audit", "--car", "car-1", "--kind", "grant", "--format", "json"}).out);
   ASSERT_EQ(grants.size(), 1u);
-  EXPECT_EQ(grants[0]["detail"], "path=5,6,10,13");
+  EXPECT_EQ(grants[0]["detail"], "path=5,6,10,13 claims=none");
 
   auto v9 = JsonLines(Ctl({"audit", "--vertex", "9", "--format", "json"}).out);
   ASSERT_EQ(v9.size(), 2u);

@@ -11,6 +11,7 @@ using CommandTest = CtlTest;
 TEST_F(CommandTest, Send_GrantsAtOnceOrWaitsAndTheCarIsTold) {
   auto car1 = Car("car-1", 5);
   auto car2 = Car("car-2", 12);
+  auto car3 = Car("car-3", 11);  // stands, with no grant: in car-2's way
   auto json = Ctl({"send", "car-1", "13", "--reason", "low battery", "--format", "json"});
   ASSERT_CTL_OK(json);
   const auto granted = JsonLines(json.out).at(0);
@@ -27,12 +28,12 @@ TEST_F(CommandTest, Send_GrantsAtOnceOrWaitsAndTheCarIsTold) {
   auto booked = Ctl({"send", "car-2", "13"});
   EXPECT_EQ(booked.exit_code, 1);
   EXPECT_NE(booked.err.find("target 13 is booked by car-1"), std::string::npos) << booked.err;
-  // 10 is on car-1's way: car-2 queues behind it for 14.
+  // car-3 stands on 11, on car-2's way to 14: car-2 queues for it.
   auto table = Ctl({"send", "car-2", "14"});
   ASSERT_CTL_OK(table);
   EXPECT_NE(table.out.find("outcome      waiting\n"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("waiting_for  "), std::string::npos) << table.out;
-  EXPECT_NE(table.out.find("car-1"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("vertex 11 occupied by car-3"), std::string::npos) << table.out;
 
   auto csv = Ctl({"cars", "--format", "csv"});
   ASSERT_CTL_OK(csv);

@@ -34,18 +34,31 @@ class CarDriver {
   std::optional<std::string> Start(VertexId vertex) {
     const LedgerSnapshot snap = ledger_.Snapshot();
     std::set<VertexId> held;
+    bool in_doubt = false;
+    const HoldRecord* latest = nullptr;
     for (const HoldRecord& h : snap.holds) {
       if (h.holder != car_) continue;
       held.insert(h.vertex_id);
-      if (h.kind == HoldKind::kOccupied || h.kind == HoldKind::kQuarantined) {
-        vertex = h.vertex_id;  // a known car picks up where it stands
+      if (h.kind == HoldKind::kQuarantined) {
+        in_doubt = true;
+        vertex = h.vertex_id;
       }
+      if (h.kind == HoldKind::kOccupied && (latest == nullptr || h.since_seq > latest->since_seq)) {
+        latest = &h;
+      }
+    }
+    if (!in_doubt) {
+      // A known car stands on the vertex it reached last (the server's
+      // StandingVertex); what it occupies besides trails behind it, and what
+      // it holds reserved or claims lies ahead.
+      if (latest != nullptr) vertex = latest->vertex_id;
+      return Resync(vertex);
     }
     for (const GrantRecord& g : snap.active_grants) {
       if (g.car_id != car_) continue;
-      // Mid-grant, the car stands at the start of the held run that reaches
-      // the target: vertices before a gap are ones it has not yet left.
-      // (A quarantined hold no longer says whether it was reached.)
+      // A lost car's holds are all quarantined, which no longer says which
+      // were reached; its grant was cut before its first claim (rules.h F4),
+      // so it stands at the start of the held run that reaches the target.
       for (std::size_t i = g.path.size(); i-- > 0 && held.count(g.path[i]) > 0;) {
         vertex = g.path[i];
       }

@@ -87,6 +87,25 @@ std::set<GrantId> RunAndKill(const std::string& db, int seed, int grants, int ex
   return printed;
 }
 
+// Shows the end of the log, so a model/ledger disagreement can be traced.
+void PrintAuditTail(const std::string& db) {
+  auto source = SqliteAuditSource::Open(db);
+  std::vector<AuditRecord> rows;
+  if (source.ok()) {
+    (void)(*source)->ReadAudit(AuditQuery{}, [&](const AuditRecord& r) {
+      rows.push_back(r);
+      return true;
+    });
+  }
+  const std::size_t from = rows.size() > 60 ? rows.size() - 60 : 0;
+  for (std::size_t i = from; i < rows.size(); ++i) {
+    const AuditRecord& r = rows[i];
+    std::cout << r.seq << " " << r.kind << " " << r.car_id.value_or("-") << " v="
+              << (r.vertex_id ? std::to_string(*r.vertex_id) : "-") << " g="
+              << (r.grant_id ? std::to_string(*r.grant_id) : "-") << " " << r.detail << "\n";
+  }
+}
+
 TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
   testing::TempDir dir;
   const std::string db = dir.File("crash.db");
@@ -97,22 +116,7 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
     const int extra_us = std::uniform_int_distribution<int>(0, 5000)(rng);
     auto printed = RunAndKill(db, kill_no, grants, extra_us);
     if (::testing::Test::HasFailure()) {
-      // Show the end of the log, so a model/ledger disagreement can be traced.
-      auto source = SqliteAuditSource::Open(db);
-      std::vector<AuditRecord> rows;
-      if (source.ok()) {
-        (void)(*source)->ReadAudit(AuditQuery{}, [&](const AuditRecord& r) {
-          rows.push_back(r);
-          return true;
-        });
-      }
-      const std::size_t from = rows.size() > 60 ? rows.size() - 60 : 0;
-      for (std::size_t i = from; i < rows.size(); ++i) {
-        const AuditRecord& r = rows[i];
-        std::cout << r.seq << " " << r.kind << " " << r.car_id.value_or("-") << " v="
-                  << (r.vertex_id ? std::to_string(*r.vertex_id) : "-") << " g="
-                  << (r.grant_id ? std::to_string(*r.grant_id) : "-") << " " << r.detail << "\n";
-      }
+      PrintAuditTail(db);
       FAIL() << "after kill " << kill_no;
     }
     acknowledged.insert(printed.begin(), printed.end());
@@ -144,7 +148,10 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
     for (GrantId g : acknowledged) {
       ASSERT_TRUE(committed.count(g)) << "grant " << g << " was acknowledged but is lost";
     }
-    ASSERT_FALSE(::testing::Test::HasFailure()) << "after kill " << kill_no;
+    if (::testing::Test::HasFailure()) {
+      PrintAuditTail(db);
+      FAIL() << "after kill " << kill_no;
+    }
   }
   std::cout << "[ crash ] " << kKills << " kills, " << acknowledged.size()
             << " acknowledged grants, all present\n";

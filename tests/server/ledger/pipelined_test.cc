@@ -272,6 +272,42 @@ TEST_F(PipelinedTest, Arrive_AtTheEndLeavesATrailingHoldThatIsStillFollowed) {
   EXPECT_TRUE(board().cuts().empty());
 }
 
+// P1 with claims: a car resynced further along its grant than a vertex it
+// claims is past it, so it no longer waits for it; the leader's leaving
+// frees it rather than handing it over, and the replay agrees (TearDown).
+TEST_F(PipelinedTest, Resync_PastAClaimDropsIt) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
+  const Grant gb = Reserve("car-b", b, {2, 6, 7, 3}).grant;
+  ASSERT_EQ(gb.claims.size(), 1u);
+  auto resynced = ledger().Attach("car-b", 7);  // its robot reports from 7
+  ASSERT_TRUE(resynced.ok()) << resynced.status().ToString();
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  Drive("car-a", a, 10, 1);
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  EXPECT_EQ(Holders().count(6), 0u) << "6 was handed to a car past it: " << DumpState();
+  ASSERT_TRUE(ledger().Arrive("car-b", resynced->epoch, 3).ok()) << DumpState();
+}
+
+// R6 keeps only what lies ahead of the robot on its grant. Here vertex 10 is
+// reserved under car-a's ended grant (it reported 14 without 10), its next
+// grant passes 10 again, and once the robot has passed 10 on that grant, its
+// leaving frees 10 (crash_storm_test found it kept, reserved for nobody).
+TEST_F(PipelinedTest, Revisit_AVertexPassedOnTheGrantIsReleasedNotKept) {
+  const Epoch a = Enter("car-a", 1);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
+  Drive("car-a", a, 6, 1);
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 14).ok());  // done; 10 still reserved
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  ASSERT_EQ(Reserve("car-a", a, {14, 10, 11, 15}).kind, Kind::kGranted);
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 10).ok());
+  Drive("car-a", a, 11, 14);
+  ASSERT_TRUE(ledger().Release("car-a", a, 10).ok());
+  EXPECT_EQ(Holders().count(10), 0u) << DumpState();
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 15).ok());
+}
+
 TEST_F(PipelinedTest, QueuesSurviveARestart) {
   const Epoch a = Enter("car-a", 1);
   const Epoch b = Enter("car-b", 2);

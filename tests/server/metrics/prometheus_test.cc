@@ -94,7 +94,9 @@ class PrometheusTest : public RpcTest {
 };
 
 TEST_F(PrometheusTest, ScrapesTheKnownCountsOfAScriptedRun) {
-  StartServer(BundledLot("seed-16"), {"--metrics-listen", "127.0.0.1:0"});
+  // Whole-path rules (rules.h R2), so that car-b's way through car-a's 6 is
+  // denied; pipelined, it would be granted behind car-a.
+  StartServer(LotWithPipelining("seed-16", false), {"--metrics-listen", "127.0.0.1:0"});
   const int metrics_port = MetricsPort();
   ASSERT_GT(metrics_port, 0) << server_->Log();
   {

@@ -151,7 +151,36 @@ TEST_F(AdminTest, SendCar_ReservesAndPushesNavigateToTheCar) {
   EXPECT_NE(nav->navigate().reason().find("operator SendCar to 14"), std::string::npos);
 }
 
-TEST_F(AdminTest, SendCar_ToAnOccupiedTargetWaitsAndNavigatesOnceItIsFree) {
+// The lot's other rule set: whole-path grants (rules.h R2, pipelining = false).
+class WholePathAdminTest : public AdminTest {
+ protected:
+  void SetUp() override { StartServer(LotWithPipelining("seed-16", false)); }
+};
+
+TEST_F(AdminTest, SendCar_ToATargetItsCarIsLeavingIsGrantedBehindItAndClearedAsItLeaves) {
+  auto a = Car("car-a", 1);
+  auto b = Car("car-b", 14);
+  // car-b is granted its way out of 14 but has not moved yet: car-a follows
+  // it (rules.h F1) on 10 and onto 14, each handed over as car-b leaves it.
+  v1::ReservePathReply away;
+  ASSERT_TRUE(b->ReservePath({14, 10, 9}, false, &away).ok());
+  v1::SendCarReply reply;
+  ASSERT_TRUE(SendCar("car-a", 14, &reply).ok());
+  ASSERT_FALSE(reply.waiting());
+  std::vector<std::pair<int, std::string>> claims;
+  for (const v1::Claim& c : reply.grant().claims()) claims.emplace_back(c.vertex_id(), c.after());
+  EXPECT_EQ(claims, (std::vector<std::pair<int, std::string>>{{10, "car-b"}, {14, "car-b"}}));
+  auto nav = a->Await([](const v1::ServerCommand& c) { return c.has_navigate(); });
+  ASSERT_TRUE(nav) << "car-a never got navigate";
+  EXPECT_FALSE(a->Await([](const v1::ServerCommand& c) { return c.has_cleared(); }, 0ms))
+      << "cleared before car-b moved";
+  ASSERT_TRUE(b->Drive(away.grant()).ok());
+  EXPECT_FALSE(a->AwaitCleared(nav->navigate().grant(), 10)) << "10 never handed to car-a";
+  EXPECT_FALSE(a->AwaitCleared(nav->navigate().grant(), 14)) << "14 never handed to car-a";
+  ASSERT_TRUE(a->Drive(nav->navigate().grant()).ok());
+}
+
+TEST_F(WholePathAdminTest, SendCar_ToAnOccupiedTargetWaitsAndNavigatesOnceItIsFree) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 14);
   // car-b is granted its way out of 14 but has not moved yet: its spot may
@@ -175,15 +204,13 @@ TEST_F(AdminTest, SendCar_ToAnOccupiedTargetWaitsAndNavigatesOnceItIsFree) {
 TEST_F(AdminTest, SendCar_ToABookedOrParkedTargetIsRefusedNamingTheCar) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 14);
-  auto c = Car("car-c", 2);
+  auto c = Car("car-c", 10);
   v1::SendCarReply reply;
   EXPECT_RPC_ERROR(SendCar("car-a", 14, &reply), FAILED_PRECONDITION,
                    "car-b is parked on 14 with no grant or request taking it away; send it "
                    "elsewhere first");
-  // car-a's request for 13 waits behind car-c's grant through 6 and 10; car-b
-  // may not book 13 as well.
-  v1::ReservePathReply through;
-  ASSERT_TRUE(c->ReservePath({2, 6, 10, 9}, false, &through).ok());
+  // car-a's request for 13 waits for car-c, standing on 10; car-b may not
+  // book 13 as well.
   ASSERT_TRUE(SendCar("car-a", 13, &reply).ok());
   ASSERT_TRUE(reply.waiting());
   v1::QueryAuditRequest q;
@@ -291,12 +318,12 @@ TEST_F(AdminTest, BlockUnblockForceRelease_OverrideTheLedgerWithAReason) {
 TEST_F(AdminTest, Shutdown_StopsNewGrantsStopsCarsInMotionThenTellsEveryCarAndExits) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 2);
-  auto c = Car("car-c", 14);
+  auto c = Car("car-c", 10);
   v1::ReservePathReply r;
   ASSERT_TRUE(a->ReservePath({1, 6, 5}, false, &r).ok());
   auto waiting = std::async(std::launch::async, [&] {
     v1::ReservePathReply w;
-    return b->ReserveTarget(13, true, &w, 30s);  // waits for car-a on 6
+    return b->ReserveTarget(13, true, &w, 30s);  // waits for car-c standing on 10
   });
   ASSERT_TRUE(Eventually([&] { return Cars()["car-b"].state() == v1::CAR_WAITING; }));
   v1::ShutdownRequest req;
@@ -343,7 +370,7 @@ TEST_F(AdminTest, Shutdown_StopsNewGrantsStopsCarsInMotionThenTellsEveryCarAndEx
   EXPECT_EQ(AuditInDb("withdraw").size(), 1u);
   const auto done = AuditInDb("shutdown_done");
   ASSERT_EQ(done.size(), 1u);
-  EXPECT_NE(done[0].detail.find("at_rest=car-a@6,car-b@2,car-c@14"), std::string::npos)
+  EXPECT_NE(done[0].detail.find("at_rest=car-a@6,car-b@2,car-c@10"), std::string::npos)
       << done[0].detail;
   EXPECT_NE(done[0].detail.find("not_at_rest=-"), std::string::npos) << done[0].detail;
 }
@@ -366,7 +393,7 @@ TEST_F(AdminTest, QueryAudit_FiltersAndRefusesBadRanges) {
   q.set_kind("grant");
   auto grants = Audit(q);
   ASSERT_EQ(grants.size(), 1u);
-  EXPECT_EQ(grants[0].detail(), "path=1,6,10,14");
+  EXPECT_EQ(grants[0].detail(), "path=1,6,10,14 claims=none");
   EXPECT_EQ(grants[0].grant_id(), r.grant().grant_id());
   q.Clear();
   q.set_vertex_id(2);

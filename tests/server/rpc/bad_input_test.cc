@@ -18,6 +18,7 @@
 //   car-a stands on 1 (drop-off) with grant 1,6,5 (6 and 5 reserved);
 //   car-b stands on 2 (parking), idle;
 //   car-c stood on 9 and was lost (9 quarantined), its session fenced;
+//   car-d stands on 11, idle (a car that is not driving away: never followed);
 //   15 is blocked by an operator; 14 is free.
 // seed-16 edges: 1-6 2-6 5-6 6-7 6-10 3-7 4-7 7-8 7-10 9-10 10-11 10-13
 // 10-14 11-12 11-15 11-16; 6 7 10 11 are intersections (no role).
@@ -83,7 +84,8 @@ class BadInputTest : public RpcTest {
     a_ = Car("car-a", 1);
     b_ = Car("car-b", 2);
     auto c = Car("car-c", 9);
-    ASSERT_TRUE(a_ && b_ && c);
+    d_ = Car("car-d", 11);
+    ASSERT_TRUE(a_ && b_ && c && d_);
     v1::ReservePathReply r;
     ASSERT_TRUE(a_->ReservePath({1, 6, 5}, false, &r).ok());
     grant_a_ = r.grant().grant_id();
@@ -282,7 +284,7 @@ class BadInputTest : public RpcTest {
   std::vector<Case> AdminCases();
 
   std::unique_ptr<v1::Fleet::Stub> fleet_;
-  std::unique_ptr<CarClient> a_, b_;
+  std::unique_ptr<CarClient> a_, b_, d_;
   std::string c_session_;
   std::int64_t grant_a_ = 0;
   int played_ = 0;
@@ -371,12 +373,14 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
        "most once"},
       {S, "path", "over the 1 MiB message limit", reserve(over_limit),
        StatusCode::RESOURCE_EXHAUSTED, "larger than max"},
-      {S, "path", "another car's reserved vertex (fail fast)",
-       reserve(ReservePathB({2, 6, 10, 14})), StatusCode::FAILED_PRECONDITION,
-       "path 2,6,10,14 not granted: vertex 6 reserved by car-a; retry later, or set wait to "
-       "queue for it",
-       {{"request", "car-b", "path=2,6,10,14 wait=0"},
-        {"deny", "car-b", "blocked_by=vertex 6 reserved by car-a"}}},
+      // 6 is car-a's, but car-a drives through it: pipelined, only car-d's
+      // 11 is in the way (rules.h F1).
+      {S, "path", "a vertex another car stands on (fail fast)",
+       reserve(ReservePathB({2, 6, 10, 11, 16})), StatusCode::FAILED_PRECONDITION,
+       "path 2,6,10,11,16 not granted: vertex 11 occupied by car-d; retry later, or set wait "
+       "to queue for it",
+       {{"request", "car-b", "path=2,6,10,11,16 wait=0"},
+        {"deny", "car-b", "blocked_by=vertex 11 occupied by car-d"}}},
       // Target booking (rules.h R3): refused before the request is recorded.
       {S, "path", "a target another car's grant ends at", reserve(ReservePathB({2, 6, 5})),
        StatusCode::FAILED_PRECONDITION, "target 5 is booked by car-a (grant "},
@@ -916,8 +920,9 @@ TEST_F(BadInputTest, EveryFleetAndAdminRequestRefusesBadValuesPreciselyAndChange
   const DbDump start = Dump();
   ASSERT_FALSE(start.tables.empty());
   // The dump sees what the scene wrote: the comparison is not vacuous.
-  ASSERT_EQ(start.tables.at("holds").rows.size(), 6u);  // 1 5 6 (car-a), 2 (car-b), 9 (car-c), 15
-  ASSERT_EQ(start.tables.at("cars").rows.size(), 3u);
+  // 1 5 6 (car-a), 2 (car-b), 9 (car-c), 11 (car-d), 15
+  ASSERT_EQ(start.tables.at("holds").rows.size(), 7u);
+  ASSERT_EQ(start.tables.at("cars").rows.size(), 4u);
 
   Play(FleetUnaryCases());
   Play(DriveCases());

@@ -1,5 +1,7 @@
 #include "tests/server/rpc/car_client.h"
 
+#include <algorithm>
+
 namespace valet::testing {
 
 CarClient::CarClient(std::shared_ptr<grpc::Channel> channel, std::string car_id)
@@ -39,6 +41,7 @@ void CarClient::ReadLoop() {
   v1::ServerCommand cmd;
   while (stream_->Read(&cmd)) {
     std::lock_guard lock(mu_);
+    if (cmd.has_cleared()) cleared_.insert({cmd.cleared().grant_id(), cmd.cleared().vertex_id()});
     commands_.push_back(cmd);
     cv_.notify_all();
   }
@@ -179,8 +182,38 @@ grpc::Status CarClient::Arrive(std::int32_t vertex, v1::ReportArrivalReply* repl
   return stub_->ReportArrival(&ctx, r, reply != nullptr ? reply : &ignored);
 }
 
+std::optional<v1::GrantCut> CarClient::AwaitCleared(const v1::Grant& grant, std::int32_t vertex,
+                                                    std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  std::optional<v1::GrantCut> cut;
+  const bool cleared = cv_.wait_for(lock, timeout, [&] {
+    if (cleared_.count({grant.grant_id(), vertex}) > 0) return true;
+    for (auto it = commands_.begin(); it != commands_.end(); ++it) {
+      if (it->has_cut() && it->cut().grant().grant_id() == grant.grant_id()) {
+        cut = it->cut();
+        commands_.erase(it);
+        return true;
+      }
+    }
+    return ended_;
+  });
+  if (cleared && !cut && cleared_.count({grant.grant_id(), vertex}) > 0) return std::nullopt;
+  return cut ? cut : v1::GrantCut{};
+}
+
 grpc::Status CarClient::Drive(const v1::Grant& grant) {
   for (int i = 1; i < grant.path_size(); ++i) {
+    const bool claimed = std::any_of(grant.claims().begin(), grant.claims().end(),
+                                     [&](const v1::Claim& c) { return c.vertex_id() == grant.path(i); });
+    if (claimed) {
+      if (auto cut = AwaitCleared(grant, grant.path(i))) {
+        return {grpc::StatusCode::ABORTED,
+                cut->has_grant() ? "grant cut before " + std::to_string(cut->before()) + ": " +
+                                       cut->reason()
+                                 : "vertex " + std::to_string(grant.path(i)) +
+                                       " was never handed over"};
+      }
+    }
     if (grpc::Status s = Arrive(grant.path(i)); !s.ok()) return s;
     if (grpc::Status s = Release(grant.path(i - 1)); !s.ok()) return s;
   }

@@ -13,8 +13,10 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "valet/v1/fleet.grpc.pb.h"
@@ -67,8 +69,16 @@ class CarClient {
   grpc::Status Release(std::int32_t vertex, std::string session = "", std::int64_t epoch = -1);
   grpc::Status Arrive(std::int32_t vertex, v1::ReportArrivalReply* reply = nullptr);
 
+  // Pipelined grants (rules.h F3): waits for the Cleared command that hands
+  // `vertex`, a claim of `grant`, to this car (or finds it already heard). Nullopt once cleared; else
+  // the GrantCut that ended the grant before it, or, if none came within
+  // `timeout` (or the stream ended), an empty GrantCut.
+  std::optional<v1::GrantCut> AwaitCleared(const v1::Grant& grant, std::int32_t vertex,
+                                           std::chrono::milliseconds timeout = 30s);
+
   // Drives a granted path the way a car must: arrive at each vertex, then
-  // leave the one behind. Stops at the first refusal (returned).
+  // leave the one behind; a claimed vertex only once it was handed over.
+  // Stops at the first refusal (returned), or ABORTED where the grant was cut.
   grpc::Status Drive(const v1::Grant& grant);
 
  private:
@@ -88,6 +98,8 @@ class CarClient {
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<v1::ServerCommand> commands_;  // guarded by mu_
+  // (grant, vertex) of every Cleared heard, whether or not Await took it.
+  std::set<std::pair<std::int64_t, std::int32_t>> cleared_;  // guarded by mu_
   bool ended_ = false;                      // guarded by mu_
   bool finished_ = false;
   grpc::Status final_;

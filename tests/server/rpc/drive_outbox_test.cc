@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -26,11 +27,40 @@ TEST(DriveOutboxTest, WritesEveryQueuedCommandInOrderBeforeClosing) {
     written.push_back(c.pause().reason());
     return true;
   }, [] {});
+  ASSERT_TRUE(out.Greet(PauseCommand("welcome")));
   for (int i = 0; i < 100; ++i) ASSERT_TRUE(out.Push(PauseCommand(std::to_string(i))));
   out.Close();
-  ASSERT_EQ(written.size(), 100u);
-  for (int i = 0; i < 100; ++i) EXPECT_EQ(written[i], std::to_string(i));
+  ASSERT_EQ(written.size(), 101u);
+  EXPECT_EQ(written[0], "welcome");
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(written[i + 1], std::to_string(i));
   EXPECT_FALSE(out.Push(PauseCommand("late"))) << "a push after Close must be refused";
+}
+
+// A hand-over pushed for a car between its registration and its welcome
+// (crash_storm_test's cars saw a Cleared as their first command) waits for
+// the welcome; an outbox closed before any welcome writes nothing.
+TEST(DriveOutboxTest, TheWelcomeIsWrittenFirstWhateverWasPushedBeforeIt) {
+  std::vector<std::string> written;
+  {
+    DriveOutbox out([&](const v1::ServerCommand& c) {
+      written.push_back(c.pause().reason());
+      return true;
+    }, [] {});
+    ASSERT_TRUE(out.Push(PauseCommand("early")));
+    ASSERT_TRUE(out.Greet(PauseCommand("welcome")));
+    EXPECT_FALSE(out.Greet(PauseCommand("again"))) << "one welcome per stream";
+    ASSERT_TRUE(out.Push(PauseCommand("late")));
+    out.Close();
+  }
+  EXPECT_EQ(written, (std::vector<std::string>{"welcome", "early", "late"}));
+  written.clear();
+  DriveOutbox never([&](const v1::ServerCommand& c) {
+    written.push_back(c.pause().reason());
+    return true;
+  }, [] {});
+  ASSERT_TRUE(never.Push(PauseCommand("before a welcome that never comes")));
+  never.Close();
+  EXPECT_TRUE(written.empty());
 }
 
 TEST(DriveOutboxTest, ABrokenStreamRefusesFurtherPushes) {
@@ -39,6 +69,7 @@ TEST(DriveOutboxTest, ABrokenStreamRefusesFurtherPushes) {
     ++writes;
     return false;  // the car is gone
   }, [] {});
+  ASSERT_TRUE(out.Greet(PauseCommand("welcome")));
   ASSERT_TRUE(out.Push(PauseCommand("first")));
   // The writer marks the stream broken after its first failed write.
   for (int i = 0; i < 1000 && out.Push(PauseCommand("more")); ++i) {

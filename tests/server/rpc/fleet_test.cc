@@ -138,6 +138,22 @@ TEST_F(FleetTest, ReservePath_RejectsMalformedRequestsSayingWhatToFix) {
 }
 
 TEST_F(FleetTest, ReservePath_FailFastConflictNamesTheHolder) {
+  // car-a stands on 6 with no grant through it: a conflict under both rule
+  // sets (a pipelined grant follows only a car driving away, rules.h F1).
+  auto a = Car("car-a", 6);
+  auto b = Car("car-b", 2);
+  v1::ReservePathReply r;
+  EXPECT_RPC_ERROR(b->ReservePath({2, 6, 5}, false, &r), FAILED_PRECONDITION,
+                   "vertex 6 occupied by car-a");
+}
+
+// The lot's other rule set: whole-path grants (rules.h R2, pipelining = false).
+class WholePathFleetTest : public FleetTest {
+ protected:
+  void SetUp() override { StartServer(LotWithPipelining("seed-16", false)); }
+};
+
+TEST_F(WholePathFleetTest, ReservePath_FailFastConflictNamesTheReservingCar) {
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 2);
   Reserve(*a, {1, 6, 10, 14});
@@ -157,10 +173,9 @@ TEST_F(FleetTest, ReservePath_TargetOccupiedByAnotherCarIsNotGrantedFailFast) {
                    "car-a is parked on 14");
 }
 
-TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderHasLeft) {
-  auto a = Car("car-a", 1);
+TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderMovesOn) {
+  auto a = Car("car-a", 6);  // standing, with no grant through 6: car-b waits
   auto b = Car("car-b", 2);
-  v1::Grant ga = Reserve(*a, {1, 6, 5});
   auto waiting = std::async(std::launch::async, [&] {
     v1::ReservePathReply r;
     grpc::Status s = b->ReservePath({2, 6, 10, 14}, true, &r, 30s);
@@ -169,7 +184,9 @@ TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderHasLeft) {
   ASSERT_TRUE(Eventually([&] { return Cars()["car-b"].state() == v1::CAR_WAITING; }));
   // While it waits, car-b holds nothing but where it stands (invariant 3).
   EXPECT_EQ(Cars()["car-b"].holds_size(), 1);
-  ASSERT_TRUE(a->Drive(ga).ok());  // arrive 6, leave 1, arrive 5, leave 6
+  // Pipelined, car-b may be granted as soon as car-a's way off 6 is; whole-
+  // path, once car-a has left it. Either way its grant comes.
+  ASSERT_TRUE(a->Drive(Reserve(*a, {6, 5})).ok());  // arrive 5, leave 6
   auto [status, reply] = waiting.get();
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_TRUE(reply.waited());
@@ -180,9 +197,8 @@ TEST_F(FleetTest, ReservePath_WaitingRequestIsGrantedOnceTheHolderHasLeft) {
 }
 
 TEST_F(FleetTest, ReservePath_WaitPastItsDeadlineIsDeadlineExceededAndWithdrawn) {
-  auto a = Car("car-a", 1);
+  auto a = Car("car-a", 6);  // standing on 6, and it never moves
   auto b = Car("car-b", 2);
-  Reserve(*a, {1, 6, 5});  // granted, and car-a never drives it: 6 stays reserved
   v1::ReservePathReply r;
   const grpc::Status s = b->ReservePath({2, 6, 10, 14}, true, &r, 700ms);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << s.error_message();

@@ -176,8 +176,10 @@ TEST_F(LifecycleTest, Sigterm_WithOpenStreamsAndAWaitingCallExitsWithinTheDrainD
   StartServer(BundledLot("seed-16"), {"--drain-timeout-ms", "1500"});
   auto a = Car("car-a", 14);
   auto b = Car("car-b", 1);
+  auto standing = Car("car-c", 6);
   // car-a is granted its way out of 14 and never drives it: car-b may ask
-  // for 14 (figure-9 precedence; a parked car's spot is refused) and waits.
+  // for 14 (figure-9 precedence; a parked car's spot is refused), and waits
+  // for car-c, standing on 6 (with pipelining it follows car-a onto 10 and 14).
   v1::ReservePathReply away;
   ASSERT_TRUE(a->ReservePath({14, 10, 9}, false, &away).ok());
   auto waiting = std::async(std::launch::async, [&] {

@@ -3,8 +3,6 @@
 // each claimed vertex is handed to it, and, when the car ahead stops
 // instead, is cut and gets the rest of its way as a Navigate in its old
 // FIFO place. TearDown replays the audit log (F3: no car passes a claim).
-#include <fstream>
-
 #include "tests/server/rpc/rpc_fixture.h"
 
 namespace valet::testing {
@@ -12,27 +10,10 @@ namespace {
 
 class PipelinedRpcTest : public RpcTest {
  protected:
-  // seed-16 with policy.pipelining = true (the lot file's switch).
-  std::string PipelinedLot() {
-    const std::string path = dir_.File("seed-16-pipelined.toml");
-    std::ifstream in(BundledLot("seed-16"));
-    std::ofstream out(path);
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.rfind("graph", 0) == 0) {
-        line = "graph = \"" + std::string(VALET_SOURCE_DIR) + "/lots/seed-16.graph\"";
-      }
-      if (line.rfind("pipelining", 0) == 0) continue;
-      out << line << "\n";
-      if (line == "[policy]") out << "pipelining = true\n";
-    }
-    return path;
-  }
-
   // car-a drives 1 -> 6 -> 10 -> 14; car-b asks for 2 -> 6 -> 7 -> 3, which
   // only 6 shares: it is granted at once, behind car-a on 6.
   void GrantBehind() {
-    StartServer(PipelinedLot());
+    StartServer(LotWithPipelining("seed-16", true));
     a_ = Car("car-a", 1);
     b_ = Car("car-b", 2);
     ASSERT_TRUE(a_->ReservePath({1, 6, 10, 14}, false, &ra_).ok());

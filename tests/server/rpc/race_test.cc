@@ -2,6 +2,7 @@
 // ever granted to two cars at once — checked live from the grant replies and
 // afterwards by replaying the audit log (TearDown) — FIFO among conflicting
 // waiters, and a non-conflicting request is not held up by them.
+#include <algorithm>
 #include <atomic>
 #include <future>
 #include <random>
@@ -19,16 +20,33 @@ namespace {
 // as another car's while being granted means the server granted it twice.
 class HoldModel {
  public:
+  // A claimed vertex (rules.h F2) is not the car's until it is handed over.
   std::string Grant(const std::string& car, const v1::Grant& g) {
     std::lock_guard lock(mu_);
+    std::set<int> claimed;
+    for (const v1::Claim& c : g.claims()) claimed.insert(c.vertex_id());
     for (int i = 1; i < g.path_size(); ++i) {
+      if (claimed.count(g.path(i)) > 0) continue;
       auto it = holder_.find(g.path(i));
       if (it != holder_.end() && it->second != car) {
         return "vertex " + std::to_string(g.path(i)) + " granted to " + car + " while " +
                it->second + " holds it";
       }
     }
-    for (int v : g.path()) holder_[v] = car;
+    for (int v : g.path()) {
+      if (claimed.count(v) == 0) holder_[v] = car;
+    }
+    return "";
+  }
+  // A claim handed over (a Cleared command): the car ahead must have left.
+  std::string Cleared(const std::string& car, int vertex) {
+    std::lock_guard lock(mu_);
+    auto it = holder_.find(vertex);
+    if (it != holder_.end() && it->second != car) {
+      return "vertex " + std::to_string(vertex) + " handed to " + car + " while " + it->second +
+             " holds it";
+    }
+    holder_[vertex] = car;
     return "";
   }
   void Drop(const std::string& car, int vertex) {
@@ -118,6 +136,26 @@ RaceResult Race(const std::shared_ptr<grpc::Channel>& channel, const std::vector
           }
         }
         for (int k = 1; k < g.path_size(); ++k) {
+          const bool claimed =
+              std::any_of(g.claims().begin(), g.claims().end(),
+                          [&](const v1::Claim& c) { return c.vertex_id() == g.path(k); });
+          if (claimed) {
+            // Pipelined (rules.h F3): it waits on the vertex before until the
+            // car ahead has left this one, or stops there when it is cut.
+            if (auto cut = car.AwaitCleared(g, g.path(k))) {
+              for (int j = k; j < g.path_size(); ++j) model.Drop(car.car_id(), g.path(j));
+              if (!cut->has_grant()) {
+                std::lock_guard again(mu);
+                result.violations.push_back(car.car_id() + " was never handed " +
+                                            std::to_string(g.path(k)));
+              }
+              return g.path(k - 1);  // a re-queued rest comes as a Navigate
+            }
+            std::lock_guard again(mu);
+            if (std::string bad = model.Cleared(car.car_id(), g.path(k)); !bad.empty()) {
+              result.violations.push_back(bad);
+            }
+          }
           grpc::Status arrived = car.Arrive(g.path(k));
           model.Drop(car.car_id(), g.path(k - 1));
           grpc::Status left = car.Release(g.path(k - 1));
@@ -198,8 +236,11 @@ TEST_F(RaceTest, SixteenCarsOnAThousandVertexLotNeverShareAVertex) {
   EXPECT_GE(r.grants, 16) << "timeouts: " << r.timeouts;
 }
 
+// Whole-path grants (rules.h R2 and R4): pipelined, car-b and car-c would be
+// granted behind car-a at once (ledger_stress_test checks that no waiter is
+// overtaken under either rule set).
 TEST_F(RaceTest, ConflictingWaitersAreGrantedFifoAndOthersAreNotHeldUp) {
-  StartServer();
+  StartServer(LotWithPipelining("seed-16", false));
   auto a = Car("car-a", 1);
   auto b = Car("car-b", 2);
   auto c = Car("car-c", 8);

@@ -40,6 +40,25 @@ class RpcTest : public ::testing::Test {
     admin_ = v1::Admin::NewStub(channel_);
   }
 
+  // A copy of bundled lot `name` with policy.pipelining set to `on` (rules.h
+  // F1-F5; the default is on): for tests of one rule set whatever the
+  // default, e.g. R2's whole-path waits.
+  std::string LotWithPipelining(const std::string& name, bool on) {
+    const std::string path = dir_.File(name + (on ? "-pipelined" : "-whole-path") + ".toml");
+    std::ifstream in(BundledLot(name));
+    std::ofstream out(path);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("graph", 0) == 0) {
+        line = "graph = \"" + std::string(VALET_SOURCE_DIR) + "/lots/" + name + ".graph\"";
+      }
+      if (line.rfind("pipelining", 0) == 0) continue;
+      out << line << "\n";
+      if (line == "[policy]") out << "pipelining = " << (on ? "true" : "false") << "\n";
+    }
+    return path;
+  }
+
   // The server exits by itself (ordered shutdown); it must exit 0 within `within`.
   void AwaitServerExit(std::chrono::milliseconds within = std::chrono::seconds(20)) {
     ASSERT_TRUE(server_);
