@@ -66,6 +66,7 @@ std::optional<std::string> WhyNotLeading(const LedgerState& s, const HoldRecord&
   if (h.kind == HoldKind::kBlocked || h.holder == kOperatorHolder) {
     return "vertex " + v + " is blocked by an operator";
   }
+  if (s.paused.count(h.holder) > 0) return h.holder + " is paused by an operator";
   if (h.kind == HoldKind::kQuarantined) {
     const CarRecord* car = s.FindCar(h.holder);
     return car != nullptr && !car->lost

@@ -313,8 +313,10 @@ class Ledger::Writer {
       return false;
     }
     const auto closed = state_.grants_closed;  // not stored: see LedgerState
+    const auto paused = state_.paused;
     state_ = LedgerState::FromImage(*image);
     state_.grants_closed = closed;
+    state_.paused = paused;
     state_.pipelining = lot_.policy().pipelining;
     healthy_ = true;
     return true;
@@ -460,6 +462,13 @@ Status Ledger::StopAt(const std::string& car_id, Epoch epoch, VertexId vertex,
                       std::string reason) {
   return CallStatus([&](Txn& txn, GrantedList& g) {
     return rules::StopAt(lot_, txn, car_id, epoch, vertex, reason, g);
+  });
+}
+
+Status Ledger::Pause(const std::vector<std::string>& cars, std::optional<std::string> car_id,
+                     std::string reason, bool paused) {
+  return CallStatus([&](Txn& txn, GrantedList& g) {
+    return rules::Pause(txn, cars, car_id, reason, paused, g);
   });
 }
 

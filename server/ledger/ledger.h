@@ -260,6 +260,13 @@ class Ledger {
   // or reserved by a car that is not lost is refused (rules.h, P4).
   Status ForceRelease(VertexId vertex, std::string reason);
 
+  // An operator pauses `cars` (paused = true) or resumes them: one audit
+  // row (`kind` "pause" or "resume", for `car_id` or, when empty, the lot),
+  // and with pipelining the followers behind a paused car are cut and
+  // re-queued, granted again once it resumes (rules.h F6).
+  Status Pause(const std::vector<std::string>& cars, std::optional<std::string> car_id,
+               std::string reason, bool paused);
+
   // Ordered shutdown, step one: no grant is made from now on — Reserve is
   // refused (FAILED_PRECONDITION) and waiting requests stay waiting. Held
   // vertices are untouched, so moving cars can still stop at their next vertex.

@@ -31,6 +31,10 @@ struct LedgerState {
   // The lot's policy.pipelining (rules.h F1-F5). Memory only: it comes from
   // the lot file, set by the writer at start and kept across reloads.
   bool pipelining = false;
+  // Cars an operator paused (rules.h F6): never followed until resumed.
+  // Memory only, like the sessions' paused flag: a restarted server has
+  // paused nobody, and a car granted behind one then simply waits.
+  std::set<std::string> paused;
 
   static LedgerState FromImage(const LedgerImage& image);
 

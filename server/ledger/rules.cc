@@ -78,14 +78,17 @@ std::vector<Conflict> ConflictsFor(const LedgerState& state, const WaitGraph& gr
     }
     if (h == nullptr) continue;
     if (state.pipelining && !follow::WhyNotLeading(state, *h, next_grant)) {
-      // F1: granted behind cars passing through, unless one of them ends here.
-      bool ends_here = false;
+      // F1: granted behind cars passing through, unless one of them ends
+      // here or is paused (F6).
+      bool stops_here = false;
       if (queue != queues.end()) {
         for (GrantId id : queue->second) {
-          ends_here = ends_here || state.active_grants.at(id).path.back() == path[i];
+          const GrantRecord& ahead = state.active_grants.at(id);
+          stops_here = stops_here || ahead.path.back() == path[i] ||
+                       state.paused.count(ahead.car_id) > 0;
         }
       }
-      if (!ends_here) continue;
+      if (!stops_here) continue;
     }
     out.push_back(Conflict{path[i], h->holder, h->kind, std::nullopt});
   }
@@ -421,6 +424,10 @@ void Settle(Txn& txn) {
       for (std::size_t k = 1; k < queue.size() && !cut; ++k) {
         for (std::size_t j = 0; j < k; ++j) {
           const GrantRecord& ahead = s.active_grants.at(queue[j]);
+          if (s.paused.count(ahead.car_id) > 0) {  // F6
+            cut.emplace(queue[k], v, ahead.car_id + " is paused by an operator");
+            break;
+          }
           if (ahead.path.back() == v) {
             cut.emplace(queue[k], v,
                         "vertex " + V(v) + " is the end of " + ahead.car_id + "'s grant " +
@@ -1099,6 +1106,23 @@ Status Record(Txn& txn, const std::string& kind, const std::optional<std::string
   }
   txn.Audit({.kind = kind, .car_id = car_id, .vertex_id = vertex, .grant_id = std::nullopt,
              .request_id = std::nullopt, .detail = detail});
+  return Status::Ok();
+}
+
+Status Pause(Txn& txn, const std::vector<std::string>& cars,
+             const std::optional<std::string>& car_id, const std::string& reason, bool paused,
+             Granted& granted) {
+  txn.Audit({.kind = paused ? "pause" : "resume", .car_id = car_id, .vertex_id = std::nullopt,
+             .grant_id = std::nullopt, .request_id = std::nullopt,
+             .detail = "reason=" + reason + " cars=" + std::to_string(cars.size())});
+  for (const std::string& car : cars) {
+    if (paused) {
+      txn.Pause(car);
+    } else {
+      txn.Resume(car);
+    }
+  }
+  PromoteWaiting(txn, granted);  // F6: cuts behind the paused, grants after a resume
   return Status::Ok();
 }
 

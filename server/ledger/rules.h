@@ -121,6 +121,15 @@
 //    behind a moving leader is no stall; a follower behind a leader that
 //    stops is cut (F4), and its re-queued request is reported as a stall
 //    if nothing will free what it waits for.
+// F6 Pause. A car an operator paused is never followed (F1) until resumed:
+//    its holds will not be released while it stands still, so each claim
+//    queued behind it — on a vertex it holds or one it claims ahead of
+//    others — is cut before that vertex (F4, cause=pause) and its request
+//    re-queued in its old place; new requests wait instead of claiming. On
+//    Resume it may be followed again, and the re-queued requests are granted
+//    as F1 allows. Safe: a pause only removes follow edges and ends grants
+//    early, so F5's argument holds as it stands; live: the paused car's
+//    followers wait as requests (R4) and never behind a car that cannot move.
 //
 // The audit replay (audit_replay.cc) applies R1–R4 and F1–F3 again,
 // independently, to every log; the randomized checkers (tests/server/ledger,
@@ -198,6 +207,10 @@ Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
               const std::string& reason, Granted& granted);
 Status Quarantine(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
                   Granted& granted);
+// F6: an operator's Pause or Resume of `cars` (rules.h F6).
+Status Pause(Txn& txn, const std::vector<std::string>& cars,
+             const std::optional<std::string>& car_id, const std::string& reason, bool paused,
+             Granted& granted);
 // The ledger follows the car, not the plan: rules C1-C3 (issue 20).
 //
 // A car reports OFF_PATH when its robot is not where its grant says (out of

@@ -1,5 +1,6 @@
 #include "server/ledger/txn.h"
 
+#include <algorithm>
 #include <cassert>
 
 #include "server/ledger/audit_chain.h"
@@ -36,10 +37,26 @@ void Txn::InsertHold(HoldRecord hold) {
   change_.insert_holds.push_back(std::move(hold));
 }
 
+// The store applies a change's erases, then its updates, then its inserts
+// (records.h). So that any sequence of operations on one vertex within one
+// transaction (granted, then cut, in one Settle; handed over, then cut) comes
+// out right, a hold inserted in this change is updated or erased in place.
+namespace {
+std::vector<HoldRecord>::iterator Pending(std::vector<HoldRecord>& holds, VertexId vertex) {
+  return std::find_if(holds.begin(), holds.end(),
+                      [&](const HoldRecord& h) { return h.vertex_id == vertex; });
+}
+}  // namespace
+
 void Txn::UpdateHold(HoldRecord hold) {
   auto it = state_.holds.find(hold.vertex_id);
   assert(it != state_.holds.end() && it->second.holder == hold.holder);
   it->second = hold;
+  if (auto inserted = Pending(change_.insert_holds, hold.vertex_id);
+      inserted != change_.insert_holds.end()) {
+    *inserted = std::move(hold);
+    return;
+  }
   change_.update_holds.push_back(std::move(hold));
 }
 
@@ -49,7 +66,12 @@ void Txn::EraseHold(VertexId vertex) {
   auto by = state_.holds_by_holder.find(it->second.holder);
   by->second.erase(vertex);
   if (by->second.empty()) state_.holds_by_holder.erase(by);
-  change_.erase_holds.push_back(it->second);
+  std::erase_if(change_.update_holds, [&](const HoldRecord& h) { return h.vertex_id == vertex; });
+  if (auto inserted = Pending(change_.insert_holds, vertex); inserted != change_.insert_holds.end()) {
+    change_.insert_holds.erase(inserted);  // never stored: nothing to erase
+  } else {
+    change_.erase_holds.push_back(it->second);
+  }
   state_.holds.erase(it);
 }
 

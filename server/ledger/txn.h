@@ -41,6 +41,8 @@ class Txn {
   void PutGrant(GrantRecord grant);      // active grants kept in state; others dropped
   void PutRequest(RequestRecord request); // waiting ones kept in state; others dropped
   void CloseGrants(const std::string& reason) { state_.grants_closed = reason; }
+  void Pause(const std::string& car) { state_.paused.insert(car); }
+  void Resume(const std::string& car) { state_.paused.erase(car); }
   // The parking manager's rows, committed with this operation; missions
   // put get `since` (the seq of the audit row that records them).
   void SaveManager(ManagerChange change, AuditSeq since);

@@ -12,7 +12,7 @@ namespace {
 
 // Pause and Resume: one car, or every connected car when car_id is empty.
 Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_id,
-                                          const std::string& reason, const std::string& kind,
+                                          const std::string& reason,
                                           const v1::ServerCommand& cmd, bool paused) {
   VALET_RETURN_IF_ERROR(core.CheckText("reason", reason, true));
   if (!car_id.empty()) VALET_RETURN_IF_ERROR(CheckCarId("car_id", car_id));
@@ -24,9 +24,9 @@ Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_
     if (!session.ok()) return session.status();
     cars.push_back(car_id);
   }
-  VALET_RETURN_IF_ERROR(core.ledger().Record(
-      kind, car_id.empty() ? std::nullopt : std::optional(car_id), std::nullopt,
-      "reason=" + reason + " cars=" + std::to_string(cars.size())));
+  // With pipelining, the ledger cuts the followers of a paused car (rules.h F6).
+  VALET_RETURN_IF_ERROR(core.ledger().Pause(
+      cars, car_id.empty() ? std::nullopt : std::optional(car_id), reason, paused));
   std::vector<std::string> told;
   for (const std::string& id : cars) {
     core.sessions().Update(id, [&](CarSession& s) { s.paused = paused; });
@@ -123,7 +123,7 @@ grpc::Status HandleShutdown(RpcCore& core, const v1::ShutdownRequest& request,
 grpc::Status HandlePause(RpcCore& core, const v1::PauseRequest& request, v1::PauseReply* reply) {
   v1::ServerCommand cmd;
   cmd.mutable_pause()->set_reason(request.reason());
-  auto told = TellCars(core, request.car_id(), request.reason(), "pause", cmd, true);
+  auto told = TellCars(core, request.car_id(), request.reason(), cmd, true);
   if (!told.ok()) return ToGrpc(told.status());
   for (const std::string& car : *told) reply->add_cars(car);
   return grpc::Status::OK;
@@ -133,7 +133,7 @@ grpc::Status HandleResume(RpcCore& core, const v1::ResumeRequest& request,
                           v1::ResumeReply* reply) {
   v1::ServerCommand cmd;
   cmd.mutable_resume()->set_reason(request.reason());
-  auto told = TellCars(core, request.car_id(), request.reason(), "resume", cmd, false);
+  auto told = TellCars(core, request.car_id(), request.reason(), cmd, false);
   if (!told.ok()) return ToGrpc(told.status());
   for (const std::string& car : *told) reply->add_cars(car);
   return grpc::Status::OK;

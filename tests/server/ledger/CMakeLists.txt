@@ -40,3 +40,9 @@ valet_add_test(NAME ledger_pipelined_test LABEL unit
   SOURCES pipelined_test.cc
   LIBS valet_ledger)
 target_include_directories(ledger_pipelined_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# A transaction's Change comes out to its in-memory holds, whatever it did to a vertex.
+valet_add_test(NAME ledger_txn_test LABEL unit
+  SOURCES txn_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_txn_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -69,6 +69,19 @@ class CarDriver {
   // One random action. `on_grant` sees every grant the car was given.
   std::optional<std::string> Step(const std::function<void(const Grant&)>& on_grant) {
     ApplyCut();
+    if (paused_) {  // an operator paused it mid-grant: it stands until resumed
+      if (!Chance(0.2)) return std::nullopt;
+      Status resumed = ledger_.Pause({car_}, car_, "test: resume", false);
+      if (!resumed.ok()) return Fail("resume", resumed);
+      paused_ = false;
+      return std::nullopt;
+    }
+    if (!path_.empty() && Chance(0.01)) {  // rules.h F6: its followers are cut
+      Status paused = ledger_.Pause({car_}, car_, "test: pause", true);
+      if (!paused.ok()) return Fail("pause", paused);
+      paused_ = true;
+      return std::nullopt;
+    }
     if (!path_.empty()) return Drive();
     if (!behind_.empty()) return ReleaseBehind();
     Adopt();
@@ -325,6 +338,7 @@ class CarDriver {
   GrantId grant_id_ = 0;           // the grant path_ came from
   std::set<VertexId> claims_;      // its vertices not clear when granted
   std::optional<RequestId> pending_;  // re-queued after a cut, not granted yet
+  bool paused_ = false;               // by its operator (rules.h F6)
   std::pair<GrantId, std::size_t> cut_seen_{0, 0};  // the last cut applied: grant, its length
   std::string history_;            // the last session or grant event, for failure messages
 };

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -44,14 +45,21 @@ int main(int argc, char** argv) {
   }
   const VertexId starts[] = {1, 4, 13, 16};
   const auto seed = static_cast<std::uint32_t>(std::atoi(argv[2]));
+  // Every car enters (or resyncs) before any drives: a car driving first
+  // could otherwise take another's start vertex before it entered.
+  std::vector<std::unique_ptr<valet::testing::CarDriver>> cars;
+  for (int i = 0; i < 4; ++i) {
+    cars.push_back(std::make_unique<valet::testing::CarDriver>(
+        **ledger, board, "car-" + std::to_string(i), seed * 10 + i));
+    if (auto failure = cars.back()->Start(starts[i])) {
+      Say("failure " + *failure);
+      std::_Exit(1);
+    }
+  }
   std::vector<std::thread> threads;
   for (int i = 0; i < 4; ++i) {
     threads.emplace_back([&, i] {
-      valet::testing::CarDriver car(**ledger, board, "car-" + std::to_string(i), seed * 10 + i);
-      if (auto failure = car.Start(starts[i])) {
-        Say("failure " + *failure);
-        std::_Exit(1);
-      }
+      valet::testing::CarDriver& car = *cars[static_cast<std::size_t>(i)];
       while (true) {
         auto failure = car.Step([](const Grant& g) { Say("grant " + std::to_string(g.grant_id)); });
         if (failure) {

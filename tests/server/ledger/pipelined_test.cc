@@ -183,6 +183,38 @@ TEST_F(PipelinedTest, Cut_LeaderStopsFollowerStopsBeforeItAndWaitsInItsOldPlace)
   Drive("car-b", b, 6, 2);
 }
 
+// F6: a paused car is not followed. Its follower is cut and waits in its old
+// place; a new request is refused instead of claiming; on Resume the
+// follower is granted again behind it.
+TEST_F(PipelinedTest, Cut_APausedLeaderCutsItsFollowersUntilItResumes) {
+  const Epoch a = Enter("car-a", 1);
+  const Epoch b = Enter("car-b", 2);
+  const Epoch c = Enter("car-c", 5);
+  ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
+  const ReserveOutcome fb = Reserve("car-b", b, {2, 6, 7, 3});
+  ASSERT_EQ(fb.grant.claims, (std::vector<Claim>{{6, "car-a"}}));
+  ASSERT_TRUE(ledger().Pause({"car-a"}, "car-a", "test: person on the lane", true).ok());
+  const auto cut = board().CutOf(fb.grant.grant_id);
+  ASSERT_TRUE(cut) << DumpState();
+  EXPECT_EQ(cut->before, 6);
+  EXPECT_EQ(cut->requeued, fb.request_id);
+  EXPECT_EQ(cut->reason, "car-a is paused by an operator");
+  // While car-a is paused nobody is granted behind it.
+  EXPECT_EQ(Reserve("car-c", c, {5, 6, 10, 13}).kind, Kind::kDenied);
+  ASSERT_EQ(ledger().Snapshot().waiting.size(), 1u);
+  ExpectFollowGraphSound();
+  // Resumed: car-b is granted again under its old request, behind car-a.
+  ASSERT_TRUE(ledger().Pause({"car-a"}, "car-a", "test: lane clear", false).ok());
+  auto again = board().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
+  ASSERT_TRUE(again) << DumpState();
+  EXPECT_EQ(again->claims, (std::vector<Claim>{{6, "car-a"}}));
+  ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
+  Drive("car-a", a, 10, 1);
+  ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
+  ASSERT_TRUE(board().WaitHanded(again->grant_id, 6, milliseconds(5000)));
+  Drive("car-b", b, 6, 2);
+}
+
 TEST_F(PipelinedTest, Cut_ALostLeaderCutsItsFollowerAndItsOwnClaims) {
   const Epoch a = Enter("car-a", 1);
   const Epoch b = Enter("car-b", 2);

@@ -91,5 +91,46 @@ TEST_F(PipelinedRpcTest, ALeaderThatStopsCutsTheFollowerWhoseRestComesAsNavigate
   EXPECT_EQ(AuditInDb("cut").size(), 1u);
 }
 
+// rules.h F6 through Admin.Pause: the paused leader's follower is cut before
+// 6 at once; after Resume its rest is granted again behind car-a and pushed
+// as a Navigate, and it is handed 6 once car-a has left it.
+TEST_F(PipelinedRpcTest, PausingTheLeaderCutsTheFollowerAndResumingGrantsItAgain) {
+  GrantBehind();
+  auto admin = [&](bool pause) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+    if (pause) {
+      v1::PauseRequest r;
+      r.set_car_id("car-a");
+      r.set_reason("person on the lane");
+      v1::PauseReply reply;
+      return admin_->Pause(&ctx, r, &reply);
+    }
+    v1::ResumeRequest r;
+    r.set_car_id("car-a");
+    r.set_reason("lane clear");
+    v1::ResumeReply reply;
+    return admin_->Resume(&ctx, r, &reply);
+  };
+  ASSERT_TRUE(admin(true).ok());
+  auto cut = b_->Await([](const v1::ServerCommand& c) { return c.has_cut(); });
+  ASSERT_TRUE(cut);
+  EXPECT_EQ(cut->cut().before(), 6);
+  EXPECT_EQ(cut->cut().requeued_request_id(), rb_.request_id());
+  EXPECT_EQ(cut->cut().reason(), "car-a is paused by an operator");
+  ASSERT_TRUE(admin(false).ok());
+  auto rest = b_->Await([](const v1::ServerCommand& c) { return c.has_navigate(); });
+  ASSERT_TRUE(rest);
+  const v1::Grant& g = rest->navigate().grant();
+  ASSERT_EQ(g.claims_size(), 1);
+  EXPECT_EQ(g.claims(0).vertex_id(), 6);
+  EXPECT_EQ(g.claims(0).after(), "car-a");
+  ASSERT_TRUE(a_->Drive(ra_.grant()).ok());
+  ASSERT_TRUE(b_->Drive(g).ok());
+  const auto cuts = AuditInDb("cut");
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_NE(cuts[0].detail.find("cause=pause"), std::string::npos) << cuts[0].detail;
+}
+
 }  // namespace
 }  // namespace valet::testing
