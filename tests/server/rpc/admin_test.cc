@@ -26,6 +26,19 @@ class AdminTest : public RpcTest {
     r.set_reason("test");
     return Call3(&v1::Admin::Stub::SendCar, r, reply);
   }
+  // car-b stands on 14 and is granted its way out (14 -> 10 -> 9) but has
+  // not moved yet; then car-a, on 1, is sent to 14 (figure-9 precedence).
+  struct LeavingTarget {
+    std::unique_ptr<CarClient> a, b;
+    v1::ReservePathReply away;
+    v1::SendCarReply reply;
+  };
+  LeavingTarget SendToALeavingTarget() {
+    LeavingTarget t{Car("car-a", 1), Car("car-b", 14), {}, {}};
+    EXPECT_TRUE(t.b->ReservePath({14, 10, 9}, false, &t.away).ok());
+    EXPECT_TRUE(SendCar("car-a", 14, &t.reply).ok());
+    return t;
+  }
   grpc::Status Block(std::int32_t v, const std::string& reason) {
     v1::BlockVertexRequest r;
     r.set_vertex_id(v);
@@ -158,14 +171,10 @@ class WholePathAdminTest : public AdminTest {
 };
 
 TEST_F(AdminTest, SendCar_ToATargetItsCarIsLeavingIsGrantedBehindItAndClearedAsItLeaves) {
-  auto a = Car("car-a", 1);
-  auto b = Car("car-b", 14);
-  // car-b is granted its way out of 14 but has not moved yet: car-a follows
-  // it (rules.h F1) on 10 and onto 14, each handed over as car-b leaves it.
-  v1::ReservePathReply away;
-  ASSERT_TRUE(b->ReservePath({14, 10, 9}, false, &away).ok());
-  v1::SendCarReply reply;
-  ASSERT_TRUE(SendCar("car-a", 14, &reply).ok());
+  // car-a follows car-b (rules.h F1) on 10 and onto 14, each handed over as
+  // car-b leaves it.
+  auto [a, b, away, reply] = SendToALeavingTarget();
+  ASSERT_FALSE(HasFailure());
   ASSERT_FALSE(reply.waiting());
   std::vector<std::pair<int, std::string>> claims;
   for (const v1::Claim& c : reply.grant().claims()) claims.emplace_back(c.vertex_id(), c.after());
@@ -181,14 +190,9 @@ TEST_F(AdminTest, SendCar_ToATargetItsCarIsLeavingIsGrantedBehindItAndClearedAsI
 }
 
 TEST_F(WholePathAdminTest, SendCar_ToAnOccupiedTargetWaitsAndNavigatesOnceItIsFree) {
-  auto a = Car("car-a", 1);
-  auto b = Car("car-b", 14);
-  // car-b is granted its way out of 14 but has not moved yet: its spot may
-  // be asked for (figure-9 precedence), and car-a waits for it to leave.
-  v1::ReservePathReply away;
-  ASSERT_TRUE(b->ReservePath({14, 10, 9}, false, &away).ok());
-  v1::SendCarReply reply;
-  ASSERT_TRUE(SendCar("car-a", 14, &reply).ok());
+  // car-b's spot may be asked for, and car-a waits for it to leave.
+  auto [a, b, away, reply] = SendToALeavingTarget();
+  ASSERT_FALSE(HasFailure());
   EXPECT_TRUE(reply.waiting());
   ASSERT_GE(reply.waiting_for_size(), 1);
   EXPECT_EQ(reply.waiting_for(0).holder(), "car-b");
