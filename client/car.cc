@@ -30,17 +30,16 @@ Result<std::unique_ptr<Car>> Car::Create(CarOptions options, LotMap lot, Session
                                          const dss::RobotPose& first_pose, SteadyTime now,
                                          std::uint64_t sequence) {
   const double max_wheel = lot.policy.max_wheel_speed;
-  auto law = MakeControlLaw(options.law, options.cruise_speed_per_s, max_wheel);
-  if (!law.ok()) return law.status();
-  auto watch = ObstructionWatch::Create(ObstructionConfigFor(lot.policy));
-  if (!watch.ok()) return watch.status();
-  auto corridor = CorridorWatch::Create(
-      {.tick_s = options.sim_tick_s, .hold_fraction = kReleaseMarginFraction});
-  if (!corridor.ok()) return corridor.status();
-  auto battery = Battery::Create({.level = options.battery,
-                                  .charge_per_s = options.charge_per_s,
-                                  .charged_threshold = lot.policy.battery_charged});
-  if (!battery.ok()) return battery.status();
+  VALET_ASSIGN_OR_RETURN(auto law,
+                         MakeControlLaw(options.law, options.cruise_speed_per_s, max_wheel));
+  VALET_ASSIGN_OR_RETURN(auto watch, ObstructionWatch::Create(ObstructionConfigFor(lot.policy)));
+  VALET_ASSIGN_OR_RETURN(
+      auto corridor, CorridorWatch::Create(
+                         {.tick_s = options.sim_tick_s, .hold_fraction = kReleaseMarginFraction}));
+  VALET_ASSIGN_OR_RETURN(auto battery,
+                         Battery::Create({.level = options.battery,
+                                          .charge_per_s = options.charge_per_s,
+                                          .charged_threshold = lot.policy.battery_charged}));
   const Eigen::Vector2d at(first_pose.x, first_pose.y);
   const std::optional<VertexId> standing = lot.StandingOn(at);
   if (!standing) {
@@ -49,9 +48,8 @@ Result<std::unique_ptr<Car>> Car::Create(CarOptions options, LotMap lot, Session
         std::to_string(at.y()) + ") is within no vertex's radius (" +
         std::to_string(lot.policy.vertex_radius) + "); place it on a vertex of the lot");
   }
-  std::unique_ptr<Car> car(new Car(std::move(options), std::move(lot), session,
-                                   std::move(law).value(), std::move(watch).value(),
-                                   std::move(corridor).value(), std::move(battery).value()));
+  std::unique_ptr<Car> car(new Car(std::move(options), std::move(lot), session, std::move(law),
+                                   std::move(watch), std::move(corridor), std::move(battery)));
   VALET_RETURN_IF_ERROR(car->navigator_.StandOn(*standing));
   // The first pose is the start of the jump check.
   (void)car->corridor_.Check(car->lot_, at, sequence, *standing, std::nullopt);

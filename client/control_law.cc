@@ -95,16 +95,16 @@ WheelSpeeds HeadingLaw::Step(const Eigen::Vector2d& position, double heading_rad
 Result<std::unique_ptr<ControlLaw>> MakeControlLaw(std::string_view name, double cruise_speed_per_s,
                                                    double max_wheel_speed_per_s) {
   if (name == "paper") {
-    auto law = PaperLaw::Create({.speed_per_s = cruise_speed_per_s,
-                                 .max_wheel_speed_per_s = max_wheel_speed_per_s});
-    if (!law.ok()) return law.status();
-    return std::unique_ptr<ControlLaw>(std::make_unique<PaperLaw>(*law));
+    VALET_ASSIGN_OR_RETURN(auto law,
+                           PaperLaw::Create({.speed_per_s = cruise_speed_per_s,
+                                             .max_wheel_speed_per_s = max_wheel_speed_per_s}));
+    return std::unique_ptr<ControlLaw>(std::make_unique<PaperLaw>(law));
   }
   if (name == "heading") {
-    auto law = HeadingLaw::Create({.cruise_speed_per_s = cruise_speed_per_s,
-                                   .max_wheel_speed_per_s = max_wheel_speed_per_s});
-    if (!law.ok()) return law.status();
-    return std::unique_ptr<ControlLaw>(std::make_unique<HeadingLaw>(*law));
+    VALET_ASSIGN_OR_RETURN(auto law,
+                           HeadingLaw::Create({.cruise_speed_per_s = cruise_speed_per_s,
+                                               .max_wheel_speed_per_s = max_wheel_speed_per_s}));
+    return std::unique_ptr<ControlLaw>(std::make_unique<HeadingLaw>(law));
   }
   return Status::InvalidArgument("unknown control law '" + std::string(name) +
                                  "'; known: heading (default), paper");

@@ -106,4 +106,23 @@ class [[nodiscard]] Result {
     if (!valet_status_.ok()) return valet_status_; \
   } while (0)
 
+// Declares or assigns `lhs` from the value of `expr`, a Result<T>, or returns
+// its Status from the enclosing function when it is not OK:
+//   VALET_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
+// `lhs` may be a declaration (`auto x`, `const Lot lot`) or an existing
+// variable; it must not contain an unparenthesised comma. The enclosing
+// function returns Status or any Result<U>. It expands to several
+// statements, so it stands on its own in a block, never as the body of an
+// unbraced if/else/for. For a failure that needs context added to its
+// message, write the check out instead.
+#define VALET_ASSIGN_OR_RETURN(lhs, ...)                                             \
+  VALET_ASSIGN_OR_RETURN_IMPL_(VALET_STATUS_CONCAT_(valet_result_, __COUNTER__), lhs, \
+                               __VA_ARGS__)
+#define VALET_ASSIGN_OR_RETURN_IMPL_(result, lhs, ...) \
+  auto result = (__VA_ARGS__);                         \
+  if (!result.ok()) return result.status();            \
+  lhs = std::move(result).value()
+#define VALET_STATUS_CONCAT_(a, b) VALET_STATUS_CONCAT_INNER_(a, b)
+#define VALET_STATUS_CONCAT_INNER_(a, b) a##b
+
 #endif  // VALET_COMMON_STATUS_H_

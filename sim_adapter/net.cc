@@ -88,13 +88,12 @@ Result<sockaddr_in> Resolve(const Endpoint& endpoint) {
 }  // namespace
 
 Result<UniqueFd> ListenTcp(const Endpoint& endpoint, Endpoint* bound) {
-  auto addr = Resolve(endpoint);
-  if (!addr.ok()) return addr.status();
+  VALET_ASSIGN_OR_RETURN(auto addr, Resolve(endpoint));
   UniqueFd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (!fd.valid()) return ErrnoStatus("socket");
   int one = 1;
   ::setsockopt(fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&*addr), sizeof *addr) < 0) {
+  if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
     return ErrnoStatus("bind " + endpoint.ToString());
   }
   if (::listen(fd.get(), 16) < 0) return ErrnoStatus("listen " + endpoint.ToString());
@@ -113,15 +112,14 @@ Result<UniqueFd> ListenTcp(const Endpoint& endpoint, Endpoint* bound) {
 }
 
 Result<UniqueFd> StartConnect(const Endpoint& endpoint, bool* in_progress) {
-  auto addr = Resolve(endpoint);
-  if (!addr.ok()) return addr.status();
+  VALET_ASSIGN_OR_RETURN(auto addr, Resolve(endpoint));
   UniqueFd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
   if (!fd.valid()) return ErrnoStatus("socket");
   // Commands are tiny and latency matters more than packet count.
   int one = 1;
   ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
   *in_progress = false;
-  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&*addr), sizeof *addr) < 0) {
+  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
     if (errno != EINPROGRESS) return ErrnoStatus("connect " + endpoint.ToString());
     *in_progress = true;
   }

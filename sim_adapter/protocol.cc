@@ -166,47 +166,36 @@ Result<RobotPose> ParseRobotPose(const FieldGroup& g) {
   static constexpr std::array<std::string_view, 4> kIrNames = {"ir_fl", "ir_ffl", "ir_ffr",
                                                                "ir_fr"};
   RobotPose pose;
-  auto id = ParseNonNegativeInt(g.where, "id", g.fields[0]);
-  if (!id.ok()) return id.status();
-  pose.id = *id;
-  auto x = ParseFinite(g.where, "x", g.fields[1]);
-  if (!x.ok()) return x.status();
-  auto y = ParseFinite(g.where, "y", g.fields[2]);
-  if (!y.ok()) return y.status();
-  auto angle = ParseFinite(g.where, "angle", g.fields[3]);
-  if (!angle.ok()) return angle.status();
-  pose.x = *x;
-  pose.y = *y;
-  pose.angle_rad = NormaliseAngle(*angle);
+  VALET_ASSIGN_OR_RETURN(auto id, ParseNonNegativeInt(g.where, "id", g.fields[0]));
+  pose.id = id;
+  VALET_ASSIGN_OR_RETURN(auto x, ParseFinite(g.where, "x", g.fields[1]));
+  VALET_ASSIGN_OR_RETURN(auto y, ParseFinite(g.where, "y", g.fields[2]));
+  VALET_ASSIGN_OR_RETURN(auto angle, ParseFinite(g.where, "angle", g.fields[3]));
+  pose.x = x;
+  pose.y = y;
+  pose.angle_rad = NormaliseAngle(angle);
   for (size_t s = 0; s < kIrNames.size(); ++s) {
-    auto ir = ParseFinite(g.where, kIrNames[s], g.fields[4 + s]);
-    if (!ir.ok()) return ir.status();
-    if (*ir < 0 || *ir > kIrRange) {
+    VALET_ASSIGN_OR_RETURN(auto ir, ParseFinite(g.where, kIrNames[s], g.fields[4 + s]));
+    if (ir < 0 || ir > kIrRange) {
       return FieldError(g.where, kIrNames[s], g.fields[4 + s], "is outside 0..12");
     }
-    pose.ir[s] = *ir;
+    pose.ir[s] = ir;
   }
   return pose;
 }
 
 Result<WheelCommand> ParseWheelCommand(const FieldGroup& g) {
   WheelCommand c;
-  auto id = ParseNonNegativeInt(g.where, "id", g.fields[0]);
-  if (!id.ok()) return id.status();
-  auto left = ParseFinite(g.where, "left", g.fields[1]);
-  if (!left.ok()) return left.status();
-  auto right = ParseFinite(g.where, "right", g.fields[2]);
-  if (!right.ok()) return right.status();
-  auto r = ParseBit(g.where, "r", g.fields[3]);
-  if (!r.ok()) return r.status();
-  auto gr = ParseBit(g.where, "g", g.fields[4]);
-  if (!gr.ok()) return gr.status();
-  auto b = ParseBit(g.where, "b", g.fields[5]);
-  if (!b.ok()) return b.status();
-  c.id = *id;
-  c.left = *left;
-  c.right = *right;
-  c.leds = {*r, *gr, *b};
+  VALET_ASSIGN_OR_RETURN(auto id, ParseNonNegativeInt(g.where, "id", g.fields[0]));
+  VALET_ASSIGN_OR_RETURN(auto left, ParseFinite(g.where, "left", g.fields[1]));
+  VALET_ASSIGN_OR_RETURN(auto right, ParseFinite(g.where, "right", g.fields[2]));
+  VALET_ASSIGN_OR_RETURN(auto r, ParseBit(g.where, "r", g.fields[3]));
+  VALET_ASSIGN_OR_RETURN(auto gr, ParseBit(g.where, "g", g.fields[4]));
+  VALET_ASSIGN_OR_RETURN(auto b, ParseBit(g.where, "b", g.fields[5]));
+  c.id = id;
+  c.left = left;
+  c.right = right;
+  c.leds = {r, gr, b};
   return c;
 }
 
@@ -230,21 +219,16 @@ Result<std::vector<std::string_view>> SingleLine(std::string_view message,
 }
 
 Result<PlaceCommand> ParsePlace(std::string_view message) {
-  auto f = SingleLine(message, "place", 5, "place ID X Y ANGLE");
-  if (!f.ok()) return f.status();
+  VALET_ASSIGN_OR_RETURN(auto f, SingleLine(message, "place", 5, "place ID X Y ANGLE"));
   PlaceCommand p;
-  auto id = ParseNonNegativeInt("place", "ID", (*f)[1]);
-  if (!id.ok()) return id.status();
-  auto x = ParseFinite("place", "X", (*f)[2]);
-  if (!x.ok()) return x.status();
-  auto y = ParseFinite("place", "Y", (*f)[3]);
-  if (!y.ok()) return y.status();
-  auto a = ParseFinite("place", "ANGLE", (*f)[4]);
-  if (!a.ok()) return a.status();
-  p.id = *id;
-  p.x = *x;
-  p.y = *y;
-  p.angle_rad = NormaliseAngle(*a);
+  VALET_ASSIGN_OR_RETURN(auto id, ParseNonNegativeInt("place", "ID", f[1]));
+  VALET_ASSIGN_OR_RETURN(auto x, ParseFinite("place", "X", f[2]));
+  VALET_ASSIGN_OR_RETURN(auto y, ParseFinite("place", "Y", f[3]));
+  VALET_ASSIGN_OR_RETURN(auto a, ParseFinite("place", "ANGLE", f[4]));
+  p.id = id;
+  p.x = x;
+  p.y = y;
+  p.angle_rad = NormaliseAngle(a);
   return p;
 }
 
@@ -254,19 +238,16 @@ Result<ObstacleCommand> ParseObstacle(std::string_view message) {
       lines[0][1] == "off") {
     return ObstacleCommand{};
   }
-  auto f = SingleLine(message, "obstacle", 3, "obstacle X Y\" or \"obstacle off");
-  if (!f.ok()) return f.status();
-  auto x = ParseFinite("obstacle", "X", (*f)[1]);
-  if (!x.ok()) return x.status();
-  auto y = ParseFinite("obstacle", "Y", (*f)[2]);
-  if (!y.ok()) return y.status();
-  return ObstacleCommand{true, *x, *y};
+  VALET_ASSIGN_OR_RETURN(auto f,
+                         SingleLine(message, "obstacle", 3, "obstacle X Y\" or \"obstacle off"));
+  VALET_ASSIGN_OR_RETURN(auto x, ParseFinite("obstacle", "X", f[1]));
+  VALET_ASSIGN_OR_RETURN(auto y, ParseFinite("obstacle", "Y", f[2]));
+  return ObstacleCommand{true, x, y};
 }
 
 template <typename T>
 Result<ClientMessage> ParseBare(std::string_view message, std::string_view keyword) {
-  auto f = SingleLine(message, keyword, 1, keyword);
-  if (!f.ok()) return f.status();
+  VALET_RETURN_IF_ERROR(SingleLine(message, keyword, 1, keyword).status());
   return ClientMessage{T{}};
 }
 
@@ -307,41 +288,37 @@ double NormaliseAngle(double angle_rad) {
 }
 
 Result<Poses> ParsePoses(std::string_view message) {
-  auto groups = SplitCounted(message, "poses", 8, kPoseFields);
-  if (!groups.ok()) return groups.status();
+  VALET_ASSIGN_OR_RETURN(auto groups, SplitCounted(message, "poses", 8, kPoseFields));
   Poses poses;
   std::set<int> seen;
-  for (const auto& g : *groups) {
-    auto pose = ParseRobotPose(g);
-    if (!pose.ok()) return pose.status();
-    if (!seen.insert(pose->id).second) {
-      return Status::InvalidArgument(g.where + ": duplicate robot id " + std::to_string(pose->id));
+  for (const auto& g : groups) {
+    VALET_ASSIGN_OR_RETURN(auto pose, ParseRobotPose(g));
+    if (!seen.insert(pose.id).second) {
+      return Status::InvalidArgument(g.where + ": duplicate robot id " + std::to_string(pose.id));
     }
-    poses.robots.push_back(*pose);
+    poses.robots.push_back(pose);
   }
   return poses;
 }
 
 Result<SetCommand> ParseSet(std::string_view message) {
-  auto groups = SplitCounted(message, "set", 6, kSetFields);
-  if (!groups.ok()) return groups.status();
+  VALET_ASSIGN_OR_RETURN(auto groups, SplitCounted(message, "set", 6, kSetFields));
   SetCommand set;
   std::set<int> seen;
-  for (const auto& g : *groups) {
-    auto c = ParseWheelCommand(g);
-    if (!c.ok()) return c.status();
-    if (!seen.insert(c->id).second) {
-      return Status::InvalidArgument(g.where + ": duplicate robot id " + std::to_string(c->id));
+  for (const auto& g : groups) {
+    VALET_ASSIGN_OR_RETURN(auto c, ParseWheelCommand(g));
+    if (!seen.insert(c.id).second) {
+      return Status::InvalidArgument(g.where + ": duplicate robot id " + std::to_string(c.id));
     }
-    set.commands.push_back(*c);
+    set.commands.push_back(c);
   }
   return set;
 }
 
 Result<StatsReport> ParseStats(std::string_view message) {
-  auto f = SingleLine(message, "stats", 7, "stats min_distance D contacts C ticks T");
-  if (!f.ok()) return f.status();
-  const auto& v = *f;
+  VALET_ASSIGN_OR_RETURN(
+      auto f, SingleLine(message, "stats", 7, "stats min_distance D contacts C ticks T"));
+  const auto& v = f;
   if (v[1] != "min_distance" || v[3] != "contacts" || v[5] != "ticks") {
     return Status::InvalidArgument(
         "stats: expected \"stats min_distance D contacts C ticks T\"");
@@ -364,14 +341,12 @@ Result<StatsReport> ParseStats(std::string_view message) {
 Result<ServerMessage> ParseServerMessage(std::string_view message) {
   const std::string_view kind = FirstField(message);
   if (kind == "poses") {
-    auto p = ParsePoses(message);
-    if (!p.ok()) return p.status();
-    return ServerMessage{std::move(p).value()};
+    VALET_ASSIGN_OR_RETURN(auto p, ParsePoses(message));
+    return ServerMessage{std::move(p)};
   }
   if (kind == "stats") {
-    auto s = ParseStats(message);
-    if (!s.ok()) return s.status();
-    return ServerMessage{*s};
+    VALET_ASSIGN_OR_RETURN(auto s, ParseStats(message));
+    return ServerMessage{s};
   }
   if (kind.empty()) return Status::InvalidArgument("empty message");
   return Status::InvalidArgument("unknown message " + Quoted(kind) +
@@ -381,19 +356,16 @@ Result<ServerMessage> ParseServerMessage(std::string_view message) {
 Result<ClientMessage> ParseClientMessage(std::string_view message) {
   const std::string_view kind = FirstField(message);
   if (kind == "set") {
-    auto s = ParseSet(message);
-    if (!s.ok()) return s.status();
-    return ClientMessage{std::move(s).value()};
+    VALET_ASSIGN_OR_RETURN(auto s, ParseSet(message));
+    return ClientMessage{std::move(s)};
   }
   if (kind == "place") {
-    auto p = ParsePlace(message);
-    if (!p.ok()) return p.status();
-    return ClientMessage{*p};
+    VALET_ASSIGN_OR_RETURN(auto p, ParsePlace(message));
+    return ClientMessage{p};
   }
   if (kind == "obstacle") {
-    auto o = ParseObstacle(message);
-    if (!o.ok()) return o.status();
-    return ClientMessage{*o};
+    VALET_ASSIGN_OR_RETURN(auto o, ParseObstacle(message));
+    return ClientMessage{o};
   }
   if (kind == "pause") return ParseBare<PauseCommand>(message, "pause");
   if (kind == "resume") return ParseBare<ResumeCommand>(message, "resume");

@@ -533,11 +533,10 @@ Result<AuditVerdict> VerifyAudit(AuditSource& source) {
     return true;
   });
   if (!read.ok()) return read;
-  auto table = source.ReadHolds();
-  if (!table.ok()) return table.status();
+  VALET_ASSIGN_OR_RETURN(auto table, source.ReadHolds());
   verdict.rows = replay.rows();
   verdict.violations = replay.violations();
-  verdict.holds_mismatch = replay.CompareWith(*table);
+  verdict.holds_mismatch = replay.CompareWith(table);
   return verdict;
 }
 

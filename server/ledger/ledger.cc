@@ -367,18 +367,17 @@ class Ledger::Writer {
 
 Result<std::unique_ptr<Ledger>> Ledger::Open(const Lot& lot, std::unique_ptr<Store> store,
                                              LedgerOptions options) {
-  auto image = store->Load();
-  if (!image.ok()) return image.status();
-  for (const HoldRecord& h : image->holds) {
+  VALET_ASSIGN_OR_RETURN(auto image, store->Load());
+  for (const HoldRecord& h : image.holds) {
     if (!lot.Contains(h.vertex_id)) {
       return Status::FailedPrecondition(
           "the database holds vertex " + std::to_string(h.vertex_id) + " which lot '" +
           lot.name() + "' does not have; is this the database of another lot?");
     }
   }
-  LedgerState state = LedgerState::FromImage(*image);
+  LedgerState state = LedgerState::FromImage(image);
   return std::unique_ptr<Ledger>(new Ledger(lot, std::move(store), std::move(options),
-                                            std::move(state), std::move(image->manager)));
+                                            std::move(state), std::move(image.manager)));
 }
 
 Ledger::Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options,

@@ -552,8 +552,7 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
 Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r,
                                Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, r.car_id, r.epoch);
-  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckCar(s, r.car_id, r.epoch).status());
   VALET_RETURN_IF_ERROR(CheckPath(lot, r.path));
   VALET_RETURN_IF_ERROR(CheckNoOwnDoubt(s, r.car_id, r.path));
   const HoldRecord* start = s.FindHold(r.path.front());
@@ -641,8 +640,7 @@ Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId requ
 Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
               Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, car_id, epoch);
-  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckCar(s, car_id, epoch).status());
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
   auto hold = OwnHold(s, car_id, vertex);
   if (!hold.ok()) {
@@ -698,12 +696,10 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
 Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
                Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, car_id, epoch);
-  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckCar(s, car_id, epoch).status());
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
-  auto hold = OwnHold(s, car_id, vertex);
-  if (!hold.ok()) return hold.status();
-  if ((*hold)->kind == HoldKind::kQuarantined) {
+  VALET_ASSIGN_OR_RETURN(auto hold, OwnHold(s, car_id, vertex));
+  if (hold->kind == HoldKind::kQuarantined) {
     // Rule P2: the car's word does not clear a doubt, an operator's does.
     return Status::FailedPrecondition(
         "vertex " + V(vertex) + " is in doubt (quarantined): " + car_id +
@@ -712,7 +708,7 @@ Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
   }
   // R6: the robot left a vertex its grant drives back through: it stays
   // the car's, reserved for that grant.
-  if (const GrantRecord* g = s.ActiveGrantOf(car_id); g != nullptr && KeepForGrant(txn, **hold, *g)) {
+  if (const GrantRecord* g = s.ActiveGrantOf(car_id); g != nullptr && KeepForGrant(txn, *hold, *g)) {
     return Status::Ok();
   }
   if (UsableHolds(s, car_id) == 1) {
@@ -733,8 +729,7 @@ Status Release(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
 Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, VertexId vertex,
               const std::string& reason, Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, car_id, epoch);
-  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckCar(s, car_id, epoch).status());
   VALET_RETURN_IF_ERROR(CheckVertex(lot, vertex));
   const GrantRecord* grant = s.ActiveGrantOf(car_id);
   if (grant == nullptr) return Status::FailedPrecondition(car_id + " has no grant in progress");
@@ -794,8 +789,7 @@ Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_
                                const std::vector<VertexId>& at, const std::string& reason,
                                Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, car_id, epoch);
-  if (!car.ok()) return car.status();
+  VALET_RETURN_IF_ERROR(CheckCar(s, car_id, epoch).status());
   for (VertexId v : at) VALET_RETURN_IF_ERROR(CheckVertex(lot, v));
   const std::set<VertexId> here(at.begin(), at.end());
   PoseOutcome out;
@@ -982,9 +976,8 @@ Result<ResyncOutcome> ResyncCar(const Lot& lot, Txn& txn, const ResyncOrder& ord
 Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string& reason,
              Granted& granted) {
   const LedgerState& s = txn.state();
-  auto car = CheckCar(s, car_id, epoch);
-  if (!car.ok()) return car.status();
-  CarRecord gone = **car;
+  VALET_ASSIGN_OR_RETURN(auto car, CheckCar(s, car_id, epoch));
+  CarRecord gone = *car;
   WithdrawAll(txn, car_id, "reason=leave");
   txn.Audit({.kind = "leave", .car_id = car_id, .vertex_id = std::nullopt,
              .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});

@@ -307,9 +307,8 @@ Result<GraphFile> ParseGraph(std::string_view text, std::string_view file_name, 
 }
 
 Result<GraphFile> LoadGraphFile(const std::filesystem::path& path, bool allow_one_way) {
-  Result<std::string> text = ReadTextFile(path);
-  if (!text.ok()) return text.status();
-  return ParseGraph(*text, path.string(), allow_one_way);
+  VALET_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
+  return ParseGraph(text, path.string(), allow_one_way);
 }
 
 }  // namespace valet

@@ -56,14 +56,11 @@ class LotFileReader {
 
   Result<Lot> Read() {
     VALET_RETURN_IF_ERROR(CheckTopLevelKeys());
-    Result<std::string> name = ReadName();
-    if (!name.ok()) return name.status();
-    Result<Policy> policy = ReadPolicy();
-    if (!policy.ok()) return policy.status();
-    Result<std::vector<Vertex>> vertices = ReadGraph(policy->one_way_lanes);
-    if (!vertices.ok()) return vertices.status();
-    VALET_RETURN_IF_ERROR(ApplyRoles(*vertices));
-    Result<Lot> lot = Lot::Build(std::move(*name), std::move(*vertices), *policy);
+    VALET_ASSIGN_OR_RETURN(std::string name, ReadName());
+    VALET_ASSIGN_OR_RETURN(Policy policy, ReadPolicy());
+    VALET_ASSIGN_OR_RETURN(std::vector<Vertex> vertices, ReadGraph(policy.one_way_lanes));
+    VALET_RETURN_IF_ERROR(ApplyRoles(vertices));
+    Result<Lot> lot = Lot::Build(std::move(name), std::move(vertices), policy);
     if (!lot.ok()) return lot.status().WithContext(file_);
     return lot;
   }
@@ -227,9 +224,8 @@ class LotFileReader {
 }  // namespace
 
 Result<Lot> LoadLotFile(const std::filesystem::path& toml_path) {
-  Result<std::string> text = ReadTextFile(toml_path);
-  if (!text.ok()) return text.status();
-  return ParseLotFile(*text, toml_path);
+  VALET_ASSIGN_OR_RETURN(std::string text, ReadTextFile(toml_path));
+  return ParseLotFile(text, toml_path);
 }
 
 Result<Lot> ParseLotFile(std::string_view text, const std::filesystem::path& toml_path) {

@@ -20,8 +20,7 @@ Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_
   if (car_id.empty()) {
     for (const auto& [id, sink] : core.sessions().Sinks()) cars.push_back(id);
   } else {
-    auto session = ConnectedCar(core, car_id);
-    if (!session.ok()) return session.status();
+    VALET_RETURN_IF_ERROR(ConnectedCar(core, car_id).status());
     cars.push_back(car_id);
   }
   VALET_RETURN_IF_ERROR(core.ledger().Record(

@@ -44,9 +44,8 @@ grpc::Status HandleVerifyAudit(RpcCore& core, const v1::VerifyAuditRequest& /*re
   NotingSource noting(**source);
   std::optional<AuditVerdict> verdict;
   Status read = (*source)->ReadConsistently([&]() -> Status {
-    auto checked = VerifyAudit(noting);
-    if (!checked.ok()) return checked.status();
-    verdict = std::move(checked).value();
+    VALET_ASSIGN_OR_RETURN(auto checked, VerifyAudit(noting));
+    verdict = std::move(checked);
     return Status::Ok();
   });
   if (!read.ok()) return ToGrpc(read.WithContext("VerifyAudit"));

@@ -20,13 +20,12 @@ Result<ResyncOutcome> ResyncCar(RpcCore& core, const std::string& car_id, Vertex
   }
   ResyncOrder order{.car_id = car_id, .epoch = session->epoch, .vertex = vertex,
                     .pose = session->pose, .reason = reason, .automatic = automatic};
-  auto done = core.ledger().ResyncCar(order);
-  if (!done.ok()) return done.status();
+  VALET_ASSIGN_OR_RETURN(auto done, core.ledger().ResyncCar(order));
   char where[96];
   std::snprintf(where, sizeof where, "x=%.2f y=%.2f distance=%.2f", session->pose->x,
-                session->pose->y, done->distance);
+                session->pose->y, done.distance);
   std::string released;
-  for (VertexId v : done->released) released += (released.empty() ? "" : ",") + std::to_string(v);
+  for (VertexId v : done.released) released += (released.empty() ? "" : ",") + std::to_string(v);
   const char* by = automatic ? "server" : "operator";
   spdlog::warn("event=resync car={} vertex={} by={} {} released={} reason=\"{}\"", car_id, vertex,
                by, where, released.empty() ? "-" : released, reason);

@@ -21,25 +21,21 @@ Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
 
 Result<ReserveOutcome> DispatchCar(RpcCore& core, const std::string& car_id, VertexId target,
                                    const std::string& why) {
-  auto session = ConnectedCar(core, car_id);
-  if (!session.ok()) return session.status();
+  VALET_ASSIGN_OR_RETURN(auto session, ConnectedCar(core, car_id));
   VALET_RETURN_IF_ERROR(core.AcceptingWork());
   const LedgerSnapshot snap = core.ledger().Snapshot();
-  auto from = StandingVertex(snap, session->car_id, session->vertex);
-  if (!from.ok()) return from.status();
-  auto path = PlanForCar(core.lot(), snap, session->car_id, *from, target);
-  if (!path.ok()) return path.status();
-  auto outcome =
-      core.ledger().Reserve(ReserveRequest{session->car_id, session->epoch, *path, true});
-  if (!outcome.ok()) return outcome.status();
-  if (outcome->kind == ReserveOutcome::Kind::kGranted) {
-    core.sessions().Push(session->car_id, NavigateCommand(outcome->grant, why));
+  VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
+  VALET_ASSIGN_OR_RETURN(auto path, PlanForCar(core.lot(), snap, session.car_id, from, target));
+  VALET_ASSIGN_OR_RETURN(auto outcome, core.ledger().Reserve(ReserveRequest{
+                                           session.car_id, session.epoch, path, true}));
+  if (outcome.kind == ReserveOutcome::Kind::kGranted) {
+    core.sessions().Push(session.car_id, NavigateCommand(outcome.grant, why));
     return outcome;
   }
   // Runs on the ledger's writer thread when granted: only queue the command.
   SessionRegistry* sessions = &core.sessions();
-  const std::string car = session->car_id;
-  core.board().WhenGranted(outcome->request_id, [sessions, car, why](const Grant& grant) {
+  const std::string car = session.car_id;
+  core.board().WhenGranted(outcome.request_id, [sessions, car, why](const Grant& grant) {
     if (!sessions->Push(car, NavigateCommand(grant, why))) {
       spdlog::warn("event=navigate_undelivered car={} grant={} why=\"not connected; the car "
                    "gets the grant in its next welcome\"", car, grant.grant_id);

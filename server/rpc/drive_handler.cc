@@ -173,16 +173,15 @@ void AutoResync(RpcCore& core, const CarSession& s, Point pose) {
 // the operator reads an "off_path_conflict" row and car event.
 Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionReport& e) {
   const std::vector<VertexId> at = VerticesAt(core.lot(), Point{e.pose().x(), e.pose().y()});
-  auto outcome = core.ledger().FollowPose(s.car_id, s.epoch, at, "off_path");
-  if (!outcome.ok()) return outcome.status();
+  VALET_ASSIGN_OR_RETURN(auto outcome, core.ledger().FollowPose(s.car_id, s.epoch, at, "off_path"));
   const auto ids = [](const std::vector<VertexId>& vs) {
     std::string text;
     for (VertexId v : vs) text += (text.empty() ? "" : ",") + std::to_string(v);
     return text.empty() ? std::string("-") : text;
   };
   spdlog::warn("event=off_path car={} at={} taken={} released={} contested={}", s.car_id, ids(at),
-               ids(outcome->taken), ids(outcome->released), outcome->contested.size());
-  for (const Conflict& c : outcome->contested) {
+               ids(outcome.taken), ids(outcome.released), outcome.contested.size());
+  for (const Conflict& c : outcome.contested) {
     const std::string detail = "vertex=" + std::to_string(c.vertex) + " holder=" + c.holder +
                                " why=\"" + s.car_id + "'s robot stands on a vertex " + c.holder +
                                " holds; both stopped\"";
@@ -197,7 +196,7 @@ Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionR
       core.sessions().Push(car, pause);
     }
   }
-  if (outcome->contested.empty()) AutoResync(core, s, Point{e.pose().x(), e.pose().y()});
+  if (outcome.contested.empty()) AutoResync(core, s, Point{e.pose().x(), e.pose().y()});
   return Status::Ok();
 }
 

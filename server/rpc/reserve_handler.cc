@@ -39,9 +39,8 @@ Result<std::vector<VertexId>> RequestedPath(RpcCore& core, const CarSession& ses
                                    request.path().vertex_ids().end());
     case v1::ReservePathRequest::kTargetVertexId: {
       const LedgerSnapshot snap = core.ledger().Snapshot();
-      auto from = StandingVertex(snap, session.car_id, session.vertex);
-      if (!from.ok()) return from.status();
-      return PlanForCar(core.lot(), snap, session.car_id, *from, request.target_vertex_id());
+      VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
+      return PlanForCar(core.lot(), snap, session.car_id, from, request.target_vertex_id());
     }
     case v1::ReservePathRequest::DESTINATION_NOT_SET:
       break;

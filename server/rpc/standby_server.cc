@@ -40,13 +40,12 @@ class StandbyServer::Redirect final : public grpc::CallbackGenericService {
 
 Result<std::unique_ptr<StandbyServer>> StandbyServer::Start(const std::string& listen,
                                                             const SecurityConfig& security) {
-  auto credentials = ServingCredentials(security);
-  if (!credentials.ok()) return credentials.status();
+  VALET_ASSIGN_OR_RETURN(auto credentials, ServingCredentials(security));
   std::unique_ptr<StandbyServer> s(new StandbyServer());
   s->redirect_ = std::make_unique<Redirect>();
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(listen, *credentials, &s->port_);
+  builder.AddListeningPort(listen, credentials, &s->port_);
   builder.RegisterCallbackGenericService(s->redirect_.get());
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {

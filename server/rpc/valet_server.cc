@@ -28,18 +28,15 @@ double FileBytes(const std::string& path) {
 // without one never reaches a handler.
 Result<std::shared_ptr<grpc::ServerCredentials>> ServingCredentials(const SecurityConfig& s) {
   if (!s.tls()) return grpc::InsecureServerCredentials();
-  auto cert = ReadPemFile("--tls-cert", s.tls_cert);
-  if (!cert.ok()) return cert.status();
-  auto key = ReadPemFile("--tls-key", s.tls_key);
-  if (!key.ok()) return key.status();
+  VALET_ASSIGN_OR_RETURN(auto cert, ReadPemFile("--tls-cert", s.tls_cert));
+  VALET_ASSIGN_OR_RETURN(auto key, ReadPemFile("--tls-key", s.tls_key));
   grpc::SslServerCredentialsOptions options(
       s.mtls() ? GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY
                : GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
-  options.pem_key_cert_pairs.push_back({*key, *cert});
+  options.pem_key_cert_pairs.push_back({key, cert});
   if (s.mtls()) {
-    auto ca = ReadPemFile("--tls-ca", s.tls_ca);
-    if (!ca.ok()) return ca.status();
-    options.pem_root_certs = *ca;
+    VALET_ASSIGN_OR_RETURN(auto ca, ReadPemFile("--tls-ca", s.tls_ca));
+    options.pem_root_certs = ca;
   }
   return grpc::SslServerCredentials(options);
 }
@@ -98,9 +95,8 @@ Status ValetServer::StartMetrics(const Lot& lot) {
     return std::vector<metrics::Sample>{{{{"version", VALET_VERSION}, {"lot", lot_name}}, 1}};
   });
   if (config_.metrics_listen.empty()) return Status::Ok();
-  auto endpoint = metrics::MetricsEndpoint::Start(config_.metrics_listen, r);
-  if (!endpoint.ok()) return endpoint.status();
-  metrics_endpoint_ = std::move(endpoint).value();
+  VALET_ASSIGN_OR_RETURN(auto endpoint, metrics::MetricsEndpoint::Start(config_.metrics_listen, r));
+  metrics_endpoint_ = std::move(endpoint);
   spdlog::info("event=metrics_serving listen={} port={}", config_.metrics_listen,
                metrics_endpoint_->port());
   return Status::Ok();
@@ -116,8 +112,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   const SecurityConfig& security = s->config_.security;
   VALET_RETURN_IF_ERROR(CheckServingSecurity(s->config_.listen, security,
                                              !security.operator_tokens.empty()));
-  auto credentials = ServingCredentials(security);
-  if (!credentials.ok()) return credentials.status();
+  VALET_ASSIGN_OR_RETURN(auto credentials, ServingCredentials(security));
   s->access_ = AccessPolicy(security);
   // A postgresql:// URI selects PostgreSQL, anything else a SQLite file.
   // The active of several servers on one database fences its commits with
@@ -126,10 +121,9 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
     if (s->config_.fence_epoch == 0 || !IsPostgresSpec(s->config_.db_path)) {
       return OpenStore(s->config_.db_path);
     }
-    auto pg = PgStore::Open(s->config_.db_path);
-    if (!pg.ok()) return pg.status();
-    (*pg)->SetFence(s->config_.fence_epoch);
-    return std::unique_ptr<Store>(std::move(pg).value());
+    VALET_ASSIGN_OR_RETURN(auto pg, PgStore::Open(s->config_.db_path));
+    pg->SetFence(s->config_.fence_epoch);
+    return std::unique_ptr<Store>(std::move(pg));
   }();
   if (!store.ok()) return store.status().WithContext(DescribeStore(s->config_.db_path));
   const std::string db = s->config_.db_path;
@@ -170,7 +164,7 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   s->fleet_ = std::make_unique<FleetService>(*s->core_, s->access_);
   s->admin_ = std::make_unique<AdminService>(*s->core_, s->access_);
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(s->config_.listen, *credentials, &s->port_);
+  builder.AddListeningPort(s->config_.listen, credentials, &s->port_);
   builder.RegisterService(s->fleet_.get());
   builder.RegisterService(s->admin_.get());
   builder.SetMaxReceiveMessageSize(s->config_.max_message_bytes);

@@ -11,17 +11,16 @@ Status Migrate(sqlite::Db& db, std::span<const Migration> migrations) {
                               " is out of sequence: expected version " + std::to_string(i + 1));
     }
   }
-  auto current = db.PragmaInt("user_version");
-  if (!current.ok()) return current.status();
+  VALET_ASSIGN_OR_RETURN(auto current, db.PragmaInt("user_version"));
   const auto newest = static_cast<std::int64_t>(migrations.size());
-  if (*current > newest) {
+  if (current > newest) {
     return Status::FailedPrecondition(
-        db.path() + ": database schema is version " + std::to_string(*current) +
+        db.path() + ": database schema is version " + std::to_string(current) +
         " but this valet knows versions up to " + std::to_string(newest) +
         "; run a newer valet-server or restore a backup");
   }
   for (const Migration& m : migrations) {
-    if (m.version <= *current) continue;
+    if (m.version <= current) continue;
     VALET_RETURN_IF_ERROR(db.Exec("BEGIN IMMEDIATE"));
     Status applied = db.Exec(m.sql);
     if (applied.ok()) {

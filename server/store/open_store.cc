@@ -13,24 +13,20 @@ std::string DescribeStore(const std::string& spec) {
 
 Result<std::unique_ptr<Store>> OpenStore(const std::string& spec) {
   if (IsPostgresSpec(spec)) {
-    auto store = PgStore::Open(spec);
-    if (!store.ok()) return store.status();
-    return std::unique_ptr<Store>(std::move(store).value());
+    VALET_ASSIGN_OR_RETURN(auto store, PgStore::Open(spec));
+    return std::unique_ptr<Store>(std::move(store));
   }
-  auto store = SqliteStore::Open(spec);
-  if (!store.ok()) return store.status();
-  return std::unique_ptr<Store>(std::move(store).value());
+  VALET_ASSIGN_OR_RETURN(auto store, SqliteStore::Open(spec));
+  return std::unique_ptr<Store>(std::move(store));
 }
 
 Result<std::unique_ptr<AuditSource>> OpenAuditSource(const std::string& spec) {
   if (IsPostgresSpec(spec)) {
-    auto source = PgAuditSource::Open(spec);
-    if (!source.ok()) return source.status();
-    return std::unique_ptr<AuditSource>(std::move(source).value());
+    VALET_ASSIGN_OR_RETURN(auto source, PgAuditSource::Open(spec));
+    return std::unique_ptr<AuditSource>(std::move(source));
   }
-  auto source = SqliteAuditSource::Open(spec);
-  if (!source.ok()) return source.status();
-  return std::unique_ptr<AuditSource>(std::move(source).value());
+  VALET_ASSIGN_OR_RETURN(auto source, SqliteAuditSource::Open(spec));
+  return std::unique_ptr<AuditSource>(std::move(source));
 }
 
 }  // namespace valet

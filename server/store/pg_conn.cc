@@ -192,11 +192,10 @@ Status Connection::Configure(std::string_view sql) {
 bool Connection::Alive() const { return c_ != nullptr && PQstatus(c_) == CONNECTION_OK; }
 
 Status Connection::Reconnect() {
-  auto fresh = Open(uri_);
-  if (!fresh.ok()) return fresh.status();
+  VALET_ASSIGN_OR_RETURN(auto fresh, Open(uri_));
   auto statements = std::move(prepared_);
   auto setup = std::move(setup_);
-  *this = std::move(fresh).value();
+  *this = std::move(fresh);
   setup_ = std::move(setup);
   for (const std::string& sql : setup_) {
     Status set = Exec(sql);

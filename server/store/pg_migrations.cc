@@ -25,20 +25,17 @@ Result<std::int64_t> LockedVersion(pg::Connection& db) {
       "CREATE TABLE IF NOT EXISTS valet_schema ("
       "  id INTEGER PRIMARY KEY CHECK (id = 1),"
       "  version INTEGER NOT NULL)"));
-  auto rows = db.Query("SELECT version FROM valet_schema WHERE id = 1");
-  if (!rows.ok()) return rows.status();
-  return rows->size() == 0 ? 0 : rows->Int(0, 0);
+  VALET_ASSIGN_OR_RETURN(auto rows, db.Query("SELECT version FROM valet_schema WHERE id = 1"));
+  return rows.size() == 0 ? 0 : rows.Int(0, 0);
 }
 
 }  // namespace
 
 Result<std::int64_t> PgSchemaVersion(pg::Connection& db) {
-  auto exists = db.Query("SELECT to_regclass('valet_schema') IS NOT NULL");
-  if (!exists.ok()) return exists.status();
-  if (!exists->Bool(0, 0)) return 0;
-  auto rows = db.Query("SELECT COALESCE(MAX(version), 0) FROM valet_schema");
-  if (!rows.ok()) return rows.status();
-  return rows->Int(0, 0);
+  VALET_ASSIGN_OR_RETURN(auto exists, db.Query("SELECT to_regclass('valet_schema') IS NOT NULL"));
+  if (!exists.Bool(0, 0)) return 0;
+  VALET_ASSIGN_OR_RETURN(auto rows, db.Query("SELECT COALESCE(MAX(version), 0) FROM valet_schema"));
+  return rows.Int(0, 0);
 }
 
 Status MigratePg(pg::Connection& db, std::span<const Migration> migrations) {
@@ -53,19 +50,18 @@ Status MigratePg(pg::Connection& db, std::span<const Migration> migrations) {
     bool done = false;
     Status s = InTransaction(db, [&]() -> Status {
       // Read under the lock: another server may have migrated meanwhile.
-      auto current = LockedVersion(db);
-      if (!current.ok()) return current.status();
-      if (*current > newest) {
+      VALET_ASSIGN_OR_RETURN(auto current, LockedVersion(db));
+      if (current > newest) {
         return Status::FailedPrecondition(
-            db.where() + ": database schema is version " + std::to_string(*current) +
+            db.where() + ": database schema is version " + std::to_string(current) +
             " but this valet knows versions up to " + std::to_string(newest) +
             "; run a newer valet-server or restore a backup");
       }
-      if (*current == newest) {
+      if (current == newest) {
         done = true;
         return Status::Ok();
       }
-      const Migration& m = migrations[static_cast<std::size_t>(*current)];
+      const Migration& m = migrations[static_cast<std::size_t>(current)];
       Status applied = db.Exec(m.sql);
       if (applied.ok()) {
         const pg::Param version[] = {pg::P(std::int64_t{m.version})};

@@ -38,13 +38,11 @@ Result<HoldRecord> ReadHold(const pg::Rows& r, int i) {
 }
 
 Result<std::vector<HoldRecord>> ReadHolds(pg::Connection& db) {
-  auto rows = db.Query(kSelectHolds);
-  if (!rows.ok()) return rows.status();
+  VALET_ASSIGN_OR_RETURN(auto rows, db.Query(kSelectHolds));
   std::vector<HoldRecord> holds;
-  for (int i = 0; i < rows->size(); ++i) {
-    auto h = ReadHold(*rows, i);
-    if (!h.ok()) return h.status();
-    holds.push_back(std::move(h).value());
+  for (int i = 0; i < rows.size(); ++i) {
+    VALET_ASSIGN_OR_RETURN(auto h, ReadHold(rows, i));
+    holds.push_back(std::move(h));
   }
   return holds;
 }
@@ -125,14 +123,13 @@ Status InSnapshot(pg::Connection& db, const std::function<Status()>& reads) {
 
 Result<std::unique_ptr<PgStore>> PgStore::Open(const std::string& uri, const PgOptions& options,
                                                 std::span<const Migration> migrations) {
-  auto db = pg::Connection::Open(uri);
-  if (!db.ok()) return db.status();
-  VALET_RETURN_IF_ERROR(db->Configure(options.synchronous_commit ? "SET synchronous_commit = on"
-                                                                 : "SET synchronous_commit = off"));
+  VALET_ASSIGN_OR_RETURN(auto db, pg::Connection::Open(uri));
+  VALET_RETURN_IF_ERROR(db.Configure(options.synchronous_commit ? "SET synchronous_commit = on"
+                                                                : "SET synchronous_commit = off"));
   // An integer we own, not a value from outside: SET takes no parameters.
   VALET_RETURN_IF_ERROR(
-      db->Configure("SET lock_timeout = " + std::to_string(std::max(1, options.lock_timeout_ms))));
-  VALET_RETURN_IF_ERROR(MigratePg(*db, migrations));
+      db.Configure("SET lock_timeout = " + std::to_string(std::max(1, options.lock_timeout_ms))));
+  VALET_RETURN_IF_ERROR(MigratePg(db, migrations));
   for (const Prepared& p : kStatements) {
     // The fence function comes with migration 0006_lease; a test's shorter
     // migration list has no such function and never sets a fence.
@@ -141,9 +138,9 @@ Result<std::unique_ptr<PgStore>> PgStore::Open(const std::string& uri, const PgO
                      [](const Migration& m) { return m.name.ends_with("_lease"); })) {
       continue;
     }
-    VALET_RETURN_IF_ERROR(db->Prepare(p.name, p.sql));
+    VALET_RETURN_IF_ERROR(db.Prepare(p.name, p.sql));
   }
-  return std::unique_ptr<PgStore>(new PgStore(std::move(db).value()));
+  return std::unique_ptr<PgStore>(new PgStore(std::move(db)));
 }
 
 Status PgStore::EnsureConnected() {
@@ -153,9 +150,9 @@ Status PgStore::EnsureConnected() {
 
 Status PgStore::Run(const std::string& name, std::initializer_list<pg::Param> params,
                     std::int64_t* affected) {
-  auto rows = db_.Run(name, std::span<const pg::Param>(params.begin(), params.size()));
-  if (!rows.ok()) return rows.status();
-  if (affected != nullptr) *affected = rows->Affected();
+  VALET_ASSIGN_OR_RETURN(auto rows,
+                         db_.Run(name, std::span<const pg::Param>(params.begin(), params.size())));
+  if (affected != nullptr) *affected = rows.Affected();
   return Status::Ok();
 }
 
@@ -168,92 +165,90 @@ Result<LedgerImage> PgStore::Load() {
 
 Status PgStore::LoadImage(LedgerImage& image) {
   {
-    auto r = db_.Query(
-        "SELECT car_id, epoch, lost, active, robot_id, in_doubt FROM cars ORDER BY car_id");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < r->size(); ++i) {
-      CarRecord car{.car_id = r->Text(i, 0), .epoch = r->Int(i, 1), .lost = r->Bool(i, 2),
-                    .active = r->Bool(i, 3), .robot_id = std::nullopt, .in_doubt = r->Bool(i, 5)};
-      if (auto robot = r->OptionalInt(i, 4)) car.robot_id = static_cast<RobotId>(*robot);
+    VALET_ASSIGN_OR_RETURN(
+        auto r,
+        db_.Query(
+            "SELECT car_id, epoch, lost, active, robot_id, in_doubt FROM cars ORDER BY car_id"));
+    for (int i = 0; i < r.size(); ++i) {
+      CarRecord car{.car_id = r.Text(i, 0), .epoch = r.Int(i, 1), .lost = r.Bool(i, 2),
+                    .active = r.Bool(i, 3), .robot_id = std::nullopt, .in_doubt = r.Bool(i, 5)};
+      if (auto robot = r.OptionalInt(i, 4)) car.robot_id = static_cast<RobotId>(*robot);
       image.cars.push_back(std::move(car));
     }
   }
   {
-    auto r = db_.Query(
-        "SELECT grant_id, car_id, epoch, path, granted_seq, request_id FROM grants "
-        "WHERE state = 'active' ORDER BY grant_id");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < r->size(); ++i) {
-      const std::string path = r->Text(i, 3);
+    VALET_ASSIGN_OR_RETURN(
+        auto r,
+        db_.Query("SELECT grant_id, car_id, epoch, path, granted_seq, request_id FROM grants "
+                  "WHERE state = 'active' ORDER BY grant_id"));
+    for (int i = 0; i < r.size(); ++i) {
+      const std::string path = r.Text(i, 3);
       auto parsed = ParsePath(path);
       if (!parsed) return BadColumn("grants", "path", path);
-      image.active_grants.push_back(GrantRecord{.grant_id = r->Int(i, 0), .car_id = r->Text(i, 1),
-                                                .epoch = r->Int(i, 2), .path = std::move(*parsed),
+      image.active_grants.push_back(GrantRecord{.grant_id = r.Int(i, 0), .car_id = r.Text(i, 1),
+                                                .epoch = r.Int(i, 2), .path = std::move(*parsed),
                                                 .state = GrantState::kActive,
-                                                .granted_seq = r->Int(i, 4),
-                                                .request_id = r->OptionalInt(i, 5)});
+                                                .granted_seq = r.Int(i, 4),
+                                                .request_id = r.OptionalInt(i, 5)});
     }
   }
   {
-    auto holds = ReadHolds(db_);
-    if (!holds.ok()) return holds.status();
-    image.holds = std::move(holds).value();
+    VALET_ASSIGN_OR_RETURN(auto holds, ReadHolds(db_));
+    image.holds = std::move(holds);
   }
   {
-    auto r = db_.Query(
-        "SELECT request_id, car_id, path, grant_id, requested_seq FROM requests "
-        "WHERE state = 'waiting' ORDER BY request_id");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < r->size(); ++i) {
-      const std::string path = r->Text(i, 2);
+    VALET_ASSIGN_OR_RETURN(
+        auto r, db_.Query("SELECT request_id, car_id, path, grant_id, requested_seq FROM requests "
+                          "WHERE state = 'waiting' ORDER BY request_id"));
+    for (int i = 0; i < r.size(); ++i) {
+      const std::string path = r.Text(i, 2);
       auto parsed = ParsePath(path);
       if (!parsed) return BadColumn("requests", "path", path);
       image.waiting_requests.push_back(
-          RequestRecord{.request_id = r->Int(i, 0), .car_id = r->Text(i, 1),
+          RequestRecord{.request_id = r.Int(i, 0), .car_id = r.Text(i, 1),
                         .path = std::move(*parsed), .state = RequestState::kWaiting,
-                        .grant_id = r->OptionalInt(i, 3), .requested_seq = r->Int(i, 4)});
+                        .grant_id = r.OptionalInt(i, 3), .requested_seq = r.Int(i, 4)});
     }
   }
   {
     // Requests granted or denied at once live only in the audit log, so the
     // next request id must come from there too, or ids would repeat.
-    auto r = db_.Query(
-        "SELECT (SELECT COALESCE(MAX(grant_id), 0) FROM grants), "
-        "GREATEST((SELECT COALESCE(MAX(request_id), 0) FROM requests), "
-        "         (SELECT COALESCE(MAX(request_id), 0) FROM audit))");
-    if (!r.ok()) return r.status();
-    image.max_grant_id = r->Int(0, 0);
-    image.max_request_id = r->Int(0, 1);
+    VALET_ASSIGN_OR_RETURN(
+        auto r, db_.Query("SELECT (SELECT COALESCE(MAX(grant_id), 0) FROM grants), "
+                          "GREATEST((SELECT COALESCE(MAX(request_id), 0) FROM requests), "
+                          "         (SELECT COALESCE(MAX(request_id), 0) FROM audit))"));
+    image.max_grant_id = r.Int(0, 0);
+    image.max_request_id = r.Int(0, 1);
   }
   {
-    auto r = db_.Query(
-        "SELECT car_id, phase, target, pickup_id, pickup_car, since_seq FROM missions "
-        "ORDER BY since_seq, car_id");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < r->size(); ++i) {
-      MissionRecord m{.car_id = r->Text(i, 0), .phase = r->Text(i, 1), .target = {},
-                      .pickup_id = r->OptionalInt(i, 3), .pickup_car = r->OptionalText(i, 4),
-                      .since_seq = r->Int(i, 5)};
-      if (auto t = r->OptionalInt(i, 2)) m.target = static_cast<VertexId>(*t);
+    VALET_ASSIGN_OR_RETURN(
+        auto r,
+        db_.Query("SELECT car_id, phase, target, pickup_id, pickup_car, since_seq FROM missions "
+                  "ORDER BY since_seq, car_id"));
+    for (int i = 0; i < r.size(); ++i) {
+      MissionRecord m{.car_id = r.Text(i, 0), .phase = r.Text(i, 1), .target = {},
+                      .pickup_id = r.OptionalInt(i, 3), .pickup_car = r.OptionalText(i, 4),
+                      .since_seq = r.Int(i, 5)};
+      if (auto t = r.OptionalInt(i, 2)) m.target = static_cast<VertexId>(*t);
       image.manager.missions.push_back(std::move(m));
     }
   }
   {
-    auto r = db_.Query("SELECT pickup_id, car_id FROM pickup_queue ORDER BY pickup_id");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < r->size(); ++i) {
+    VALET_ASSIGN_OR_RETURN(
+        auto r, db_.Query("SELECT pickup_id, car_id FROM pickup_queue ORDER BY pickup_id"));
+    for (int i = 0; i < r.size(); ++i) {
       image.manager.pickups.push_back(
-          PickupRecord{.pickup_id = r->Int(i, 0), .car_id = r->OptionalText(i, 1)});
+          PickupRecord{.pickup_id = r.Int(i, 0), .car_id = r.OptionalText(i, 1)});
     }
   }
   {
-    auto r = db_.Query("SELECT last_pickup_id FROM manager_counters WHERE id = 1");
-    if (!r.ok()) return r.status();
-    if (r->size() > 0) image.manager.last_pickup_id = r->Int(0, 0);
+    VALET_ASSIGN_OR_RETURN(auto r,
+                           db_.Query("SELECT last_pickup_id FROM manager_counters WHERE id = 1"));
+    if (r.size() > 0) image.manager.last_pickup_id = r.Int(0, 0);
   }
-  auto r = db_.Query(std::string(kAuditColumns) + "ORDER BY seq DESC LIMIT 1");
-  if (!r.ok()) return r.status();
-  if (r->size() > 0) image.last_audit = ReadAuditRow(*r, 0);
+  VALET_ASSIGN_OR_RETURN(auto r,
+                         db_.Query(std::string(kAuditColumns) + "ORDER BY seq DESC LIMIT 1"));
+  if (r.size() > 0) image.last_audit = ReadAuditRow(r, 0);
   return Status::Ok();
 }
 
@@ -349,15 +344,14 @@ Status PgStore::Commit(std::span<const Change> changes) {
 }
 
 Result<std::unique_ptr<PgAuditSource>> PgAuditSource::Open(const std::string& uri) {
-  auto db = pg::Connection::Open(uri);
-  if (!db.ok()) return db.status();
-  auto version = PgSchemaVersion(*db);
-  if (!version.ok()) return version.status().WithContext(db->where());
+  VALET_ASSIGN_OR_RETURN(auto db, pg::Connection::Open(uri));
+  auto version = PgSchemaVersion(db);
+  if (!version.ok()) return version.status().WithContext(db.where());
   if (*version < 1) {
-    return Status::FailedPrecondition(db->where() +
+    return Status::FailedPrecondition(db.where() +
                                       " is not a Valet database (schema version 0)");
   }
-  return std::unique_ptr<PgAuditSource>(new PgAuditSource(std::move(db).value()));
+  return std::unique_ptr<PgAuditSource>(new PgAuditSource(std::move(db)));
 }
 
 Status PgAuditSource::ReadAudit(const AuditQuery& q,
@@ -382,14 +376,13 @@ Status PgAuditSource::ReadAudit(const AuditQuery& q,
         P(after), P(q.car_id),
         q.vertex_id ? P(std::int64_t{*q.vertex_id}) : std::nullopt,
         P(q.kind), P(q.since_ms), P(q.until_ms), P(static_cast<std::int64_t>(page))};
-    auto rows = db_.Query(sql, params);
-    if (!rows.ok()) return rows.status();
-    for (int i = 0; i < rows->size(); ++i) {
-      const AuditRecord row = ReadAuditRow(*rows, i);
+    VALET_ASSIGN_OR_RETURN(auto rows, db_.Query(sql, params));
+    for (int i = 0; i < rows.size(); ++i) {
+      const AuditRecord row = ReadAuditRow(rows, i);
       after = row.seq;
       if (!sink(row)) return Status::Ok();
     }
-    if (static_cast<std::size_t>(rows->size()) < page) return Status::Ok();
+    if (static_cast<std::size_t>(rows.size()) < page) return Status::Ok();
     if (left != 0) {
       left -= page;
       if (left == 0) return Status::Ok();

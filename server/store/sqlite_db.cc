@@ -84,12 +84,10 @@ Result<Statement> Db::Prepare(std::string_view sql) {
 }
 
 Result<std::int64_t> Db::PragmaInt(std::string_view name) {
-  auto stmt = Prepare("PRAGMA " + std::string(name));
-  if (!stmt.ok()) return stmt.status();
-  auto row = stmt->Step();
-  if (!row.ok()) return row.status();
-  if (!*row) return Status::Internal("PRAGMA " + std::string(name) + " returned no row");
-  return stmt->ColumnInt(0);
+  VALET_ASSIGN_OR_RETURN(auto stmt, Prepare("PRAGMA " + std::string(name)));
+  VALET_ASSIGN_OR_RETURN(auto row, stmt.Step());
+  if (!row) return Status::Internal("PRAGMA " + std::string(name) + " returned no row");
+  return stmt.ColumnInt(0);
 }
 
 Statement::Statement(Statement&& other) noexcept

@@ -60,22 +60,21 @@ struct SqliteStore::Statements {
 Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
                                                         const SqliteOptions& options,
                                                         std::span<const Migration> migrations) {
-  auto db = sqlite::Db::Open(path, options.busy_timeout_ms, /*read_only=*/false, options.vfs);
-  if (!db.ok()) return db.status();
+  VALET_ASSIGN_OR_RETURN(
+      auto db, sqlite::Db::Open(path, options.busy_timeout_ms, /*read_only=*/false, options.vfs));
   // journal_mode=WAL persists in the file; the others are per connection.
-  auto mode = db->Prepare("PRAGMA journal_mode=WAL");
-  if (!mode.ok()) return mode.status();
-  auto mode_row = mode->Step();
+  VALET_ASSIGN_OR_RETURN(auto mode, db.Prepare("PRAGMA journal_mode=WAL"));
+  auto mode_row = mode.Step();
   if (!mode_row.ok()) return mode_row.status().WithContext(path);
-  if (!*mode_row || mode->ColumnText(0) != "wal") {
+  if (!*mode_row || mode.ColumnText(0) != "wal") {
     return Status::Unavailable(path + ": cannot switch the database to WAL mode");
   }
   mode = sqlite::Statement();  // finalize before the migrations run
-  VALET_RETURN_IF_ERROR(db->Exec(options.synchronous == SqliteOptions::Sync::kFull
-                                     ? "PRAGMA synchronous=FULL"
-                                     : "PRAGMA synchronous=NORMAL"));
-  VALET_RETURN_IF_ERROR(db->Exec("PRAGMA foreign_keys=ON"));
-  VALET_RETURN_IF_ERROR(Migrate(*db, migrations));
+  VALET_RETURN_IF_ERROR(db.Exec(options.synchronous == SqliteOptions::Sync::kFull
+                                    ? "PRAGMA synchronous=FULL"
+                                    : "PRAGMA synchronous=NORMAL"));
+  VALET_RETURN_IF_ERROR(db.Exec("PRAGMA foreign_keys=ON"));
+  VALET_RETURN_IF_ERROR(Migrate(db, migrations));
 
   auto stmts = std::make_unique<Statements>();
   struct Spec {
@@ -113,11 +112,11 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
       {&stmts->set_last_pickup, "UPDATE manager_counters SET last_pickup_id = ?1 WHERE id = 1"},
   };
   for (const Spec& spec : specs) {
-    auto stmt = db->Prepare(spec.sql);
+    auto stmt = db.Prepare(spec.sql);
     if (!stmt.ok()) return stmt.status().WithContext(path);
     *spec.target = std::move(stmt).value();
   }
-  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(db).value(), std::move(stmts)));
+  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(db), std::move(stmts)));
 }
 
 SqliteStore::SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements)
@@ -129,33 +128,34 @@ SqliteStore::~SqliteStore() { stmts_.reset(); }
 Result<LedgerImage> SqliteStore::Load() {
   LedgerImage image;
   {
-    auto s = db_.Prepare("SELECT car_id, epoch, lost, active, robot_id, in_doubt FROM cars ORDER BY car_id");
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(
+        auto s,
+        db_.Prepare(
+            "SELECT car_id, epoch, lost, active, robot_id, in_doubt FROM cars ORDER BY car_id"));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      CarRecord car{.car_id = s->ColumnText(0), .epoch = s->ColumnInt(1),
-                    .lost = s->ColumnInt(2) != 0, .active = s->ColumnInt(3) != 0,
-                    .robot_id = std::nullopt, .in_doubt = s->ColumnInt(5) != 0};
-      if (!s->ColumnIsNull(4)) car.robot_id = static_cast<RobotId>(s->ColumnInt(4));
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      CarRecord car{.car_id = s.ColumnText(0), .epoch = s.ColumnInt(1),
+                    .lost = s.ColumnInt(2) != 0, .active = s.ColumnInt(3) != 0,
+                    .robot_id = std::nullopt, .in_doubt = s.ColumnInt(5) != 0};
+      if (!s.ColumnIsNull(4)) car.robot_id = static_cast<RobotId>(s.ColumnInt(4));
       image.cars.push_back(std::move(car));
     }
   }
   {
-    auto s = db_.Prepare(
-        "SELECT grant_id, car_id, epoch, path, state, granted_seq, request_id FROM grants "
-        "WHERE state = 'active' ORDER BY grant_id");
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(
+        auto s,
+        db_.Prepare(
+            "SELECT grant_id, car_id, epoch, path, state, granted_seq, request_id FROM grants "
+            "WHERE state = 'active' ORDER BY grant_id"));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      GrantRecord g{.grant_id = s->ColumnInt(0), .car_id = s->ColumnText(1),
-                    .epoch = s->ColumnInt(2), .path = {}, .state = GrantState::kActive,
-                    .granted_seq = s->ColumnInt(5), .request_id = std::nullopt};
-      if (!s->ColumnIsNull(6)) g.request_id = s->ColumnInt(6);
-      const std::string path = s->ColumnText(3);
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      GrantRecord g{.grant_id = s.ColumnInt(0), .car_id = s.ColumnText(1),
+                    .epoch = s.ColumnInt(2), .path = {}, .state = GrantState::kActive,
+                    .granted_seq = s.ColumnInt(5), .request_id = std::nullopt};
+      if (!s.ColumnIsNull(6)) g.request_id = s.ColumnInt(6);
+      const std::string path = s.ColumnText(3);
       auto parsed = ParsePath(path);
       if (!parsed) return BadColumn("grants", "path", path);
       g.path = std::move(*parsed);
@@ -163,30 +163,26 @@ Result<LedgerImage> SqliteStore::Load() {
     }
   }
   {
-    auto s = db_.Prepare(kSelectHolds);
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare(kSelectHolds));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      auto hold = ReadHoldRow(*s);
-      if (!hold.ok()) return hold.status();
-      image.holds.push_back(std::move(hold).value());
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      VALET_ASSIGN_OR_RETURN(auto hold, ReadHoldRow(s));
+      image.holds.push_back(std::move(hold));
     }
   }
   {
-    auto s = db_.Prepare(
-        "SELECT request_id, car_id, path, grant_id, requested_seq FROM requests "
-        "WHERE state = 'waiting' ORDER BY request_id");
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(
+        auto s,
+        db_.Prepare("SELECT request_id, car_id, path, grant_id, requested_seq FROM requests "
+                    "WHERE state = 'waiting' ORDER BY request_id"));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      RequestRecord r{.request_id = s->ColumnInt(0), .car_id = s->ColumnText(1), .path = {},
-                      .state = RequestState::kWaiting, .grant_id = s->ColumnOptionalInt(3),
-                      .requested_seq = s->ColumnInt(4)};
-      const std::string path = s->ColumnText(2);
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      RequestRecord r{.request_id = s.ColumnInt(0), .car_id = s.ColumnText(1), .path = {},
+                      .state = RequestState::kWaiting, .grant_id = s.ColumnOptionalInt(3),
+                      .requested_seq = s.ColumnInt(4)};
+      const std::string path = s.ColumnText(2);
       auto parsed = ParsePath(path);
       if (!parsed) return BadColumn("requests", "path", path);
       r.path = std::move(*parsed);
@@ -194,66 +190,59 @@ Result<LedgerImage> SqliteStore::Load() {
     }
   }
   {
-    auto s = db_.Prepare(
-        "SELECT (SELECT IFNULL(MAX(grant_id), 0) FROM grants), "
-        // Requests granted or denied at once live only in the audit log, so
-        // the next request id must come from there too, or ids would repeat.
-        "(SELECT MAX(IFNULL((SELECT MAX(request_id) FROM requests), 0), "
-        "            IFNULL((SELECT MAX(request_id) FROM audit), 0)))");
-    if (!s.ok()) return s.status();
-    auto row = s->Step();
-    if (!row.ok()) return row.status();
-    image.max_grant_id = s->ColumnInt(0);
-    image.max_request_id = s->ColumnInt(1);
+    VALET_ASSIGN_OR_RETURN(
+        auto s, db_.Prepare("SELECT (SELECT IFNULL(MAX(grant_id), 0) FROM grants), "
+                            // Requests granted or denied at once live only in the audit log, so
+                            // the next request id must come from there too, or ids would repeat.
+                            "(SELECT MAX(IFNULL((SELECT MAX(request_id) FROM requests), 0), "
+                            "            IFNULL((SELECT MAX(request_id) FROM audit), 0)))"));
+    VALET_RETURN_IF_ERROR(s.Step().status());
+    image.max_grant_id = s.ColumnInt(0);
+    image.max_request_id = s.ColumnInt(1);
   }
   VALET_RETURN_IF_ERROR(LoadManager(image.manager));
   {
-    auto s = db_.Prepare(
-        "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
-        "FROM audit ORDER BY seq DESC LIMIT 1");
-    if (!s.ok()) return s.status();
-    auto row = s->Step();
-    if (!row.ok()) return row.status();
-    if (*row) image.last_audit = ReadAuditRow(*s);
+    VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT seq, at_ms, kind, car_id, vertex_id, "
+                                               "grant_id, request_id, detail, prev_hash, hash "
+                                               "FROM audit ORDER BY seq DESC LIMIT 1"));
+    VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+    if (row) image.last_audit = ReadAuditRow(s);
   }
   return image;
 }
 
 Status SqliteStore::LoadManager(ManagerImage& image) {
   {
-    auto s = db_.Prepare(
-        "SELECT car_id, phase, target, pickup_id, pickup_car, since_seq FROM missions "
-        "ORDER BY since_seq, car_id");
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(
+        auto s,
+        db_.Prepare("SELECT car_id, phase, target, pickup_id, pickup_car, since_seq FROM missions "
+                    "ORDER BY since_seq, car_id"));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      MissionRecord m{.car_id = s->ColumnText(0), .phase = s->ColumnText(1), .target = {},
-                      .pickup_id = s->ColumnOptionalInt(3), .pickup_car = {},
-                      .since_seq = s->ColumnInt(5)};
-      if (auto t = s->ColumnOptionalInt(2)) m.target = static_cast<VertexId>(*t);
-      if (!s->ColumnIsNull(4)) m.pickup_car = s->ColumnText(4);
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      MissionRecord m{.car_id = s.ColumnText(0), .phase = s.ColumnText(1), .target = {},
+                      .pickup_id = s.ColumnOptionalInt(3), .pickup_car = {},
+                      .since_seq = s.ColumnInt(5)};
+      if (auto t = s.ColumnOptionalInt(2)) m.target = static_cast<VertexId>(*t);
+      if (!s.ColumnIsNull(4)) m.pickup_car = s.ColumnText(4);
       image.missions.push_back(std::move(m));
     }
   }
   {
-    auto s = db_.Prepare("SELECT pickup_id, car_id FROM pickup_queue ORDER BY pickup_id");
-    if (!s.ok()) return s.status();
+    VALET_ASSIGN_OR_RETURN(
+        auto s, db_.Prepare("SELECT pickup_id, car_id FROM pickup_queue ORDER BY pickup_id"));
     while (true) {
-      auto row = s->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      PickupRecord p{.pickup_id = s->ColumnInt(0), .car_id = {}};
-      if (!s->ColumnIsNull(1)) p.car_id = s->ColumnText(1);
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) break;
+      PickupRecord p{.pickup_id = s.ColumnInt(0), .car_id = {}};
+      if (!s.ColumnIsNull(1)) p.car_id = s.ColumnText(1);
       image.pickups.push_back(std::move(p));
     }
   }
-  auto s = db_.Prepare("SELECT last_pickup_id FROM manager_counters WHERE id = 1");
-  if (!s.ok()) return s.status();
-  auto row = s->Step();
-  if (!row.ok()) return row.status();
-  if (*row) image.last_pickup_id = s->ColumnInt(0);
+  VALET_ASSIGN_OR_RETURN(auto s,
+                         db_.Prepare("SELECT last_pickup_id FROM manager_counters WHERE id = 1"));
+  VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+  if (row) image.last_pickup_id = s.ColumnInt(0);
   return Status::Ok();
 }
 
@@ -354,61 +343,54 @@ Status SqliteStore::Commit(std::span<const Change> changes) {
 }
 
 Result<std::string> SqliteStore::IntegrityCheck() {
-  auto s = db_.Prepare("PRAGMA integrity_check");
-  if (!s.ok()) return s.status();
-  auto row = s->Step();
-  if (!row.ok()) return row.status();
-  return *row ? s->ColumnText(0) : std::string("no answer");
+  VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare("PRAGMA integrity_check"));
+  VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+  return row ? s.ColumnText(0) : std::string("no answer");
 }
 
 Result<std::unique_ptr<SqliteAuditSource>> SqliteAuditSource::Open(const std::string& path,
                                                                     int busy_timeout_ms) {
-  auto db = sqlite::Db::Open(path, busy_timeout_ms, /*read_only=*/true);
-  if (!db.ok()) return db.status();
-  auto version = db->PragmaInt("user_version");
+  VALET_ASSIGN_OR_RETURN(auto db, sqlite::Db::Open(path, busy_timeout_ms, /*read_only=*/true));
+  auto version = db.PragmaInt("user_version");
   if (!version.ok()) return version.status().WithContext(path);
   if (*version < 1) {
     return Status::FailedPrecondition(path + " is not a Valet database (schema version 0)");
   }
-  return std::unique_ptr<SqliteAuditSource>(new SqliteAuditSource(std::move(db).value()));
+  return std::unique_ptr<SqliteAuditSource>(new SqliteAuditSource(std::move(db)));
 }
 
 Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
                                     const std::function<bool(const AuditRecord&)>& sink) {
   // Optional filters are written as "?N IS NULL OR column = ?N" so one
   // prepared statement serves every combination.
-  auto s = db_.Prepare(
-      "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
-      "FROM audit WHERE seq > ?1 "
-      "AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
-      "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
-      "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq LIMIT ?7");
-  if (!s.ok()) return s.status();
-  s->Bind(1, q.after_seq);
-  if (q.car_id) s->Bind(2, std::string_view(*q.car_id)); else s->BindNull(2);
-  if (q.vertex_id) s->Bind(3, std::int64_t{*q.vertex_id}); else s->BindNull(3);
-  if (q.kind) s->Bind(4, std::string_view(*q.kind)); else s->BindNull(4);
-  s->Bind(5, q.since_ms).Bind(6, q.until_ms);
-  s->Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
+  VALET_ASSIGN_OR_RETURN(
+      auto s, db_.Prepare("SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, "
+                          "detail, prev_hash, hash "
+                          "FROM audit WHERE seq > ?1 "
+                          "AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
+                          "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
+                          "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq LIMIT ?7"));
+  s.Bind(1, q.after_seq);
+  if (q.car_id) s.Bind(2, std::string_view(*q.car_id)); else s.BindNull(2);
+  if (q.vertex_id) s.Bind(3, std::int64_t{*q.vertex_id}); else s.BindNull(3);
+  if (q.kind) s.Bind(4, std::string_view(*q.kind)); else s.BindNull(4);
+  s.Bind(5, q.since_ms).Bind(6, q.until_ms);
+  s.Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
   while (true) {
-    auto row = s->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return Status::Ok();
-    if (!sink(ReadAuditRow(*s))) return Status::Ok();
+    VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+    if (!row) return Status::Ok();
+    if (!sink(ReadAuditRow(s))) return Status::Ok();
   }
 }
 
 Result<std::vector<HoldRecord>> SqliteAuditSource::ReadHolds() {
-  auto s = db_.Prepare(kSelectHolds);
-  if (!s.ok()) return s.status();
+  VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare(kSelectHolds));
   std::vector<HoldRecord> holds;
   while (true) {
-    auto row = s->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return holds;
-    auto hold = ReadHoldRow(*s);
-    if (!hold.ok()) return hold.status();
-    holds.push_back(std::move(hold).value());
+    VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+    if (!row) return holds;
+    VALET_ASSIGN_OR_RETURN(auto hold, ReadHoldRow(s));
+    holds.push_back(std::move(hold));
   }
 }
 

@@ -25,10 +25,9 @@ void Log(const std::string& line) { std::cerr << "valet-sim: " << line << std::e
 
 Result<std::unique_ptr<SimServer>> SimServer::Listen(SimServerOptions options, World world) {
   net::Endpoint bound;
-  auto listener = net::ListenTcp(options.listen, &bound);
-  if (!listener.ok()) return listener.status();
+  VALET_ASSIGN_OR_RETURN(auto listener, net::ListenTcp(options.listen, &bound));
   return std::unique_ptr<SimServer>(
-      new SimServer(std::move(options), std::move(world), std::move(listener).value(), bound));
+      new SimServer(std::move(options), std::move(world), std::move(listener), bound));
 }
 
 SimServer::SimServer(SimServerOptions options, World world, net::UniqueFd listener,

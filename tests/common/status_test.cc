@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <set>
 #include <string>
 #include <utility>
@@ -53,6 +54,38 @@ TEST(Status, OkPrintsAsOk) {
   EXPECT_TRUE(Status::Ok().ok());
   EXPECT_EQ(Status::Ok().ToString(), "OK");
   EXPECT_EQ(Status::NotFound("car-9").ToString(), "NOT_FOUND: car-9");
+}
+
+Result<int> Half(int n) {
+  if (n % 2 != 0) return Status::InvalidArgument(std::to_string(n) + " is odd");
+  return n / 2;
+}
+
+// Two macros on one line and a move-only value: the temporaries must not clash.
+Result<std::unique_ptr<int>> Owned(int n) {
+  VALET_ASSIGN_OR_RETURN(int half, Half(n)); VALET_ASSIGN_OR_RETURN(int quarter, Half(half));
+  return std::make_unique<int>(quarter);
+}
+
+Status Quarter(int n, int* out) {
+  VALET_ASSIGN_OR_RETURN(const int half, Half(n));
+  VALET_ASSIGN_OR_RETURN(*out, Half(half));  // an existing variable
+  return Status::Ok();
+}
+
+TEST(AssignOrReturn, AssignsTheValueOrReturnsTheStatusUnchanged) {
+  int out = -1;
+  EXPECT_TRUE(Quarter(12, &out).ok());
+  EXPECT_EQ(out, 3);
+  const Status odd = Quarter(6, &out);
+  EXPECT_EQ(odd.code(), Code::kInvalidArgument);
+  EXPECT_EQ(odd.message(), "3 is odd");
+  EXPECT_EQ(out, 3);  // untouched by the failed call
+
+  Result<std::unique_ptr<int>> owned = Owned(20);
+  ASSERT_TRUE(owned.ok());
+  EXPECT_EQ(**owned, 5);
+  EXPECT_EQ(Owned(7).status().ToString(), "INVALID_ARGUMENT: 7 is odd");
 }
 
 }  // namespace

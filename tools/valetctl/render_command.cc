@@ -33,16 +33,13 @@ void NoteViolations(Ctl& ctl, const std::optional<std::string>& violation) {
 }
 
 Result<Scene> FromDatabase(Ctl& ctl, const RenderArgs& a, const std::optional<std::int64_t>& at) {
-  auto lot = LoadLotFile(a.lot);
-  if (!lot.ok()) return lot.status();
-  auto snap = DbSnapshot::Take(a.db);
-  if (!snap.ok()) return snap.status();
-  auto source = (*snap)->OpenAudit();
-  if (!source.ok()) return source.status();
+  VALET_ASSIGN_OR_RETURN(auto lot, LoadLotFile(a.lot));
+  VALET_ASSIGN_OR_RETURN(auto snap, DbSnapshot::Take(a.db));
+  VALET_ASSIGN_OR_RETURN(auto source, snap->OpenAudit());
   PastState past;
   AuditQuery q;
   if (at) q.until_ms = *at + 1;
-  VALET_RETURN_IF_ERROR((*source)->ReadAudit(q, [&](const AuditRecord& row) {
+  VALET_RETURN_IF_ERROR(source->ReadAudit(q, [&](const AuditRecord& row) {
     past.Feed(row);
     return true;
   }));
@@ -51,11 +48,10 @@ Result<Scene> FromDatabase(Ctl& ctl, const RenderArgs& a, const std::optional<st
     NoteViolations(ctl, FirstViolation(past));
     holds = past.Holds();
   } else {
-    auto table = (*source)->ReadHolds();
-    if (!table.ok()) return table.status();
-    holds = std::move(*table);
+    VALET_ASSIGN_OR_RETURN(auto table, source->ReadHolds());
+    holds = std::move(table);
   }
-  auto scene = WithHolds(GeometryOf(*lot), holds, past.grants);
+  auto scene = WithHolds(GeometryOf(lot), holds, past.grants);
   if (!scene.ok()) return scene;
   scene->when = at ? AsOf(*at, past)
                    : "as committed (audit log through seq " + std::to_string(past.last_seq) +

@@ -103,10 +103,10 @@ Result<ServerScene> SceneOfServer(AdminClient& client, const std::optional<std::
     }
     if (rows < kAuditPage) break;
   }
-  auto scene = WithHolds(GeometryOf(lot, vertices), past.Holds(), past.grants);
-  if (!scene.ok()) return scene.status();
-  scene->when = AsOf(*at, past);
-  return ServerScene{std::move(*scene), FirstViolation(past)};
+  VALET_ASSIGN_OR_RETURN(auto scene,
+                         WithHolds(GeometryOf(lot, vertices), past.Holds(), past.grants));
+  scene.when = AsOf(*at, past);
+  return ServerScene{std::move(scene), FirstViolation(past)};
 }
 
 }  // namespace valet::ctl

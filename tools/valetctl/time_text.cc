@@ -160,9 +160,8 @@ Result<std::int64_t> ParseDurationMs(std::string_view text) {
 
 Result<std::int64_t> ParseTimePoint(std::string_view text, std::int64_t now_ms) {
   if (text.size() >= 10 && text[4] == '-') return ParseRfc3339(text);
-  auto ago = ParseDurationMs(text);
-  if (!ago.ok()) return ago.status();
-  return now_ms - *ago;
+  VALET_ASSIGN_OR_RETURN(auto ago, ParseDurationMs(text));
+  return now_ms - ago;
 }
 
 }  // namespace valet::ctl

@@ -143,9 +143,8 @@ void SetRoutes(httplib::Server& s, int port, const std::string& host, const std:
 
 Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& listen,
                                                             DashboardApi& api, LiveFeed& feed) {
-  Result<HostPort> at = ParseHostPort(listen, "--listen", "127.0.0.1:8080");
-  if (!at.ok()) return at.status();
-  const std::string& host = at->host;
+  VALET_ASSIGN_OR_RETURN(HostPort at, ParseHostPort(listen, "--listen", "127.0.0.1:8080"));
+  const std::string& host = at.host;
   if (!IsLoopback(host)) {
     return Status::InvalidArgument(
         "--listen " + listen +
@@ -157,7 +156,7 @@ Result<std::unique_ptr<DashboardHttp>> DashboardHttp::Start(const std::string& l
   d->host_ = host;
   d->csrf_ = RandomHexId();
   const DashboardHttp& self = *d;
-  auto listener = HttpListener::Start(*at, [&self, &api, &feed](httplib::Server& s, int port) {
+  auto listener = HttpListener::Start(at, [&self, &api, &feed](httplib::Server& s, int port) {
     SetRoutes(s, port, self.host(), self.csrf_token(), api, feed);
   });
   if (!listener.ok()) {
