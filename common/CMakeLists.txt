@@ -1,4 +1,4 @@
-add_library(valet_common STATIC status.cc credential_files.cc random_id.cc text_table.cc
+add_library(valet_common STATIC status.cc caller_text.cc credential_files.cc random_id.cc text_table.cc
   xml_escape.cc)
 target_include_directories(valet_common PUBLIC ${PROJECT_SOURCE_DIR})
 valet_target_defaults(valet_common)

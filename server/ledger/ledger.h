@@ -42,17 +42,6 @@ struct Conflict {
 // "vertex 6 reserved by car-a; vertex 10 wanted by earlier request 3 of car-b"
 std::string DescribeConflicts(const std::vector<Conflict>& conflicts);
 
-// A caller's text (an id) for an error message: 'text' in quotes, cut to its
-// first 64 characters with "... (N characters)" when longer, so a huge bad
-// value is named without being echoed whole (gRPC carries the message in a
-// trailer of a few KiB at most).
-std::string QuoteForMessage(std::string_view text);
-
-// Car ids are 1-64 letters, digits, '-', '_' or '.', starting with a letter
-// or digit. INVALID_ARGUMENT naming `field` ("car_id", "hello.car_id") and
-// saying what a valid id looks like, else OK.
-Status CheckCarId(std::string_view field, std::string_view car_id);
-
 // A vertex of a pipelined grant its car may not enter yet: it is handed
 // over (a `handoff` row, LedgerListener::on_handoff) when `after` has left it
 // (rules.h F3).

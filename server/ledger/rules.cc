@@ -1,5 +1,6 @@
 #include "server/ledger/rules.h"
 
+#include "common/caller_text.h"
 #include "server/ledger/follow.h"
 #include "server/ledger/wait_graph.h"
 

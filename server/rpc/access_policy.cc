@@ -12,8 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/caller_text.h"
 #include "common/credential_files.h"
-#include "server/ledger/ledger.h"  // QuoteForMessage
 #include "server/rpc/convert.h"
 
 namespace valet::rpc {

@@ -2,6 +2,7 @@
 // and Admin.WatchEvents (live fan-out from the ledger's listener).
 #include <algorithm>
 
+#include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 

@@ -3,6 +3,7 @@
 // Commands travel on each car's Drive stream; every one is audited.
 #include <spdlog/spdlog.h>
 
+#include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/dispatch.h"

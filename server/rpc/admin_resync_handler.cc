@@ -1,6 +1,7 @@
 // Admin.ResyncCar: an operator resyncs a stopped car on the vertex its
 // robot stands on (rules.h, C4); the ledger checks the car's last reported
 // pose, server/rpc/car_resync.cc tells the car.
+#include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/car_resync.h"
 #include "server/rpc/convert.h"

@@ -5,6 +5,7 @@
 // next hello resyncs it and an operator confirms the rest.
 #include <spdlog/spdlog.h>
 
+#include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "common/caller_text.h"
+
 namespace valet::rpc {
 
 Result<ResyncOutcome> ResyncCar(RpcCore& core, const std::string& car_id, VertexId vertex,

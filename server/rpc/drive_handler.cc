@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/caller_text.h"
 #include "server/lot/corridor.h"
 #include "server/rpc/access_policy.h"
 #include "server/rpc/car_resync.h"

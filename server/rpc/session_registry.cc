@@ -1,10 +1,10 @@
 #include "server/rpc/session_registry.h"
 
+#include "common/caller_text.h"
 #include "common/random_id.h"
 
 #include <random>
 
-#include "server/ledger/ledger.h"
 
 namespace valet::rpc {
 

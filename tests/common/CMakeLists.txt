@@ -13,3 +13,7 @@ valet_add_test(NAME common_http_listener_test LABEL unit
 valet_add_test(NAME common_text_table_test LABEL unit
   SOURCES text_table_test.cc
   LIBS valet_common)
+
+valet_add_test(NAME common_caller_text_test LABEL unit
+  SOURCES caller_text_test.cc
+  LIBS valet_common)
