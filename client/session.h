@@ -144,7 +144,6 @@ class Session {
   std::string Connect(const HelloInfo& hello, bool* welcomed, grpc::Status* ended);
   void Deliver(SessionEvent event);
   void Write(Outgoing& out);
-  void ResetBackoff() { backoff_ = options_.initial_backoff; }
 
   const std::shared_ptr<grpc::Channel> channel_;
   const SessionOptions options_;

@@ -31,7 +31,6 @@ struct ChainBreak {
 class ChainVerifier {
  public:
   std::optional<ChainBreak> Feed(const AuditRecord& row);
-  AuditSeq rows_checked() const { return last_seq_; }
 
  private:
   AuditSeq last_seq_ = 0;

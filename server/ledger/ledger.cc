@@ -83,12 +83,10 @@ class Ledger::Writer {
     cv_.notify_one();
   }
 
-  const LedgerState& state() const { return state_; }  // writer thread only
   LedgerStats stats() {
     std::lock_guard lock(mu_);
     return stats_;
   }
-  const Lot& lot() const { return lot_; }
 
  private:
   struct Outcome {

@@ -31,12 +31,4 @@ bool PickupQueue::Names(const std::string& car_id) const {
                      [&](const PickupRequest& r) { return r.car_id == car_id; });
 }
 
-bool PickupQueue::NamedBefore(PickupId id, const std::string& car_id) const {
-  for (const PickupRequest& r : requests_) {
-    if (r.id == id) return false;
-    if (r.car_id == car_id) return true;
-  }
-  return false;
-}
-
 }  // namespace valet

@@ -31,8 +31,6 @@ class PickupQueue {
   int PositionOf(PickupId id) const;
   // True when a queued request names `car_id`.
   bool Names(const std::string& car_id) const;
-  // True when a request queued before `id` names `car_id`: that user gets it first.
-  bool NamedBefore(PickupId id, const std::string& car_id) const;
   const std::deque<PickupRequest>& requests() const { return requests_; }
   PickupId last_id() const { return last_id_; }
   // The queue as saved (oldest first) and the last id handed out.

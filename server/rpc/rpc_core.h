@@ -79,7 +79,6 @@ class RpcCore {
   void BeginDrain();
   // Admin.Shutdown: no new grants from now on. False if it already was.
   bool ShutDownLot(const std::string& reason);
-  bool lot_shut_down() const { return lot_shut_down_.load(); }
   // The ordered shutdown is complete: every car is being told `shutdown`,
   // so their streams closing is expected (no quarantine). Calls the
   // callback given to SetOnLotStopped once (the process then exits).

@@ -24,14 +24,8 @@ std::optional<HoldKind> ParseHoldKind(std::string_view name) {
   return ParseName<HoldKind>(name, kHoldKinds);
 }
 std::string_view GrantStateName(GrantState state) { return kGrantStates[static_cast<int>(state)]; }
-std::optional<GrantState> ParseGrantState(std::string_view name) {
-  return ParseName<GrantState>(name, kGrantStates);
-}
 std::string_view RequestStateName(RequestState state) {
   return kRequestStates[static_cast<int>(state)];
-}
-std::optional<RequestState> ParseRequestState(std::string_view name) {
-  return ParseName<RequestState>(name, kRequestStates);
 }
 
 std::string FormatPath(const std::vector<VertexId>& path) {

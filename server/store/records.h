@@ -29,11 +29,9 @@ std::optional<HoldKind> ParseHoldKind(std::string_view name);
 
 enum class GrantState { kActive, kDone, kRevoked };
 std::string_view GrantStateName(GrantState state);
-std::optional<GrantState> ParseGrantState(std::string_view name);
 
 enum class RequestState { kWaiting, kGranted, kWithdrawn };
 std::string_view RequestStateName(RequestState state);
-std::optional<RequestState> ParseRequestState(std::string_view name);
 
 struct CarRecord {
   std::string car_id;
