@@ -1,18 +1,26 @@
 #include "common/random_id.h"
 
-#include <cstdint>
-#include <random>
+#include <openssl/rand.h>
+
+#include <cstdio>
+#include <cstdlib>
 
 namespace valet {
 
 std::string RandomHexId() {
-  thread_local std::mt19937_64 rng{(static_cast<std::uint64_t>(std::random_device{}()) << 32) ^
-                                   std::random_device{}()};
+  unsigned char bytes[16];
+  if (RAND_bytes(bytes, sizeof bytes) != 1) {
+    // An id that could repeat or be guessed would let one session be taken
+    // for another: no process is better than that.
+    std::fputs("valet: RAND_bytes failed; cannot draw a random id\n", stderr);
+    std::abort();
+  }
   static constexpr char kHex[] = "0123456789abcdef";
   std::string id;
-  for (int word = 0; word < 2; ++word) {
-    std::uint64_t bits = rng();
-    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 0xf];
+  id.reserve(2 * sizeof bytes);
+  for (const unsigned char b : bytes) {
+    id += kHex[b >> 4];
+    id += kHex[b & 0xf];
   }
   return id;
 }

@@ -7,8 +7,10 @@
 
 namespace valet {
 
-// Thread-safe: each thread draws from its own generator, seeded from the
-// operating system's entropy.
+// 32 lower-case hex digits from OpenSSL's RAND_bytes, a CSPRNG seeded from
+// the operating system's entropy: ids cannot be predicted from earlier ones,
+// and 128 bits do not repeat in practice. Thread-safe. Aborts the process if
+// RAND_bytes fails (no id is better than one that might repeat).
 std::string RandomHexId();
 
 }  // namespace valet

@@ -17,3 +17,7 @@ valet_add_test(NAME common_text_table_test LABEL unit
 valet_add_test(NAME common_caller_text_test LABEL unit
   SOURCES caller_text_test.cc
   LIBS valet_common)
+
+valet_add_test(NAME common_random_id_test LABEL unit
+  SOURCES random_id_test.cc
+  LIBS valet_common)
