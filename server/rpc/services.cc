@@ -65,138 +65,90 @@ grpc::Status FleetService::GetMap(grpc::ServerContext*, const v1::GetMapRequest*
 
 // Every Admin call needs an operator token when the server has any; a car
 // reads the lot with Fleet.GetMap instead.
+template <typename Handle>
+grpc::Status AdminService::Admitted(const grpc::ServerContext& context, std::string_view rpc,
+                                    Handle handle) {
+  RpcCore::CallScope call(core_);
+  grpc::Status denied = access_.AdmitOperator(context, rpc);
+  if (!denied.ok()) return denied;
+  return handle();
+}
+
 grpc::Status AdminService::GetLot(grpc::ServerContext* c, const v1::GetLotRequest* q,
                                   v1::GetLotReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "GetLot");
-  if (!denied.ok()) return denied;
-  return HandleGetLot(core_, *q, r);
+  return Admitted(*c, "GetLot", [&] { return HandleGetLot(core_, *q, r); });
 }
 grpc::Status AdminService::ListVertices(grpc::ServerContext* c, const v1::ListVerticesRequest* q,
                                         v1::ListVerticesReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "ListVertices");
-  if (!denied.ok()) return denied;
-  return HandleListVertices(core_, *q, r);
+  return Admitted(*c, "ListVertices", [&] { return HandleListVertices(core_, *q, r); });
 }
 grpc::Status AdminService::ListCars(grpc::ServerContext* c, const v1::ListCarsRequest* q,
                                     v1::ListCarsReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "ListCars");
-  if (!denied.ok()) return denied;
-  return HandleListCars(core_, *q, r);
+  return Admitted(*c, "ListCars", [&] { return HandleListCars(core_, *q, r); });
 }
 grpc::Status AdminService::ListGrants(grpc::ServerContext* c, const v1::ListGrantsRequest* q,
                                       v1::ListGrantsReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "ListGrants");
-  if (!denied.ok()) return denied;
-  return HandleListGrants(core_, *q, r);
+  return Admitted(*c, "ListGrants", [&] { return HandleListGrants(core_, *q, r); });
 }
 grpc::Status AdminService::SendCar(grpc::ServerContext* c, const v1::SendCarRequest* q,
                                    v1::SendCarReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "SendCar");
-  if (!denied.ok()) return denied;
-  return HandleSendCar(core_, *q, r);
+  return Admitted(*c, "SendCar", [&] { return HandleSendCar(core_, *q, r); });
 }
 grpc::Status AdminService::DropOff(grpc::ServerContext* c, const v1::DropOffRequest* q,
                                    v1::DropOffReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "DropOff");
-  if (!denied.ok()) return denied;
-  return HandleDropOff(core_, *q, r);
+  return Admitted(*c, "DropOff", [&] { return HandleDropOff(core_, *q, r); });
 }
 grpc::Status AdminService::RequestPickup(grpc::ServerContext* c, const v1::RequestPickupRequest* q,
                                          v1::RequestPickupReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "RequestPickup");
-  if (!denied.ok()) return denied;
-  return HandleRequestPickup(core_, *q, r);
+  return Admitted(*c, "RequestPickup", [&] { return HandleRequestPickup(core_, *q, r); });
 }
 grpc::Status AdminService::Shutdown(grpc::ServerContext* c, const v1::ShutdownRequest* q,
                                     v1::ShutdownReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "Shutdown");
-  if (!denied.ok()) return denied;
-  return HandleShutdown(core_, *q, r);
+  return Admitted(*c, "Shutdown", [&] { return HandleShutdown(core_, *q, r); });
 }
 grpc::Status AdminService::Pause(grpc::ServerContext* c, const v1::PauseRequest* q,
                                  v1::PauseReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "Pause");
-  if (!denied.ok()) return denied;
-  return HandlePause(core_, *q, r);
+  return Admitted(*c, "Pause", [&] { return HandlePause(core_, *q, r); });
 }
 grpc::Status AdminService::Resume(grpc::ServerContext* c, const v1::ResumeRequest* q,
                                   v1::ResumeReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "Resume");
-  if (!denied.ok()) return denied;
-  return HandleResume(core_, *q, r);
+  return Admitted(*c, "Resume", [&] { return HandleResume(core_, *q, r); });
 }
 grpc::Status AdminService::BlockVertex(grpc::ServerContext* c, const v1::BlockVertexRequest* q,
                                        v1::BlockVertexReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "BlockVertex");
-  if (!denied.ok()) return denied;
-  return HandleBlockVertex(core_, *q, r);
+  return Admitted(*c, "BlockVertex", [&] { return HandleBlockVertex(core_, *q, r); });
 }
 grpc::Status AdminService::UnblockVertex(grpc::ServerContext* c, const v1::UnblockVertexRequest* q,
                                          v1::UnblockVertexReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "UnblockVertex");
-  if (!denied.ok()) return denied;
-  return HandleUnblockVertex(core_, *q, r);
+  return Admitted(*c, "UnblockVertex", [&] { return HandleUnblockVertex(core_, *q, r); });
 }
 grpc::Status AdminService::ForceRelease(grpc::ServerContext* c, const v1::ForceReleaseRequest* q,
                                         v1::ForceReleaseReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "ForceRelease");
-  if (!denied.ok()) return denied;
-  return HandleForceRelease(core_, *q, r);
+  return Admitted(*c, "ForceRelease", [&] { return HandleForceRelease(core_, *q, r); });
 }
 grpc::Status AdminService::TakeOverCar(grpc::ServerContext* c, const v1::TakeOverCarRequest* q,
                                        v1::TakeOverCarReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "TakeOverCar");
-  if (!denied.ok()) return denied;
-  return HandleTakeOverCar(core_, *q, r);
+  return Admitted(*c, "TakeOverCar", [&] { return HandleTakeOverCar(core_, *q, r); });
 }
 grpc::Status AdminService::GetStats(grpc::ServerContext* c, const v1::GetStatsRequest* q,
                                     v1::GetStatsReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "GetStats");
-  if (!denied.ok()) return denied;
-  return HandleGetStats(core_, *q, r);
+  return Admitted(*c, "GetStats", [&] { return HandleGetStats(core_, *q, r); });
 }
 grpc::Status AdminService::VerifyAudit(grpc::ServerContext* c, const v1::VerifyAuditRequest* q,
                                        v1::VerifyAuditReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "VerifyAudit");
-  if (!denied.ok()) return denied;
-  return HandleVerifyAudit(core_, *q, r);
+  return Admitted(*c, "VerifyAudit", [&] { return HandleVerifyAudit(core_, *q, r); });
 }
 grpc::Status AdminService::ResyncCar(grpc::ServerContext* c, const v1::ResyncCarRequest* q,
                                      v1::ResyncCarReply* r) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "ResyncCar");
-  if (!denied.ok()) return denied;
-  return HandleResyncCar(core_, *q, r);
+  return Admitted(*c, "ResyncCar", [&] { return HandleResyncCar(core_, *q, r); });
 }
 grpc::Status AdminService::QueryAudit(grpc::ServerContext* c, const v1::QueryAuditRequest* q,
                                       grpc::ServerWriter<v1::AuditEvent>* w) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "QueryAudit");
-  if (!denied.ok()) return denied;
-  return HandleQueryAudit(core_, c, *q, w);
+  return Admitted(*c, "QueryAudit", [&] { return HandleQueryAudit(core_, c, *q, w); });
 }
 grpc::Status AdminService::WatchEvents(grpc::ServerContext* c, const v1::WatchEventsRequest* q,
                                        grpc::ServerWriter<v1::Event>* w) {
-  RpcCore::CallScope call(core_);
-  grpc::Status denied = access_.AdmitOperator(*c, "WatchEvents");
-  if (!denied.ok()) return denied;
-  return HandleWatchEvents(core_, c, *q, w);
+  return Admitted(*c, "WatchEvents", [&] { return HandleWatchEvents(core_, c, *q, w); });
 }
 
 }  // namespace valet::rpc

@@ -6,6 +6,8 @@
 #ifndef VALET_SERVER_RPC_SERVICES_H_
 #define VALET_SERVER_RPC_SERVICES_H_
 
+#include <string_view>
+
 #include "server/rpc/access_policy.h"
 #include "server/rpc/rpc_core.h"
 #include "valet/v1/admin.grpc.pb.h"
@@ -77,6 +79,13 @@ class AdminService final : public v1::Admin::Service {
                          v1::ResyncCarReply*) override;
 
  private:
+  // The preamble of every Admin call: counts it as running (RpcCore::CallScope,
+  // which a drain waits for), admits the caller as an operator for `rpc`
+  // (AccessPolicy::AdmitOperator) and only then runs `handle`, whose status
+  // it returns; the refusal otherwise. Defined in services.cc, its only user.
+  template <typename Handle>
+  grpc::Status Admitted(const grpc::ServerContext& context, std::string_view rpc, Handle handle);
+
   RpcCore& core_;
   const AccessPolicy& access_;
 };
