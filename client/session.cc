@@ -180,8 +180,9 @@ void Session::RunStream() {
     }
     // Who the car is or what it presents is wrong, another process drives
     // this car, or this process was replaced: every retry would hear the
-    // same (a refused certificate used to retry every 3 s forever; two
-    // processes of one car replaced each other every 100 ms).
+    // same, so the session stops for good (refused()). Retrying would spin
+    // on a refused certificate, and two processes of one car would keep
+    // replacing each other.
     if (const std::optional<Refusal> refusal = welcomed ? std::nullopt : RefusalOf(ended)) {
       spdlog::error("event=refused car={} code={} exit={} why=\"{}\" retrying cannot help",
                     options_.car_id, refusal->code, refusal->exit_code, refusal->message);

@@ -118,9 +118,9 @@ int ManagerPort::StopNewGrants(const std::string& reason) {
   // The ledger stops promoting waiters first, on its writer thread: a waiter
   // granted between the snapshot below and its withdrawal would hold a path
   // that no car is ever told to drive, and the shutdown would wait its whole
-  // deadline for that car (seen in valet-bench soak). Only then are the
-  // waiting calls woken to give up: one that withdrew before the close would
-  // promote the waiter behind it (admin_test checks close_grants < withdraw).
+  // deadline for that car. Only then are the waiting calls woken to give up:
+  // one that withdrew before the close would promote the waiter behind it
+  // (admin_test checks close_grants < withdraw).
   if (Status closed = core_.ledger().CloseGrants(reason); !closed.ok()) {
     spdlog::error("event=close_grants_failed why=\"{}\"", closed.message());
   }

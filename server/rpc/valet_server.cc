@@ -236,9 +236,9 @@ void ValetServer::Drain() {
   core_->BeginDrain();
   // Before the cars hear `shutdown`: whatever they report from now on, and
   // whatever is still queued for the manager, starts no mission and writes
-  // no row (issue 21: a car reaching battery_charged during the drain was
-  // dispatched, refused and retried in a busy loop that never let the
-  // process end).
+  // no row. Otherwise a car reaching battery_charged during the drain would
+  // be dispatched, refused and retried in a busy loop that never lets the
+  // process end.
   manager_->BeginDrain();
   v1::ServerCommand off;
   off.mutable_shutdown()->set_reason("valet-server is shutting down; reconnect when it is back");
