@@ -1,7 +1,6 @@
 #include "server/ledger/ledger.h"
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -38,26 +37,6 @@ std::string Stall::Describe() const {
   std::string out;
   for (const std::string& car : chain) out += (out.empty() ? "" : " -> ") + car;
   return out + ": " + why;
-}
-
-std::string QuoteForMessage(std::string_view text) {
-  constexpr std::size_t kShown = 64;
-  if (text.size() <= kShown) return "'" + std::string(text) + "'";
-  return "'" + std::string(text.substr(0, kShown)) + "...' (" + std::to_string(text.size()) +
-         " characters)";
-}
-
-Status CheckCarId(std::string_view field, std::string_view car_id) {
-  const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; };
-  const bool valid = !car_id.empty() && car_id.size() <= 64 && word(car_id.front()) &&
-                     std::all_of(car_id.begin(), car_id.end(), [&](char c) {
-                       return word(c) || c == '-' || c == '_' || c == '.';
-                     });
-  if (valid) return Status::Ok();
-  const std::string rule = "use 1-64 letters, digits, '-', '_' or '.', starting with a letter or digit";
-  if (car_id.empty()) return Status::InvalidArgument(std::string(field) + " is empty: " + rule);
-  return Status::InvalidArgument(std::string(field) + " " + QuoteForMessage(car_id) +
-                                 " is invalid: " + rule);
 }
 
 // A unit of work for the writer. `run` decides and mutates through the Txn
@@ -104,12 +83,10 @@ class Ledger::Writer {
     cv_.notify_one();
   }
 
-  const LedgerState& state() const { return state_; }  // writer thread only
   LedgerStats stats() {
     std::lock_guard lock(mu_);
     return stats_;
   }
-  const Lot& lot() const { return lot_; }
 
  private:
   struct Outcome {
@@ -369,18 +346,17 @@ class Ledger::Writer {
 
 Result<std::unique_ptr<Ledger>> Ledger::Open(const Lot& lot, std::unique_ptr<Store> store,
                                              LedgerOptions options) {
-  auto image = store->Load();
-  if (!image.ok()) return image.status();
-  for (const HoldRecord& h : image->holds) {
+  VALET_ASSIGN_OR_RETURN(auto image, store->Load());
+  for (const HoldRecord& h : image.holds) {
     if (!lot.Contains(h.vertex_id)) {
       return Status::FailedPrecondition(
           "the database holds vertex " + std::to_string(h.vertex_id) + " which lot '" +
           lot.name() + "' does not have; is this the database of another lot?");
     }
   }
-  LedgerState state = LedgerState::FromImage(*image);
+  LedgerState state = LedgerState::FromImage(image);
   return std::unique_ptr<Ledger>(new Ledger(lot, std::move(store), std::move(options),
-                                            std::move(state), std::move(image->manager)));
+                                            std::move(state), std::move(image.manager)));
 }
 
 Ledger::Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions options,

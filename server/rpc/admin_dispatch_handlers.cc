@@ -3,6 +3,7 @@
 // Commands travel on each car's Drive stream; every one is audited.
 #include <spdlog/spdlog.h>
 
+#include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 #include "server/rpc/dispatch.h"
@@ -20,8 +21,7 @@ Result<std::vector<std::string>> TellCars(RpcCore& core, const std::string& car_
   if (car_id.empty()) {
     for (const auto& [id, sink] : core.sessions().Sinks()) cars.push_back(id);
   } else {
-    auto session = ConnectedCar(core, car_id);
-    if (!session.ok()) return session.status();
+    VALET_RETURN_IF_ERROR(ConnectedCar(core, car_id).status());
     cars.push_back(car_id);
   }
   // With pipelining, the ledger cuts the followers of a paused car (rules.h F6).
