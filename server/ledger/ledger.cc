@@ -422,9 +422,18 @@ Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId reques
   });
 }
 
-Status Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex) {
+Status Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex,
+                      bool* grant_done) {
   return CallStatus([&](Txn& txn, GrantedList& g) {
-    return rules::Arrive(lot_, txn, car_id, epoch, vertex, g);
+    std::optional<GrantId> before;
+    for (const auto& [id, grant] : txn.state().active_grants) {
+      if (grant.car_id == car_id) before = id;
+    }
+    VALET_RETURN_IF_ERROR(rules::Arrive(lot_, txn, car_id, epoch, vertex, g));
+    if (grant_done != nullptr) {
+      *grant_done = before && txn.state().active_grants.count(*before) == 0;
+    }
+    return Status::Ok();
   });
 }
 
@@ -514,7 +523,12 @@ Status Ledger::SaveManager(ManagerChange manager) {
 }
 
 LedgerSnapshot Ledger::Snapshot() {
-  auto snap = Call<LedgerSnapshot>([](Txn& txn, GrantedList&) -> Result<LedgerSnapshot> {
+  auto snap = ReadSnapshot();
+  return snap.ok() ? std::move(snap).value() : LedgerSnapshot{};
+}
+
+Result<LedgerSnapshot> Ledger::ReadSnapshot() {
+  return Call<LedgerSnapshot>([](Txn& txn, GrantedList&) -> Result<LedgerSnapshot> {
     const LedgerState& s = txn.state();
     LedgerSnapshot out;
     for (const auto& [v, h] : s.holds) out.holds.push_back(h);
@@ -531,8 +545,6 @@ LedgerSnapshot Ledger::Snapshot() {
     }
     return out;
   });
-  // A read cannot fail to commit: it changes nothing.
-  return snap.ok() ? std::move(snap).value() : LedgerSnapshot{};
 }
 
 LedgerStats Ledger::Stats() { return writer_->stats(); }

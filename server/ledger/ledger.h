@@ -210,7 +210,11 @@ class Ledger {
   // The car reached a reserved vertex; it now occupies it. Reaching the end
   // of its grant completes the grant. A vertex behind one it still claims
   // (rules.h F3) is refused: it may not drive past its leader.
-  Status Arrive(const std::string& car_id, Epoch epoch, VertexId vertex);
+  // `grant_done`, when given, says whether this arrival completed the car's
+  // grant — decided in the same transaction, so no cut or hand-over
+  // committed between a look and the arrival can make it wrong.
+  Status Arrive(const std::string& car_id, Epoch epoch, VertexId vertex,
+                bool* grant_done = nullptr);
   // The car has left `vertex`'s radius (or gives up a reserved vertex ahead).
   Status Release(const std::string& car_id, Epoch epoch, VertexId vertex);
   // The car's grant now ends at `vertex` (stop at next vertex); the rest of
@@ -272,6 +276,13 @@ class Ledger {
   // The parking manager's state as the database held it at Open.
   const ManagerImage& manager_at_open() const { return manager_at_open_; }
 
+  // The committed state, through the writer's queue; UNAVAILABLE, with the
+  // store's cause, while the store is unhealthy.
+  Result<LedgerSnapshot> ReadSnapshot();
+  // The same, empty while the store is unhealthy: for callers that only
+  // report (a query answered from an empty lot is still true to the caller
+  // that cannot tell). Where an empty answer would mislead ("unknown car"),
+  // use ReadSnapshot.
   LedgerSnapshot Snapshot();
   LedgerStats Stats();
   const Lot& lot() const { return lot_; }

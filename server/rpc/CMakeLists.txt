@@ -10,6 +10,7 @@ add_library(valet_rpc STATIC
   admin_takeover_handler.cc
   admin_verify_handler.cc
   admin_vertex_handlers.cc
+  call_workers.cc
   car_planning.cc
   car_resync.cc
   convert.cc
@@ -28,7 +29,8 @@ add_library(valet_rpc STATIC
   session_registry.cc
   standby_server.cc
   valet_server.cc
-  vertex_report_handlers.cc)
+  vertex_report_handlers.cc
+  waiting_calls.cc)
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_rpc
   PUBLIC valet_proto valet_grpc_std_protos valet_metrics valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++

@@ -244,7 +244,7 @@ std::string DescribeSecurity(std::string_view listen, const SecurityConfig& s) {
 AccessPolicy::AccessPolicy(const SecurityConfig& security)
     : mtls_(security.mtls()), tokens_(security.operator_tokens) {}
 
-std::optional<std::string> AccessPolicy::CertifiedCar(const grpc::ServerContext& context) const {
+std::optional<std::string> AccessPolicy::CertifiedCar(const grpc::ServerContextBase& context) const {
   if (!mtls_) return std::nullopt;
   const auto auth = context.auth_context();
   if (!auth) return std::string();
@@ -253,7 +253,7 @@ std::optional<std::string> AccessPolicy::CertifiedCar(const grpc::ServerContext&
   return std::string(names.front().data(), names.front().size());
 }
 
-grpc::Status AccessPolicy::AdmitCar(const grpc::ServerContext& context,
+grpc::Status AccessPolicy::AdmitCar(const grpc::ServerContextBase& context,
                                     std::string_view car_id) const {
   if (!mtls_) return grpc::Status::OK;
   const Status checked = CheckCarIdentity(CertifiedCar(context), car_id);
@@ -262,7 +262,7 @@ grpc::Status AccessPolicy::AdmitCar(const grpc::ServerContext& context,
   return ToGrpc(checked);
 }
 
-grpc::Status AccessPolicy::AdmitOperator(const grpc::ServerContext& context,
+grpc::Status AccessPolicy::AdmitOperator(const grpc::ServerContextBase& context,
                                          std::string_view rpc) const {
   if (!tokens_.enabled()) return grpc::Status::OK;
   std::vector<std::string_view> values;

@@ -117,14 +117,14 @@ class AccessPolicy {
 
   // The car the peer's certificate names (its common name), or nullopt when
   // mTLS is off. Under mTLS a certificate without a common name yields "".
-  std::optional<std::string> CertifiedCar(const grpc::ServerContext& context) const;
+  std::optional<std::string> CertifiedCar(const grpc::ServerContextBase& context) const;
 
   // OK, or PERMISSION_DENIED when the call's certificate names another car.
-  grpc::Status AdmitCar(const grpc::ServerContext& context, std::string_view car_id) const;
+  grpc::Status AdmitCar(const grpc::ServerContextBase& context, std::string_view car_id) const;
 
   // OK, or UNAUTHENTICATED saying what is missing or wrong and how to send
   // it. `rpc` names the method in the log line (never the token).
-  grpc::Status AdmitOperator(const grpc::ServerContext& context, std::string_view rpc) const;
+  grpc::Status AdmitOperator(const grpc::ServerContextBase& context, std::string_view rpc) const;
 
  private:
   bool mtls_ = false;

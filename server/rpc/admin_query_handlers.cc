@@ -47,7 +47,9 @@ grpc::Status HandleListVertices(RpcCore& core, const v1::ListVerticesRequest& re
               "unknown role " + std::to_string(request.role()) + "; use ROLE_NONE..ROLE_PARKING"};
     }
   }
-  const LedgerSnapshot snap = core.ledger().Snapshot();
+  auto read = core.ledger().ReadSnapshot();
+  if (!read.ok()) return ToGrpc(read.status());
+  const LedgerSnapshot& snap = *read;
   std::map<VertexId, const HoldRecord*> holds;
   for (const HoldRecord& h : snap.holds) holds[h.vertex_id] = &h;
   for (const Vertex& v : core.lot().vertices()) {
@@ -72,7 +74,9 @@ grpc::Status HandleListVertices(RpcCore& core, const v1::ListVerticesRequest& re
 
 grpc::Status HandleListCars(RpcCore& core, const v1::ListCarsRequest& /*request*/,
                             v1::ListCarsReply* reply) {
-  const LedgerSnapshot snap = core.ledger().Snapshot();
+  auto read = core.ledger().ReadSnapshot();
+  if (!read.ok()) return ToGrpc(read.status());
+  const LedgerSnapshot& snap = *read;
   for (const CarRecord& car : snap.cars) {
     const std::optional<CarSession> session = core.sessions().FindCar(car.car_id);
     const GrantRecord* grant = nullptr;
@@ -125,7 +129,9 @@ grpc::Status HandleListCars(RpcCore& core, const v1::ListCarsRequest& /*request*
 
 grpc::Status HandleListGrants(RpcCore& core, const v1::ListGrantsRequest& /*request*/,
                               v1::ListGrantsReply* reply) {
-  const LedgerSnapshot snap = core.ledger().Snapshot();
+  auto read = core.ledger().ReadSnapshot();
+  if (!read.ok()) return ToGrpc(read.status());
+  const LedgerSnapshot& snap = *read;
   for (const GrantRecord& g : snap.active_grants) ToProto(g, snap.holds, reply->add_grants());
   return grpc::Status::OK;
 }
@@ -133,7 +139,9 @@ grpc::Status HandleListGrants(RpcCore& core, const v1::ListGrantsRequest& /*requ
 grpc::Status HandleGetStats(RpcCore& core, const v1::GetStatsRequest& /*request*/,
                             v1::GetStatsReply* reply) {
   const LedgerStats stats = core.ledger().Stats();
-  const LedgerSnapshot snap = core.ledger().Snapshot();
+  auto read = core.ledger().ReadSnapshot();
+  if (!read.ok()) return ToGrpc(read.status());
+  const LedgerSnapshot& snap = *read;
   reply->set_commits(static_cast<std::int64_t>(stats.commits));
   reply->set_tasks(static_cast<std::int64_t>(stats.tasks));
   reply->set_failed_commits(static_cast<std::int64_t>(stats.failed_commits));

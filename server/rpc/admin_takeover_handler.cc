@@ -18,7 +18,9 @@ grpc::Status HandleTakeOverCar(RpcCore& core, const v1::TakeOverCarRequest& requ
   if (Status bad = core.CheckText("reason", request.reason(), true); !bad.ok()) return ToGrpc(bad);
   std::vector<VertexId> holds;
   {
-    const LedgerSnapshot snap = core.ledger().Snapshot();
+    auto read = core.ledger().ReadSnapshot();
+    if (!read.ok()) return ToGrpc(read.status());
+    const LedgerSnapshot& snap = *read;
     const CarRecord* known = nullptr;
     for (const CarRecord& c : snap.cars) {
       if (c.car_id == car) known = &c;

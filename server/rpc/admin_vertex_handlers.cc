@@ -20,8 +20,10 @@ grpc::Status HandleUnblockVertex(RpcCore& core, const v1::UnblockVertexRequest& 
 grpc::Status HandleForceRelease(RpcCore& core, const v1::ForceReleaseRequest& request,
                                 v1::ForceReleaseReply* reply) {
   if (Status bad = core.CheckText("reason", request.reason(), true); !bad.ok()) return ToGrpc(bad);
+  auto read = core.ledger().ReadSnapshot();
+  if (!read.ok()) return ToGrpc(read.status());
   std::string holder;
-  for (const HoldRecord& h : core.ledger().Snapshot().holds) {
+  for (const HoldRecord& h : read->holds) {
     if (h.vertex_id == request.vertex_id()) holder = h.holder;
   }
   Status released = core.ledger().ForceRelease(request.vertex_id(), request.reason());

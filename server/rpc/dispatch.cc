@@ -8,8 +8,9 @@
 namespace valet::rpc {
 Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
   if (car_id.empty()) return Status::InvalidArgument("car_id is empty");
+  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
   bool known = false;
-  for (const CarRecord& c : core.ledger().Snapshot().cars) known = known || c.car_id == car_id;
+  for (const CarRecord& c : snap.cars) known = known || c.car_id == car_id;
   if (!known) return Status::NotFound("unknown car '" + car_id + "'; see ListCars");
   auto session = core.sessions().FindCar(car_id);
   if (!session || !session->sink || session->lost) {
@@ -23,7 +24,7 @@ Result<ReserveOutcome> DispatchCar(RpcCore& core, const std::string& car_id, Ver
                                    const std::string& why) {
   VALET_ASSIGN_OR_RETURN(auto session, ConnectedCar(core, car_id));
   VALET_RETURN_IF_ERROR(core.AcceptingWork());
-  const LedgerSnapshot snap = core.ledger().Snapshot();
+  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
   VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
   VALET_ASSIGN_OR_RETURN(auto path, PlanForCar(core.lot(), snap, session.car_id, from, target));
   VALET_ASSIGN_OR_RETURN(auto outcome, core.ledger().Reserve(ReserveRequest{

@@ -1,11 +1,14 @@
-// Fleet.Drive: the car's session stream. Attach on hello, apply each report
-// through the ledger, then hand it to the parking manager; quarantine the car
-// when the stream ends unexpectedly.
+// Fleet.Drive on gRPC's callback API: the car's session stream. Attach on
+// hello, apply each report through the ledger, then hand it to the parking
+// manager; quarantine the car when the stream ends unexpectedly. No thread
+// is the car's: each report is handled on the CallWorkers, and the next is
+// read only once it has been.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "common/caller_text.h"
 #include "server/lot/corridor.h"
@@ -333,48 +336,103 @@ void Welcome(RpcCore& core, const Session& session, DriveOutbox& out,
   out.Greet(std::move(cmd));
 }
 
-}  // namespace
+// One Drive stream. Shared, not owned by gRPC: the CallWorkers and the
+// outbox's transport keep it (gRPC's OnDone only drops its own reference),
+// so a report handled after the call ended, or a write racing its finish,
+// never reaches a freed reactor. The outbox decides when the call finishes
+// once the session is open; before that, the hello's refusal does.
+class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>,
+                        public std::enable_shared_from_this<DriveCall> {
+ public:
+  DriveCall(RpcCore& core, grpc::CallbackServerContext* context,
+            std::optional<std::string> certified_car)
+      : core_(core), call_(core), context_(context), certified_car_(std::move(certified_car)) {}
 
-grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream,
-                         const std::optional<std::string>& certified_car) {
-  if (core.draining()) return ToGrpc(core.AcceptingWork());
-  v1::CarReport first;
-  if (!stream->Read(&first)) {
-    // A car that half-closed still reads the status: tell it what it missed.
-    // A cancelled call hears nothing, so CANCELLED is only for the log.
-    if (context->IsCancelled()) {
-      return {grpc::StatusCode::CANCELLED, "the stream was cancelled before its hello"};
+  void Begin(std::shared_ptr<DriveCall> self) {
+    self_ = std::move(self);
+    if (core_.draining()) return Finish(ToGrpc(core_.AcceptingWork()));
+    StartRead(&report_);
+  }
+
+  void OnReadDone(bool ok) override {
+    core_.workers().Post([self = shared_from_this(), ok] {
+      if (ok) {
+        self->Handle();
+      } else {
+        self->End();
+      }
+    });
+  }
+  void OnWriteDone(bool ok) override { outbox_->WriteDone(ok); }
+  void OnDone() override { self_.reset(); }
+
+ private:
+  void Handle() {
+    if (!outbox_) return Hello();
+    if (!core_.sessions().Touch(session_.session_id)) return End();  // fenced or lost meanwhile
+    Status applied = ApplyReport(core_, session_, report_);
+    if (!applied.ok()) {
+      const std::string_view name = ReportName(report_.report_case());
+      spdlog::warn("event=report_rejected car={} report={} why=\"{}\"", session_.car_id, name,
+                   applied.message());
+      v1::ServerCommand cmd;
+      cmd.mutable_rejected()->set_code(static_cast<int>(applied.code()));
+      cmd.mutable_rejected()->set_message(applied.message());
+      cmd.mutable_rejected()->set_report(std::string(name));
+      outbox_->Push(std::move(cmd));
     }
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "the stream closed before its hello; send hello first (car id, robot id, battery, "
-            "vertex)"};
+    ReadNext();
   }
-  if (!first.has_hello()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "the first Drive message must be hello (car id, robot id, battery, vertex); got " +
-                std::string(ReportName(first.report_case()))};
+
+  void ReadNext() {
+    // Finished meanwhile (the session was replaced or lost): no read is
+    // pending, so its end is handled here.
+    if (!outbox_->WhileOpen([this] { StartRead(&report_); })) End();
   }
-  const v1::Hello& hello = first.hello();
-  if (Status bad = CheckHello(hello); !bad.ok()) return ToGrpc(bad);
+
+  void Hello();
+  void End();
+
+  RpcCore& core_;
+  RpcCore::CallScope call_;  // a drain waits for the stream
+  grpc::CallbackServerContext* const context_;
+  const std::optional<std::string> certified_car_;
+  std::shared_ptr<DriveCall> self_;  // gRPC's reference, until OnDone
+  // Read and written on one worker at a time: the next read starts only
+  // after the last report was handled.
+  v1::CarReport report_;
+  std::shared_ptr<DriveOutbox> outbox_;  // set by the hello; then never reset
+  CarSession session_;
+  bool ended_ = false;
+};
+
+void DriveCall::Hello() {
+  if (!report_.has_hello()) {
+    return Finish({grpc::StatusCode::INVALID_ARGUMENT,
+                   "the first Drive message must be hello (car id, robot id, battery, vertex); "
+                   "got " + std::string(ReportName(report_.report_case()))});
+  }
+  const v1::Hello hello = report_.hello();
+  if (Status bad = CheckHello(hello); !bad.ok()) return Finish(ToGrpc(bad));
   // Before Attach: a car may open a session only as the car its certificate names.
-  if (Status denied = CheckCarIdentity(certified_car, hello.car_id()); !denied.ok()) {
-    spdlog::warn("event=drive_refused car={} peer={} why=\"{}\"", hello.car_id(), context->peer(),
+  if (Status denied = CheckCarIdentity(certified_car_, hello.car_id()); !denied.ok()) {
+    spdlog::warn("event=drive_refused car={} peer={} why=\"{}\"", hello.car_id(), context_->peer(),
                  denied.message());
-    return ToGrpc(denied);
+    return Finish(ToGrpc(denied));
   }
   // From the claim check to Open, no other hello of this car is decided.
-  std::unique_lock hello_lock = core.sessions().LockHello(hello.car_id());
-  if (Status claim = CheckClaim(core, hello); !claim.ok()) {
+  std::unique_lock hello_lock = core_.sessions().LockHello(hello.car_id());
+  if (Status claim = CheckClaim(core_, hello); !claim.ok()) {
     if (claim.code() != Code::kAlreadyExists) {  // those are logged once per cause
       spdlog::warn("event=drive_refused car={} why=\"{}\"", hello.car_id(), claim.message());
     }
-    return ToGrpc(claim);
+    return Finish(ToGrpc(claim));
   }
-  auto attached = core.ledger().Attach(hello.car_id(), hello.vertex_id(), hello.robot_id());
+  auto attached = core_.ledger().Attach(hello.car_id(), hello.vertex_id(), hello.robot_id());
   if (!attached.ok()) {
     spdlog::warn("event=drive_refused car={} vertex={} why=\"{}\"", hello.car_id(),
                  hello.vertex_id(), attached.status().message());
-    return ToGrpc(attached.status());
+    return Finish(ToGrpc(attached.status()));
   }
   if (!attached->in_doubt.empty()) {
     std::string doubt;
@@ -382,82 +440,104 @@ grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStrea
     spdlog::warn("event=in_doubt car={} vertices={} why=\"resynced on {} without leaving them; "
                  "they stay quarantined until an operator force-releases them\"",
                  hello.car_id(), doubt, attached->vertex);
-    core.PublishCarEvent(hello.car_id(), "in_doubt",
-                         "vertices=" + doubt + " resynced_on=" + std::to_string(attached->vertex));
+    core_.PublishCarEvent(hello.car_id(), "in_doubt",
+                          "vertices=" + doubt + " resynced_on=" + std::to_string(attached->vertex));
   }
-  auto outbox = std::make_shared<DriveOutbox>(context, stream);
-  CarSession session;
-  session.car_id = hello.car_id();
-  session.session_id = SessionRegistry::NewSessionId();
-  session.epoch = attached->epoch;
-  session.robot_id = hello.robot_id();
-  session.instance_id = hello.instance_id();
-  session.battery = hello.battery();
-  session.vertex = attached->vertex;
-  session.sink = outbox;
-  auto replaced = core.sessions().Open(session);
+  // The outbox ends the call from here on. Its transport keeps the call
+  // alive while it uses it, and is never used once the call has finished.
+  std::weak_ptr<DriveCall> weak = weak_from_this();
+  DriveOutbox::Transport transport;
+  transport.start_write = [weak](const v1::ServerCommand* command) {
+    if (auto self = weak.lock()) self->StartWrite(command);
+  };
+  transport.finish = [weak](const grpc::Status& status) {
+    if (auto self = weak.lock()) self->Finish(status);
+  };
+  outbox_ = std::make_shared<DriveOutbox>(std::move(transport));
+  session_.car_id = hello.car_id();
+  session_.session_id = SessionRegistry::NewSessionId();
+  session_.epoch = attached->epoch;
+  session_.robot_id = hello.robot_id();
+  session_.instance_id = hello.instance_id();
+  session_.battery = hello.battery();
+  session_.vertex = attached->vertex;
+  session_.sink = outbox_;
+  auto replaced = core_.sessions().Open(session_);
   hello_lock.unlock();
   if (!replaced.ok()) {
-    outbox->Close();
-    return ToGrpc(replaced.status());
+    // Nobody else has the outbox and nothing was written: the refusal ends
+    // the call, and there is no session for End to close.
+    ended_ = true;
+    return Finish(ToGrpc(replaced.status()));
   }
   // The older stream of this car is fenced: its epoch is stale now.
   if (*replaced) (*replaced)->Cancel();
   // The manager hears of the car before the car hears its welcome, so an
   // operator acting on the welcomed car is handled after its entry.
-  core.ToManager([car = session.car_id, epoch = session.epoch, vertex = session.vertex,
-                  battery = session.battery, resumed = attached->resumed](ParkingManager& m) {
+  core_.ToManager([car = session_.car_id, epoch = session_.epoch, vertex = session_.vertex,
+                   battery = session_.battery, resumed = attached->resumed](ParkingManager& m) {
     m.OnEntered(car, epoch, vertex, battery, resumed);
   });
-  Welcome(core, *attached, *outbox, session.session_id);
-  core.PublishCarEvent(session.car_id, "connected",
-                       "session=" + session.session_id + " epoch=" +
-                           std::to_string(session.epoch) + " vertex=" +
-                           std::to_string(session.vertex) +
-                           " resumed=" + (attached->resumed ? "1" : "0"));
+  Welcome(core_, *attached, *outbox_, session_.session_id);
+  core_.PublishCarEvent(session_.car_id, "connected",
+                        "session=" + session_.session_id + " epoch=" +
+                            std::to_string(session_.epoch) + " vertex=" +
+                            std::to_string(session_.vertex) +
+                            " resumed=" + (attached->resumed ? "1" : "0"));
+  ReadNext();
+}
 
-  v1::CarReport report;
-  while (stream->Read(&report)) {
-    if (!core.sessions().Touch(session.session_id)) break;  // fenced or lost meanwhile
-    Status applied = ApplyReport(core, session, report);
-    if (!applied.ok()) {
-      const std::string_view name = ReportName(report.report_case());
-      spdlog::warn("event=report_rejected car={} report={} why=\"{}\"", session.car_id, name,
-                   applied.message());
-      v1::ServerCommand cmd;
-      cmd.mutable_rejected()->set_code(static_cast<int>(applied.code()));
-      cmd.mutable_rejected()->set_message(applied.message());
-      cmd.mutable_rejected()->set_report(std::string(name));
-      outbox->Push(std::move(cmd));
+void DriveCall::End() {
+  if (ended_) return;
+  ended_ = true;
+  if (!outbox_) {
+    // The stream ended before its hello. A car that half-closed still reads
+    // the status: tell it what it missed. A cancelled call hears nothing, so
+    // CANCELLED is only for the log.
+    if (context_->IsCancelled()) {
+      return Finish({grpc::StatusCode::CANCELLED, "the stream was cancelled before its hello"});
     }
+    return Finish({grpc::StatusCode::INVALID_ARGUMENT,
+                   "the stream closed before its hello; send hello first (car id, robot id, "
+                   "battery, vertex)"});
   }
-  outbox->Close();
-  const auto latest = core.sessions().FindCar(session.car_id);
+  outbox_->Close();
+  const auto latest = core_.sessions().FindCar(session_.car_id);
   const bool handed_over =
-      latest && latest->session_id == session.session_id && latest->handed_over;
+      latest && latest->session_id == session_.session_id && latest->handed_over;
   // Still the car's session and nobody declared it lost: the stream dropped
   // under a car that may be driving. Its holds stay blocked (quarantine).
   // While draining, or once the lot's ordered shutdown told every car to
   // shut down, the server itself ends streams; the restarted server gives
   // every car a heartbeat timeout to come back. A car handed over to its
   // user is driven away: the parking manager lets it leave instead.
-  if (core.sessions().Close(session.session_id) && !core.draining()) {
-    if (!handed_over && !core.lot_stopped()) {
-      Status q = core.ledger().Quarantine(session.car_id, session.epoch, "stream closed");
+  if (core_.sessions().Close(session_.session_id) && !core_.draining()) {
+    if (!handed_over && !core_.lot_stopped()) {
+      Status q = core_.ledger().Quarantine(session_.car_id, session_.epoch, "stream closed");
       if (q.ok()) {
-        core.PublishCarEvent(session.car_id, "lost", "reason=stream_closed");
+        core_.PublishCarEvent(session_.car_id, "lost", "reason=stream_closed");
       } else if (q.code() == Code::kAborted) {
         // The car said hello again between our Close and the quarantine.
-        spdlog::info("event=quarantine_skipped car={} why=\"{}\"", session.car_id, q.message());
+        spdlog::info("event=quarantine_skipped car={} why=\"{}\"", session_.car_id, q.message());
       } else {
-        spdlog::error("event=quarantine_failed car={} why=\"{}\"", session.car_id, q.message());
+        spdlog::error("event=quarantine_failed car={} why=\"{}\"", session_.car_id, q.message());
       }
     }
-    core.ToManager([car = session.car_id, epoch = session.epoch](ParkingManager& m) {
+    core_.ToManager([car = session_.car_id, epoch = session_.epoch](ParkingManager& m) {
       m.OnSessionEnded(car, epoch, "stream closed");
     });
   }
-  return grpc::Status::OK;
+}
+
+}  // namespace
+
+grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>* StartDrive(
+    RpcCore& core, grpc::CallbackServerContext* context,
+    std::optional<std::string> certified_car) {
+  auto call = std::make_shared<DriveCall>(core, context, std::move(certified_car));
+  DriveCall* reactor = call.get();
+  reactor->Begin(std::move(call));
+  return reactor;
 }
 
 }  // namespace valet::rpc

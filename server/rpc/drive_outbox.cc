@@ -2,42 +2,49 @@
 
 namespace valet::rpc {
 
-DriveOutbox::DriveOutbox(grpc::ServerContext* context, DriveStream* stream)
-    : DriveOutbox([stream](const v1::ServerCommand& c) { return stream->Write(c); },
-                  [context] { context->TryCancel(); }) {}
-
-DriveOutbox::DriveOutbox(WriteFn write, CancelFn cancel)
-    : write_(std::move(write)), cancel_(std::move(cancel)), writer_([this] { Loop(); }) {}
-
-DriveOutbox::~DriveOutbox() { Close(); }
+DriveOutbox::DriveOutbox(Transport transport) : transport_(std::move(transport)) {}
 
 bool DriveOutbox::Greet(v1::ServerCommand welcome) {
   {
     MutexLock lock(mu_);
-    if (closing_ || broken_ || greeted_) return false;
+    if (closing_ || cancelled_ || broken_ || greeted_) return false;
     queue_.push_front(std::move(welcome));
     greeted_ = true;
   }
-  cv_.NotifyOne();
+  Pump();
   return true;
 }
 
 bool DriveOutbox::Push(v1::ServerCommand command) {
   {
     MutexLock lock(mu_);
-    if (closing_ || broken_) return false;
+    if (closing_ || cancelled_ || broken_) return false;
     queue_.push_back(std::move(command));
   }
-  cv_.NotifyOne();
+  Pump();
   return true;
 }
 
 void DriveOutbox::Cancel() {
-  // Held across the cancel so Close cannot return (and the handler free the
-  // call) between the check and the call; gRPC's TryCancel only flags the
-  // call and never calls back into the outbox.
-  MutexLock lock(mu_);
-  if (!closed_) cancel_();
+  {
+    MutexLock lock(mu_);
+    if (finished_) return;
+    cancelled_ = true;
+    queue_.clear();
+  }
+  Pump();
+}
+
+void DriveOutbox::WriteDone(bool ok) {
+  {
+    MutexLock lock(mu_);
+    writing_ = false;
+    if (!ok) {
+      broken_ = true;
+      queue_.clear();
+    }
+  }
+  Pump();
 }
 
 void DriveOutbox::Close() {
@@ -45,27 +52,50 @@ void DriveOutbox::Close() {
     MutexLock lock(mu_);
     closing_ = true;
   }
-  cv_.NotifyOne();
-  if (writer_.joinable()) writer_.join();
-  MutexLock lock(mu_);
-  closed_ = true;
+  Pump();
 }
 
-void DriveOutbox::Loop() {
-  while (true) {
-    v1::ServerCommand next;
-    {
-      MutexLock lock(mu_);
-      while (!closing_ && (queue_.empty() || !greeted_)) cv_.Wait(mu_);
-      if (queue_.empty() || broken_ || !greeted_) return;
-      next = std::move(queue_.front());
+bool DriveOutbox::WhileOpen(const std::function<void()>& then) {
+  std::lock_guard call(call_mu_);
+  if (finished()) return false;
+  then();
+  return true;
+}
+
+bool DriveOutbox::finished() {
+  MutexLock lock(mu_);
+  return finished_;
+}
+
+void DriveOutbox::Pump() {
+  std::lock_guard call(call_mu_);
+  const v1::ServerCommand* write = nullptr;
+  grpc::Status status;
+  {
+    MutexLock lock(mu_);
+    if (finished_) return;
+    if (cancelled_) {
+      // At once, even with a write in flight: a car that stopped reading
+      // would otherwise keep its stream (and its session) forever.
+      status = grpc::Status(grpc::StatusCode::CANCELLED,
+                            "the server ended this Drive stream (session replaced or lost)");
+    } else if (writing_) {
+      return;  // WriteDone pumps again
+    } else if (!broken_ && greeted_ && !queue_.empty()) {
+      in_flight_ = std::move(queue_.front());
       queue_.pop_front();
+      writing_ = true;
+      write = &in_flight_;
+    } else if (!closing_) {
+      return;  // nothing to write yet
     }
-    if (!write_(next)) {
-      MutexLock lock(mu_);
-      broken_ = true;
-      queue_.clear();
-    }
+    if (write == nullptr) finished_ = true;
+  }
+  // Outside mu_: the transport may complete inline and call back.
+  if (write != nullptr) {
+    transport_.start_write(write);
+  } else {
+    transport_.finish(status);
   }
 }
 

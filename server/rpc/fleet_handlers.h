@@ -5,6 +5,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -14,15 +15,17 @@
 
 namespace valet::rpc {
 
-// drive_handler.cc
+// drive_handler.cc: the reactor of one Drive stream (gRPC's callback API).
 // `certified_car`: with mTLS, the car the peer's certificate names (see
 // access_policy.h); the hello must be for that car. nullopt: no check.
-grpc::Status HandleDrive(RpcCore& core, grpc::ServerContext* context, DriveStream* stream,
-                         const std::optional<std::string>& certified_car);
-// reserve_handler.cc
-grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
-                               const v1::ReservePathRequest& request,
-                               v1::ReservePathReply* reply);
+grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>* StartDrive(
+    RpcCore& core, grpc::CallbackServerContext* context, std::optional<std::string> certified_car);
+// reserve_handler.cc: the reactor of one ReservePath call. `admit` runs
+// first, on the CallWorkers; a refusal ends the call with its status.
+grpc::ServerUnaryReactor* StartReservePath(RpcCore& core, grpc::CallbackServerContext* context,
+                                           const v1::ReservePathRequest* request,
+                                           v1::ReservePathReply* reply,
+                                           std::function<grpc::Status()> admit);
 // vertex_report_handlers.cc
 // A departure (Drive's `departed`, Fleet.ReleaseVertex): the ledger frees
 // the vertex and the parking manager hears of it. A car handed over to its

@@ -3,26 +3,25 @@
 namespace valet::rpc {
 
 void GrantBoard::Post(RequestId request, const Grant& grant) {
-  std::function<void(const Grant&)> then;
+  Then then;
   {
-    std::lock_guard lock(mu_);
-    auto cb = callbacks_.find(request);
-    if (cb != callbacks_.end()) {
+    MutexLock lock(mu_);
+    for (auto* callbacks : {&dispatches_, &calls_}) {
+      auto cb = callbacks->find(request);
+      if (cb == callbacks->end()) continue;
       then = std::move(cb->second);
-      callbacks_.erase(cb);
-    } else {
-      granted_[request] = grant;
+      callbacks->erase(cb);
+      break;
     }
+    if (!then) granted_[request] = grant;
   }
-  cv_.notify_all();
+  cv_.NotifyAll();
   if (then) then(grant);
 }
 
 std::optional<Grant> GrantBoard::Wait(RequestId request,
-                                      std::chrono::steady_clock::time_point until,
-                                      const std::function<bool()>& give_up,
-                                      std::chrono::milliseconds poll) {
-  std::unique_lock lock(mu_);
+                                      std::chrono::steady_clock::time_point until) {
+  MutexLock lock(mu_);
   while (true) {
     auto it = granted_.find(request);
     if (it != granted_.end()) {
@@ -30,16 +29,15 @@ std::optional<Grant> GrantBoard::Wait(RequestId request,
       granted_.erase(it);
       return g;
     }
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= until || give_up()) return std::nullopt;
-    // Cancellation of a sync gRPC call cannot wake a condition variable, so
-    // the wait is sliced; a grant still wakes it at once.
-    cv_.wait_until(lock, std::min(until, now + poll));
+    if (!cv_.WaitUntil(mu_, until)) {
+      auto late = granted_.find(request);
+      if (late == granted_.end()) return std::nullopt;
+    }
   }
 }
 
 std::optional<Grant> GrantBoard::Take(RequestId request) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = granted_.find(request);
   if (it == granted_.end()) return std::nullopt;
   Grant g = std::move(it->second);
@@ -47,13 +45,13 @@ std::optional<Grant> GrantBoard::Take(RequestId request) {
   return g;
 }
 
-void GrantBoard::WhenGranted(RequestId request, std::function<void(const Grant&)> then) {
+void GrantBoard::Register(bool dispatch, RequestId request, Then then) {
   std::optional<Grant> already;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     auto it = granted_.find(request);
     if (it == granted_.end()) {
-      callbacks_[request] = std::move(then);
+      (dispatch ? dispatches_ : calls_)[request] = std::move(then);
       return;
     }
     already = std::move(it->second);
@@ -62,14 +60,20 @@ void GrantBoard::WhenGranted(RequestId request, std::function<void(const Grant&)
   then(*already);
 }
 
-void GrantBoard::Forget(RequestId request) {
-  std::lock_guard lock(mu_);
-  callbacks_.erase(request);
+void GrantBoard::WhenGranted(RequestId request, Then then) {
+  Register(true, request, std::move(then));
 }
 
-void GrantBoard::Wake() {
-  { std::lock_guard lock(mu_); }
-  cv_.notify_all();
+void GrantBoard::Await(RequestId request, Then then) { Register(false, request, std::move(then)); }
+
+void GrantBoard::Forget(RequestId request) {
+  MutexLock lock(mu_);
+  dispatches_.erase(request);
+}
+
+void GrantBoard::StopAwaiting(RequestId request) {
+  MutexLock lock(mu_);
+  calls_.erase(request);
 }
 
 }  // namespace valet::rpc

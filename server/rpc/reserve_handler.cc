@@ -1,9 +1,13 @@
-// Fleet.ReservePath: plan (target form) or validate (explicit path), reserve
-// all or nothing, and for a waiting request block until the ledger grants it
-// or the call ends — then withdraw it, so it never lingers (invariant 3).
+// Fleet.ReservePath on gRPC's callback API: plan (target form) or validate
+// (explicit path), reserve all or nothing, and for a waiting request hand
+// the call to WaitingCalls, which ends it when the ledger grants it or the
+// wait ends — then the request is withdrawn, so it never lingers
+// (invariant 3). No thread waits for the grant.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
+#include <functional>
 
 #include "server/rpc/car_planning.h"
 #include "server/rpc/convert.h"
@@ -20,7 +24,7 @@ using std::chrono::system_clock;
 // sent as the client's deadline fires is lost, and its car would hold a
 // path it never hears of (rpc race_test saw a lot freeze on one). A fifth
 // of the time left, between 20 ms and half a second.
-steady_clock::time_point WaitDeadline(const grpc::ServerContext* context) {
+steady_clock::time_point WaitDeadline(const grpc::ServerContextBase* context) {
   const system_clock::time_point deadline = context->deadline();
   const system_clock::time_point now = system_clock::now();
   // No deadline is "infinite future"; keep the arithmetic from overflowing.
@@ -38,7 +42,7 @@ Result<std::vector<VertexId>> RequestedPath(RpcCore& core, const CarSession& ses
       return std::vector<VertexId>(request.path().vertex_ids().begin(),
                                    request.path().vertex_ids().end());
     case v1::ReservePathRequest::kTargetVertexId: {
-      const LedgerSnapshot snap = core.ledger().Snapshot();
+      VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
       VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
       return PlanForCar(core.lot(), snap, session.car_id, from, request.target_vertex_id());
     }
@@ -55,21 +59,23 @@ void Fill(const Grant& grant, RequestId request, bool waited, v1::ReservePathRep
 }
 
 // The wait ended without a grant: withdraw, and say why in the caller's terms.
-Status GiveUp(RpcCore& core, grpc::ServerContext* context, const CarSession& s,
-              const std::vector<VertexId>& path, const ReserveOutcome& waiting,
-              steady_clock::time_point until) {
+Status GiveUp(RpcCore& core, WaitEnd end, const CarSession& s, const std::vector<VertexId>& path,
+              const ReserveOutcome& waiting) {
   Status why;
-  if (steady_clock::now() >= until) {
-    why = Status::DeadlineExceeded("no grant for path " + FormatPath(path) +
-                                   " within the call's deadline; it was blocked by " +
-                                   DescribeConflicts(waiting.conflicts) +
-                                   "; the request was withdrawn: retry with a longer deadline");
-  } else if (Status accepting = core.AcceptingWork(); !accepting.ok()) {
-    why = accepting;
-  } else if (context->IsCancelled()) {
-    why = Status::Cancelled("the call was cancelled; the request was withdrawn");
-  } else {
-    why = Status::Internal("the wait ended without a reason");
+  switch (end) {
+    case WaitEnd::kDeadline:
+      why = Status::DeadlineExceeded("no grant for path " + FormatPath(path) +
+                                     " within the call's deadline; it was blocked by " +
+                                     DescribeConflicts(waiting.conflicts) +
+                                     "; the request was withdrawn: retry with a longer deadline");
+      break;
+    case WaitEnd::kNotAccepting:
+      why = core.AcceptingWork();
+      if (why.ok()) why = Status::Unavailable("the server stopped; the request was withdrawn");
+      break;
+    case WaitEnd::kCancelled:
+      why = Status::Cancelled("the call was cancelled; the request was withdrawn");
+      break;
   }
   const std::string reason = std::string(CodeName(why.code()));
   Status withdrawn = core.ledger().Withdraw(s.car_id, s.epoch, waiting.request_id, reason);
@@ -88,8 +94,7 @@ Status GiveUp(RpcCore& core, grpc::ServerContext* context, const CarSession& s,
   }
   if (!granted) return why;
   // The ledger answers before it announces, so give the announcement a moment.
-  auto late = core.board().Wait(waiting.request_id, steady_clock::now() + std::chrono::seconds(5),
-                                [] { return false; });
+  auto late = core.board().Wait(waiting.request_id, steady_clock::now() + std::chrono::seconds(5));
   if (!late) return why;
   // The caller will never see this grant: hand it back at once, so no car
   // holds a path it does not know about.
@@ -102,42 +107,102 @@ Status GiveUp(RpcCore& core, grpc::ServerContext* context, const CarSession& s,
   return why;
 }
 
+// One ReservePath call. Run() works on the CallWorkers (it waits for the
+// ledger); a waiting request is then WaitingCalls' to finish. Finish is the
+// last thing that touches the call: gRPC deletes it (OnDone) right after.
+class ReserveCall final : public grpc::ServerUnaryReactor {
+ public:
+  ReserveCall(RpcCore& core, grpc::CallbackServerContext* context,
+              const v1::ReservePathRequest* request, v1::ReservePathReply* reply,
+              std::function<grpc::Status()> admit)
+      : core_(core), call_(core), context_(context), request_(*request), reply_(reply),
+        admit_(std::move(admit)) {
+    core_.workers().Post([this] { Run(); });
+  }
+
+  void OnCancel() override {
+    // Before the wait is registered, WaitingCalls::Add sees the cancellation.
+    if (RequestId waiting = waiting_.load(); waiting != 0) core_.waits().Cancelled(waiting);
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void Run() {
+    grpc::Status admitted = admit_();
+    if (!admitted.ok()) return Done(admitted);
+    auto session = core_.sessions().Resolve(request_.session_id(), request_.epoch());
+    if (!session.ok()) return Done(ToGrpc(session.status()));
+    if (Status accepting = core_.AcceptingWork(); !accepting.ok()) return Done(ToGrpc(accepting));
+    auto path = RequestedPath(core_, *session, request_);
+    if (!path.ok()) return Done(ToGrpc(path.status()));
+
+    auto outcome = core_.ledger().Reserve(
+        ReserveRequest{session->car_id, session->epoch, *path, request_.wait()});
+    if (!outcome.ok()) return Done(ToGrpc(outcome.status()));
+    switch (outcome->kind) {
+      case ReserveOutcome::Kind::kGranted:
+        Fill(outcome->grant, outcome->request_id, false, reply_);
+        return Done(grpc::Status::OK);
+      case ReserveOutcome::Kind::kDenied:
+        return Done(ToGrpc(Status::FailedPrecondition(
+            "path " + FormatPath(*path) + " not granted: " +
+            DescribeConflicts(outcome->conflicts) + "; retry later, or set wait to queue for it")));
+      case ReserveOutcome::Kind::kWaiting:
+        break;
+    }
+    for (const Conflict& c : outcome->conflicts) ToProto(c, reply_->add_waited_for());
+    session_ = *session;
+    path_ = *std::move(path);
+    waiting_outcome_ = *std::move(outcome);
+    const RequestId request = waiting_outcome_.request_id;
+    waiting_ = request;
+    WaitingCalls::Waiter waiter;
+    waiter.request = request;
+    waiter.until = WaitDeadline(context_);
+    waiter.context = context_;
+    waiter.granted = [this, request](const Grant& grant) {
+      Fill(grant, request, true, reply_);
+      Done(grpc::Status::OK);
+    };
+    waiter.gave_up = [this](WaitEnd end) {
+      reply_->Clear();
+      Done(ToGrpc(GiveUp(core_, end, session_, path_, waiting_outcome_)));
+    };
+    core_.waits().Add(std::move(waiter));  // the call may be finished by now: touch nothing
+  }
+
+  void Done(grpc::Status status) {
+    if (metrics::ServerMetrics* m = core_.metrics()) {
+      if (status.ok()) {
+        m->ObserveGrant(std::chrono::duration<double>(steady_clock::now() - start_).count());
+      } else {
+        m->CountReserveRefused(status.error_code());
+      }
+    }
+    Finish(std::move(status));
+  }
+
+  RpcCore& core_;
+  RpcCore::CallScope call_;  // a drain waits for the call
+  grpc::CallbackServerContext* const context_;
+  const v1::ReservePathRequest request_;  // copied: read on the workers
+  v1::ReservePathReply* const reply_;
+  const std::function<grpc::Status()> admit_;
+  const steady_clock::time_point start_ = steady_clock::now();
+  std::atomic<RequestId> waiting_{0};
+  // Set before the wait is registered, read by whoever ends it.
+  CarSession session_;
+  std::vector<VertexId> path_;
+  ReserveOutcome waiting_outcome_;
+};
+
 }  // namespace
 
-grpc::Status HandleReservePath(RpcCore& core, grpc::ServerContext* context,
-                               const v1::ReservePathRequest& request,
-                               v1::ReservePathReply* reply) {
-  auto session = core.sessions().Resolve(request.session_id(), request.epoch());
-  if (!session.ok()) return ToGrpc(session.status());
-  if (Status accepting = core.AcceptingWork(); !accepting.ok()) return ToGrpc(accepting);
-  auto path = RequestedPath(core, *session, request);
-  if (!path.ok()) return ToGrpc(path.status());
-
-  auto outcome = core.ledger().Reserve(
-      ReserveRequest{session->car_id, session->epoch, *path, request.wait()});
-  if (!outcome.ok()) return ToGrpc(outcome.status());
-  switch (outcome->kind) {
-    case ReserveOutcome::Kind::kGranted:
-      Fill(outcome->grant, outcome->request_id, false, reply);
-      return grpc::Status::OK;
-    case ReserveOutcome::Kind::kDenied:
-      return ToGrpc(Status::FailedPrecondition(
-          "path " + FormatPath(*path) + " not granted: " + DescribeConflicts(outcome->conflicts) +
-          "; retry later, or set wait to queue for it"));
-    case ReserveOutcome::Kind::kWaiting:
-      break;
-  }
-  for (const Conflict& c : outcome->conflicts) ToProto(c, reply->add_waited_for());
-  const steady_clock::time_point until = WaitDeadline(context);
-  auto granted = core.board().Wait(outcome->request_id, until, [&] {
-    return context->IsCancelled() || !core.AcceptingWork().ok();
-  });
-  if (!granted) {
-    reply->Clear();
-    return ToGrpc(GiveUp(core, context, *session, *path, *outcome, until));
-  }
-  Fill(*granted, outcome->request_id, true, reply);
-  return grpc::Status::OK;
+grpc::ServerUnaryReactor* StartReservePath(RpcCore& core, grpc::CallbackServerContext* context,
+                                           const v1::ReservePathRequest* request,
+                                           v1::ReservePathReply* reply,
+                                           std::function<grpc::Status()> admit) {
+  return new ReserveCall(core, context, request, reply, std::move(admit));
 }
 
 }  // namespace valet::rpc

@@ -8,7 +8,14 @@ namespace valet::rpc {
 
 RpcCore::RpcCore(const Lot& lot, AuditSourceFactory open_audit, RpcLimits limits)
     : lot_(lot), open_audit_(std::move(open_audit)), limits_(limits),
+      workers_(limits.call_workers),
+      waits_(board_, workers_, [this] { return AcceptingWork().ok(); }),
       events_(limits.max_watchers, limits.watcher_queue) {}
+
+void RpcCore::StopCalls() {
+  waits_.Stop();
+  workers_.Stop();
+}
 
 LedgerListener RpcCore::Listener() {
   LedgerListener l;
@@ -97,7 +104,7 @@ Status RpcCore::AcceptingWork() const {
 
 void RpcCore::BeginDrain() {
   draining_ = true;
-  board_.Wake();
+  waits_.Wake();
   events_.Close("valet-server is shutting down; watch again once it is back");
 }
 
@@ -108,7 +115,7 @@ bool RpcCore::ShutDownLot(const std::string& reason) {
     shutdown_reason_ = reason;
     lot_shut_down_ = true;
   }
-  board_.Wake();
+  waits_.Wake();
   return true;
 }
 

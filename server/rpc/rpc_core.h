@@ -19,9 +19,11 @@
 #include "server/lot/lot.h"
 #include "server/manager/manager_loop.h"
 #include "server/metrics/server_metrics.h"
+#include "server/rpc/call_workers.h"
 #include "server/rpc/event_hub.h"
 #include "server/rpc/grant_board.h"
 #include "server/rpc/session_registry.h"
+#include "server/rpc/waiting_calls.h"
 #include "server/store/store.h"
 
 namespace valet::rpc {
@@ -39,6 +41,9 @@ struct RpcLimits {
   std::size_t max_text = 500;            // characters of a reason or detail
   std::int32_t default_audit_rows = 1000;
   std::int32_t max_audit_rows = 100000;
+  // Threads running the blocking part of Fleet calls (CallWorkers): each
+  // waits for a ledger commit at most, so a few serve any number of cars.
+  int call_workers = 8;
 };
 
 using AuditSourceFactory = std::function<Result<std::unique_ptr<AuditSource>>()>;
@@ -67,6 +72,12 @@ class RpcCore {
   Ledger& ledger() { return *ledger_; }
   SessionRegistry& sessions() { return sessions_; }
   GrantBoard& board() { return board_; }
+  CallWorkers& workers() { return workers_; }
+  WaitingCalls& waits() { return waits_; }
+  // After the gRPC server has stopped: runs what the calls left queued (a
+  // stream's end posted after its Finish), then stops the threads. Before
+  // the manager and the ledger go.
+  void StopCalls();
   EventHub& events() { return events_; }
   const RpcLimits& limits() const { return limits_; }
   Result<std::unique_ptr<AuditSource>> OpenAudit() { return open_audit_(); }
@@ -118,6 +129,8 @@ class RpcCore {
   std::function<void()> on_lot_stopped_;  // set before serving
   SessionRegistry sessions_;
   GrantBoard board_;
+  CallWorkers workers_;
+  WaitingCalls waits_;  // after board_ and workers_, which it uses
   EventHub events_;
   std::atomic<bool> draining_{false};
   std::atomic<bool> lot_shut_down_{false};

@@ -1,13 +1,12 @@
 #include "server/rpc/services.h"
 
-#include <chrono>
 
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/fleet_handlers.h"
 
 namespace valet::rpc {
 
-grpc::Status FleetService::AdmitSession(const grpc::ServerContext& context,
+grpc::Status FleetService::AdmitSession(const grpc::ServerContextBase& context,
                                         const std::string& session_id, std::int64_t epoch) const {
   if (!access_.mtls()) return grpc::Status::OK;
   // A session id names its car for good (SessionRegistry never moves one to
@@ -17,27 +16,17 @@ grpc::Status FleetService::AdmitSession(const grpc::ServerContext& context,
   return access_.AdmitCar(context, session->car_id);
 }
 
-grpc::Status FleetService::Drive(grpc::ServerContext* context, DriveStream* stream) {
-  RpcCore::CallScope call(core_);
-  // The car id arrives in the hello: HandleDrive checks it against this.
-  return HandleDrive(core_, context, stream, access_.CertifiedCar(*context));
+grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>* FleetService::Drive(
+    grpc::CallbackServerContext* context) {
+  // The car id arrives in the hello: the reactor checks it against this.
+  return StartDrive(core_, context, access_.CertifiedCar(*context));
 }
-grpc::Status FleetService::ReservePath(grpc::ServerContext* context,
-                                       const v1::ReservePathRequest* request,
-                                       v1::ReservePathReply* reply) {
-  RpcCore::CallScope call(core_);
-  const auto start = std::chrono::steady_clock::now();
-  grpc::Status status = AdmitSession(*context, request->session_id(), request->epoch());
-  if (status.ok()) status = HandleReservePath(core_, context, *request, reply);
-  if (metrics::ServerMetrics* m = core_.metrics()) {
-    if (status.ok()) {
-      m->ObserveGrant(std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                          .count());
-    } else {
-      m->CountReserveRefused(status.error_code());
-    }
-  }
-  return status;
+grpc::ServerUnaryReactor* FleetService::ReservePath(grpc::CallbackServerContext* context,
+                                                    const v1::ReservePathRequest* request,
+                                                    v1::ReservePathReply* reply) {
+  return StartReservePath(core_, context, request, reply, [this, context, request] {
+    return AdmitSession(*context, request->session_id(), request->epoch());
+  });
 }
 grpc::Status FleetService::ReleaseVertex(grpc::ServerContext* context,
                                          const v1::ReleaseVertexRequest* request,

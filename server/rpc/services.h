@@ -15,14 +15,24 @@
 
 namespace valet::rpc {
 
-class FleetService final : public v1::Fleet::Service {
+// Drive and ReservePath, the calls every car keeps open or waits in, are on
+// gRPC's callback API: no thread is any car's. The short unary calls stay
+// synchronous.
+using FleetServiceBase =
+    v1::Fleet::WithCallbackMethod_Drive<v1::Fleet::WithCallbackMethod_ReservePath<v1::Fleet::Service>>;
+
+class FleetService final : public FleetServiceBase {
  public:
   // `access` must outlive the service.
   FleetService(RpcCore& core, const AccessPolicy& access) : core_(core), access_(access) {}
-  grpc::Status Drive(grpc::ServerContext* context,
-                     grpc::ServerReaderWriter<v1::ServerCommand, v1::CarReport>* stream) override;
-  grpc::Status ReservePath(grpc::ServerContext* context, const v1::ReservePathRequest* request,
-                           v1::ReservePathReply* reply) override;
+  // The generated synchronous forms, which the callback bases seal.
+  using FleetServiceBase::Drive;
+  using FleetServiceBase::ReservePath;
+  grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>* Drive(
+      grpc::CallbackServerContext* context) override;
+  grpc::ServerUnaryReactor* ReservePath(grpc::CallbackServerContext* context,
+                                        const v1::ReservePathRequest* request,
+                                        v1::ReservePathReply* reply) override;
   grpc::Status ReleaseVertex(grpc::ServerContext* context, const v1::ReleaseVertexRequest* request,
                              v1::ReleaseVertexReply* reply) override;
   grpc::Status ReportArrival(grpc::ServerContext* context, const v1::ReportArrivalRequest* request,
@@ -34,7 +44,7 @@ class FleetService final : public v1::Fleet::Service {
   // With mTLS: PERMISSION_DENIED unless the session's car is the
   // certificate's. An unknown or stale session passes, for the handler to
   // refuse in its own words.
-  grpc::Status AdmitSession(const grpc::ServerContext& context, const std::string& session_id,
+  grpc::Status AdmitSession(const grpc::ServerContextBase& context, const std::string& session_id,
                             std::int64_t epoch) const;
 
   RpcCore& core_;

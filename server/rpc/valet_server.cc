@@ -252,6 +252,7 @@ void ValetServer::Drain() {
   spdlog::info("event=drain_calls_done all_finished={}", idle ? 1 : 0);
   server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
   server_->Wait();
+  core_->StopCalls();  // the ends of streams still queued; they use the manager and the ledger
   metrics_endpoint_.reset();  // its scrapes read the sessions and the ledger
   watchdog_.reset();
   manager_.reset();  // handles what the streams posted last; may still use the ledger
@@ -271,6 +272,7 @@ void ValetServer::Abandon() {
   // they reconnect, to whichever server is active now.
   server_->Shutdown(std::chrono::system_clock::now());
   server_->Wait();
+  core_->StopCalls();
   metrics_endpoint_.reset();
   watchdog_.reset();
   manager_.reset();

@@ -29,19 +29,16 @@ grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& 
                                  v1::ReportArrivalReply* reply) {
   auto session = core.sessions().Resolve(request.session_id(), request.epoch());
   if (!session.ok()) return ToGrpc(session.status());
-  // The grant is done when this is its target; decide before it completes.
-  bool target = false;
-  for (const GrantRecord& g : core.ledger().Snapshot().active_grants) {
-    if (g.car_id == session->car_id && g.path.back() == request.vertex_id()) target = true;
-  }
-  Status arrived = core.ledger().Arrive(session->car_id, session->epoch, request.vertex_id());
+  bool grant_done = false;
+  Status arrived =
+      core.ledger().Arrive(session->car_id, session->epoch, request.vertex_id(), &grant_done);
   if (!arrived.ok()) return ToGrpc(arrived);
   core.sessions().Touch(session->session_id,
                         [&](CarSession& s) { s.vertex = request.vertex_id(); });
   core.ToManager([car = session->car_id, v = request.vertex_id()](ParkingManager& m) {
     m.OnArrived(car, v);
   });
-  reply->set_grant_done(target);
+  reply->set_grant_done(grant_done);
   return grpc::Status::OK;
 }
 

@@ -54,6 +54,9 @@ valet_add_test(NAME rpc_security_policy_test LABEL unit
 valet_add_test(NAME rpc_drive_outbox_test LABEL unit
   SOURCES drive_outbox_test.cc
   LIBS valet_rpc)
+valet_add_test(NAME rpc_waiting_calls_test LABEL unit
+  SOURCES waiting_calls_test.cc
+  LIBS valet_rpc)
 add_library(valet_cert_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/test_certs.cc)
 target_include_directories(valet_cert_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 valet_target_defaults(valet_cert_test_support)
