@@ -63,6 +63,7 @@ class Ledger::Writer {
     state_.pipelining = lot_.policy().pipelining;
     for (auto& cycle : rules::FindDeadlocks(state_)) reported_.insert(cycle);
     for (const Stall& stall : rules::FindStalls(state_)) reported_stalls_.insert(StallKey(stall));
+    Publish();
     thread_ = std::thread([this] { Loop(); });
   }
 
@@ -86,6 +87,11 @@ class Ledger::Writer {
   LedgerStats stats() {
     std::lock_guard lock(mu_);
     return stats_;
+  }
+
+  std::shared_ptr<const LedgerView> view() {
+    std::lock_guard lock(view_mu_);
+    return view_;
   }
 
  private:
@@ -137,6 +143,7 @@ class Ledger::Writer {
         Status commit = changes.empty() ? Status::Ok() : Commit(changes, batch.size());
         if (commit.ok()) {
           Count(changes.empty() ? 0 : 1, batch.size(), false);
+          if (!changes.empty()) Publish();
           for (std::size_t i = 0; i < batch.size(); ++i) batch[i].finish(Status::Ok());
           Announce(changes, outcomes);
           return;
@@ -175,6 +182,7 @@ class Ledger::Writer {
       return;
     }
     Count(1, 1, false);
+    Publish();
     task.finish(Status::Ok());
     std::vector<Outcome> outcomes;
     outcomes.push_back(std::move(o));
@@ -270,6 +278,7 @@ class Ledger::Writer {
       return;
     }
     Count(1, 0, false);
+    Publish();
     const LedgerListener& l = options_.listener;
     if (l.on_audit) {
       for (const AuditRecord& row : changes[0].audit) l.on_audit(row);
@@ -287,6 +296,7 @@ class Ledger::Writer {
     if (!image.ok()) {
       healthy_ = false;
       unhealthy_ = Status::Unavailable("ledger store unavailable: " + image.status().message());
+      Publish();
       return false;
     }
     const auto closed = state_.grants_closed;  // not stored: see LedgerState
@@ -296,7 +306,21 @@ class Ledger::Writer {
     state_.paused = paused;
     state_.pipelining = lot_.policy().pipelining;
     healthy_ = true;
+    Publish();
     return true;
+  }
+
+  // The readers' copy of the committed state (Ledger::View), replaced after
+  // every change and before the changing call is answered, so a caller
+  // reads its own writes. A copy per commit: cheap beside the commit's
+  // fsync, and it keeps every read out of the writer's queue.
+  void Publish() {
+    auto view = std::make_shared<LedgerView>();
+    view->state = state_;
+    view->version = ++published_;
+    view->health = healthy_ ? Status::Ok() : unhealthy_;
+    std::lock_guard lock(view_mu_);
+    view_ = std::move(view);
   }
 
   // The store's commit, timed and counted for the metrics: a few relaxed
@@ -335,6 +359,10 @@ class Ledger::Writer {
   Status unhealthy_;
   std::set<std::vector<std::string>> reported_;
   std::set<std::string> reported_stalls_;  // StallKey
+  std::uint64_t published_ = 0;
+
+  std::mutex view_mu_;
+  std::shared_ptr<const LedgerView> view_;  // guarded by view_mu_
 
   std::mutex mu_;
   std::condition_variable cv_;
@@ -527,23 +555,36 @@ LedgerSnapshot Ledger::Snapshot() {
   return snap.ok() ? std::move(snap).value() : LedgerSnapshot{};
 }
 
-Result<LedgerSnapshot> Ledger::ReadSnapshot() {
-  return Call<LedgerSnapshot>([](Txn& txn, GrantedList&) -> Result<LedgerSnapshot> {
-    const LedgerState& s = txn.state();
-    LedgerSnapshot out;
-    for (const auto& [v, h] : s.holds) out.holds.push_back(h);
-    std::sort(out.holds.begin(), out.holds.end(),
-              [](const HoldRecord& a, const HoldRecord& b) { return a.vertex_id < b.vertex_id; });
-    for (const auto& [id, c] : s.cars) out.cars.push_back(c);
-    for (const auto& [id, g] : s.active_grants) out.active_grants.push_back(g);
-    for (const auto& [id, r] : s.waiting) out.waiting.push_back(r);
-    out.last_seq = s.last_seq;
-    out.deadlocks = rules::FindDeadlocks(s);
-    out.stalls = rules::FindStalls(s);
-    for (auto& [id, conflicts] : rules::WaitingFor(s)) {
-      out.waiting_for[id] = DescribeConflicts(conflicts);
-    }
-    return out;
+std::shared_ptr<const LedgerView> Ledger::View() { return writer_->view(); }
+
+namespace {
+
+LedgerSnapshot SnapshotOf(const LedgerState& s, SnapshotDetail detail) {
+  LedgerSnapshot out;
+  out.holds.reserve(s.holds.size());
+  for (const auto& [v, h] : s.holds) out.holds.push_back(h);
+  std::sort(out.holds.begin(), out.holds.end(),
+            [](const HoldRecord& a, const HoldRecord& b) { return a.vertex_id < b.vertex_id; });
+  for (const auto& [id, c] : s.cars) out.cars.push_back(c);
+  for (const auto& [id, g] : s.active_grants) out.active_grants.push_back(g);
+  for (const auto& [id, r] : s.waiting) out.waiting.push_back(r);
+  out.last_seq = s.last_seq;
+  if (detail == SnapshotDetail::kRecords) return out;
+  out.deadlocks = rules::FindDeadlocks(s);
+  out.stalls = rules::FindStalls(s);
+  for (auto& [id, conflicts] : rules::WaitingFor(s)) out.waiting_for[id] = DescribeConflicts(conflicts);
+  return out;
+}
+
+}  // namespace
+
+Result<LedgerSnapshot> Ledger::ReadSnapshot(SnapshotDetail detail) {
+  const std::shared_ptr<const LedgerView> view = View();
+  if (view->health.ok()) return SnapshotOf(view->state, detail);
+  // The store failed at the last change: through the queue, which tries to
+  // reload it first and answers UNAVAILABLE with the cause if it cannot.
+  return Call<LedgerSnapshot>([detail](Txn& txn, GrantedList&) -> Result<LedgerSnapshot> {
+    return SnapshotOf(txn.state(), detail);
   });
 }
 

@@ -175,6 +175,21 @@ struct LedgerSnapshot {
   std::map<RequestId, std::string> waiting_for;
 };
 
+// The committed state as of one change, never modified once published:
+// what readers use without entering the writer's queue (Ledger::View).
+struct LedgerView {
+  LedgerState state;
+  std::uint64_t version = 0;  // 1, 2, ...: one per publication
+  // UNAVAILABLE while the store is unhealthy; `state` is then the last one
+  // the store confirmed.
+  Status health;
+};
+
+// How much a snapshot computes: the records alone, or also the wait-for
+// analysis (deadlocks, stalls, what each waiting request waits for), which
+// walks the whole wait-for graph.
+enum class SnapshotDetail { kRecords, kFull };
+
 struct LedgerStats {
   std::uint64_t commits = 0;       // transactions
   std::uint64_t tasks = 0;         // operations committed
@@ -276,9 +291,11 @@ class Ledger {
   // The parking manager's state as the database held it at Open.
   const ManagerImage& manager_at_open() const { return manager_at_open_; }
 
-  // The committed state, through the writer's queue; UNAVAILABLE, with the
-  // store's cause, while the store is unhealthy.
-  Result<LedgerSnapshot> ReadSnapshot();
+  // The newest committed state, without entering the writer's queue.
+  std::shared_ptr<const LedgerView> View();
+  // The committed state (from View); UNAVAILABLE, with the store's cause,
+  // while the store is unhealthy.
+  Result<LedgerSnapshot> ReadSnapshot(SnapshotDetail detail = SnapshotDetail::kFull);
   // The same, empty while the store is unhealthy: for callers that only
   // report (a query answered from an empty lot is still true to the caller
   // that cannot tell). Where an empty answer would mislead ("unknown car"),

@@ -47,7 +47,7 @@ grpc::Status HandleListVertices(RpcCore& core, const v1::ListVerticesRequest& re
               "unknown role " + std::to_string(request.role()) + "; use ROLE_NONE..ROLE_PARKING"};
     }
   }
-  auto read = core.ledger().ReadSnapshot();
+  auto read = core.ledger().ReadSnapshot(SnapshotDetail::kRecords);
   if (!read.ok()) return ToGrpc(read.status());
   const LedgerSnapshot& snap = *read;
   std::map<VertexId, const HoldRecord*> holds;
@@ -129,7 +129,7 @@ grpc::Status HandleListCars(RpcCore& core, const v1::ListCarsRequest& /*request*
 
 grpc::Status HandleListGrants(RpcCore& core, const v1::ListGrantsRequest& /*request*/,
                               v1::ListGrantsReply* reply) {
-  auto read = core.ledger().ReadSnapshot();
+  auto read = core.ledger().ReadSnapshot(SnapshotDetail::kRecords);
   if (!read.ok()) return ToGrpc(read.status());
   const LedgerSnapshot& snap = *read;
   for (const GrantRecord& g : snap.active_grants) ToProto(g, snap.holds, reply->add_grants());

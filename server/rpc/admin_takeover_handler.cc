@@ -18,7 +18,7 @@ grpc::Status HandleTakeOverCar(RpcCore& core, const v1::TakeOverCarRequest& requ
   if (Status bad = core.CheckText("reason", request.reason(), true); !bad.ok()) return ToGrpc(bad);
   std::vector<VertexId> holds;
   {
-    auto read = core.ledger().ReadSnapshot();
+    auto read = core.ledger().ReadSnapshot(SnapshotDetail::kRecords);
     if (!read.ok()) return ToGrpc(read.status());
     const LedgerSnapshot& snap = *read;
     const CarRecord* known = nullptr;

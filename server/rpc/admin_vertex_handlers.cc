@@ -20,7 +20,7 @@ grpc::Status HandleUnblockVertex(RpcCore& core, const v1::UnblockVertexRequest& 
 grpc::Status HandleForceRelease(RpcCore& core, const v1::ForceReleaseRequest& request,
                                 v1::ForceReleaseReply* reply) {
   if (Status bad = core.CheckText("reason", request.reason(), true); !bad.ok()) return ToGrpc(bad);
-  auto read = core.ledger().ReadSnapshot();
+  auto read = core.ledger().ReadSnapshot(SnapshotDetail::kRecords);
   if (!read.ok()) return ToGrpc(read.status());
   std::string holder;
   for (const HoldRecord& h : read->holds) {

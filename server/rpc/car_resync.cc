@@ -13,7 +13,8 @@ Result<ResyncOutcome> ResyncCar(RpcCore& core, const std::string& car_id, Vertex
   const std::optional<CarSession> session = core.sessions().FindCar(car_id);
   if (!session || !session->sink || session->lost) {
     // Unknown car first (NOT_FOUND), as the ledger would say it.
-    VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
+    VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap,
+                           core.ledger().ReadSnapshot(SnapshotDetail::kRecords));
     bool known = false;
     for (const CarRecord& c : snap.cars) known |= c.car_id == car_id;
     if (!known) return Status::NotFound("unknown car " + QuoteForMessage(car_id));

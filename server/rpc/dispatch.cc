@@ -8,7 +8,8 @@
 namespace valet::rpc {
 Result<CarSession> ConnectedCar(RpcCore& core, const std::string& car_id) {
   if (car_id.empty()) return Status::InvalidArgument("car_id is empty");
-  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
+  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap,
+                         core.ledger().ReadSnapshot(SnapshotDetail::kRecords));
   bool known = false;
   for (const CarRecord& c : snap.cars) known = known || c.car_id == car_id;
   if (!known) return Status::NotFound("unknown car '" + car_id + "'; see ListCars");
@@ -24,7 +25,8 @@ Result<ReserveOutcome> DispatchCar(RpcCore& core, const std::string& car_id, Ver
                                    const std::string& why) {
   VALET_ASSIGN_OR_RETURN(auto session, ConnectedCar(core, car_id));
   VALET_RETURN_IF_ERROR(core.AcceptingWork());
-  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
+  VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap,
+                         core.ledger().ReadSnapshot(SnapshotDetail::kRecords));
   VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
   VALET_ASSIGN_OR_RETURN(auto path, PlanForCar(core.lot(), snap, session.car_id, from, target));
   VALET_ASSIGN_OR_RETURN(auto outcome, core.ledger().Reserve(ReserveRequest{

@@ -42,7 +42,8 @@ Result<std::vector<VertexId>> RequestedPath(RpcCore& core, const CarSession& ses
       return std::vector<VertexId>(request.path().vertex_ids().begin(),
                                    request.path().vertex_ids().end());
     case v1::ReservePathRequest::kTargetVertexId: {
-      VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap, core.ledger().ReadSnapshot());
+      VALET_ASSIGN_OR_RETURN(const LedgerSnapshot snap,
+                             core.ledger().ReadSnapshot(SnapshotDetail::kRecords));
       VALET_ASSIGN_OR_RETURN(auto from, StandingVertex(snap, session.car_id, session.vertex));
       return PlanForCar(core.lot(), snap, session.car_id, from, request.target_vertex_id());
     }

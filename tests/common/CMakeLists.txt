@@ -6,7 +6,7 @@ valet_add_test(NAME common_credential_files_test LABEL unit
   SOURCES credential_files_test.cc
   LIBS valet_common)
 
-valet_add_test(NAME common_http_listener_test LABEL unit
+valet_add_test(NAME common_http_listener_test LABEL unit TSAN
   SOURCES http_listener_test.cc
   LIBS valet_http_listener)
 

@@ -3,7 +3,12 @@ valet_add_test(NAME ledger_test LABEL unit
   LIBS valet_ledger)
 target_include_directories(ledger_test PRIVATE ${PROJECT_SOURCE_DIR})
 
-valet_add_test(NAME ledger_stress_test LABEL unit TIMEOUT 600
+valet_add_test(NAME ledger_view_test LABEL unit TSAN
+  SOURCES view_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_view_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+valet_add_test(NAME ledger_stress_test LABEL unit TIMEOUT 600 TSAN
   SOURCES ledger_stress_test.cc
   LIBS valet_ledger valet_planner valet_pg_cluster)
 target_include_directories(ledger_stress_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -108,6 +108,13 @@ class GrantBoard {
   void Deadlock(const std::vector<std::string>& cycle) {
     std::lock_guard lock(mu_);
     deadlocks_.push_back(cycle);
+    cv_.notify_all();
+  }
+  // The writer reports a new cycle after it answered the call that closed
+  // it, and reads no longer wait behind the writer: wait for the report.
+  bool WaitDeadlocks(std::size_t n, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mu_);
+    return cv_.wait_for(lock, timeout, [&] { return deadlocks_.size() >= n; });
   }
 
  private:

@@ -543,6 +543,7 @@ TEST_F(LedgerTest, DeadlockIsReportedOnceAndAudited) {
   const auto snapshot = ledger().Snapshot();
   ASSERT_EQ(snapshot.deadlocks.size(), 1u);
   EXPECT_EQ(snapshot.deadlocks[0], (std::vector<std::string>{"car-a", "car-b"}));
+  ASSERT_TRUE(board().WaitDeadlocks(1, std::chrono::seconds(10)));
   ASSERT_EQ(board().deadlocks().size(), 1u);
   ASSERT_TRUE(ledger().Record("obstruction", "car-a", 1, "level=warning").ok());
   EXPECT_EQ(board().deadlocks().size(), 1u);  // not reported again while it lasts

@@ -35,8 +35,15 @@ target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger val
   GTest::gtest)
 valet_target_defaults(valet_rpc_test_support)
 
+# Under ThreadSanitizer too: the calls that race each other in the server
+# (streams, waiting reservations, reconnects, the drain).
+set(rpc_tsan_tests fleet_test race_test drain_test reconnect_storm_test pipelined_rpc_test)
 foreach(t ${rpc_tests})
-  valet_add_test(NAME rpc_${t} LABEL integration TIMEOUT 300
+  set(tsan)
+  if(t IN_LIST rpc_tsan_tests)
+    set(tsan TSAN)
+  endif()
+  valet_add_test(NAME rpc_${t} LABEL integration TIMEOUT 300 ${tsan}
     SOURCES ${t}.cc
     LIBS valet_rpc_test_support)
   add_dependencies(rpc_${t} valet-server)
@@ -51,10 +58,10 @@ target_link_libraries(rpc_bad_input_test PRIVATE valet_db_dump)
 valet_add_test(NAME rpc_security_policy_test LABEL unit
   SOURCES security_policy_test.cc
   LIBS valet_rpc)
-valet_add_test(NAME rpc_drive_outbox_test LABEL unit
+valet_add_test(NAME rpc_drive_outbox_test LABEL unit TSAN
   SOURCES drive_outbox_test.cc
   LIBS valet_rpc)
-valet_add_test(NAME rpc_waiting_calls_test LABEL unit
+valet_add_test(NAME rpc_waiting_calls_test LABEL unit TSAN
   SOURCES waiting_calls_test.cc
   LIBS valet_rpc)
 add_library(valet_cert_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/test_certs.cc)
