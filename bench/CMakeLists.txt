@@ -59,13 +59,24 @@ target_link_libraries(valet_bench_live PUBLIC valet_bench_support valet_bench_pr
   gRPC::grpc++ nlohmann_json::nlohmann_json Threads::Threads)
 valet_target_defaults(valet_bench_live)
 
+# `valet-bench swarm`: synthetic cars (support's DriveSwarm) against a real
+# valet-server child; the disk's commit floor comes from the ledger bench.
+add_library(valet_bench_swarm STATIC
+  swarm/pair_lot.cc
+  swarm/server_stats.cc
+  swarm/swarm_bench.cc)
+target_link_libraries(valet_bench_swarm PUBLIC valet_bench_support valet_bench_ledger valet_swarm
+  valet_process valet_lot Threads::Threads)
+valet_target_defaults(valet_bench_swarm)
+
 add_executable(valet-bench main.cc)
 target_compile_definitions(valet-bench PRIVATE
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>"
   VALET_SIM_BIN="$<TARGET_FILE:valet-sim>"
   VALET_CAR_BIN="$<TARGET_FILE:valet-car>"
   VALET_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet valet_bench_live CLI11::CLI11)
+target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet valet_bench_live
+  valet_bench_swarm CLI11::CLI11)
 valet_target_defaults(valet-bench)
 # Not a build dependency: the gRPC cells spawn valet-server, soak and control
 # also valet-sim and valet-car (build them too, or pass --server/--sim/--car);

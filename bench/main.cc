@@ -11,6 +11,7 @@
 #include "bench/ledger/ledger_bench.h"
 #include "bench/soak/soak_bench.h"
 #include "bench/support/bundled_lots.h"
+#include "bench/swarm/swarm_bench.h"
 
 namespace {
 
@@ -87,6 +88,20 @@ void AddControl(CLI::App& app, valet::bench::ControlOptions& o) {
   cmd->add_option("--car", o.car_binary, "the valet-car binary");
 }
 
+void AddSwarm(CLI::App& app, valet::bench::SwarmBenchOptions& o) {
+  auto* cmd = app.add_subcommand("swarm", "N synthetic cars against one valet-server: its CPU, memory, threads, grant latency");
+  cmd->add_option("--cars", o.cars, "car counts, one cell each")->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--seconds", o.seconds, "seconds measured per cell")->check(CLI::PositiveNumber);
+  cmd->add_option("--edge-seconds", o.edge_seconds, "how long a car drives one edge")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--lot", o.lot,
+                  "lot name (lots/NAME.toml) or .toml path with enough disjoint adjacent role "
+                  "pairs; default: a generated lot of one private pair per car");
+  cmd->add_option("--out", o.out, "also write the table to this file");
+  cmd->add_option("--dir", o.dir, "scratch directory (databases, lots, server logs; removed)");
+  cmd->add_option("--server", o.server_binary, "the valet-server binary");
+}
+
 std::string CommandLine(int argc, char** argv) {
   std::string out;
   for (int i = 0; i < argc; ++i) out += (i ? " " : "") + std::string(argv[i]);
@@ -125,6 +140,11 @@ int main(int argc, char** argv) {
   control.car_binary = VALET_CAR_BIN;
   AddControl(app, control);
 
+  valet::bench::SwarmBenchOptions swarm;
+  swarm.dir = soak.dir;
+  swarm.server_binary = VALET_SERVER_BIN;
+  AddSwarm(app, swarm);
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (app.got_subcommand("ledger")) {
@@ -142,6 +162,7 @@ int main(int argc, char** argv) {
       soak.command_line = CommandLine(argc, argv);
       return valet::bench::RunSoakBench(soak, std::cout);
     }
+    if (app.got_subcommand("swarm")) return valet::bench::RunSwarmBench(swarm, std::cout);
     if (app.got_subcommand("control")) {
       control.command_line = CommandLine(argc, argv);
       return valet::bench::RunControlBench(control, std::cout);

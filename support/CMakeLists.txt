@@ -13,3 +13,12 @@ add_library(valet_sim_client STATIC sim_client.cc)
 target_include_directories(valet_sim_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_sim_client PUBLIC valet_sim_protocol valet_sim_net)
 valet_target_defaults(valet_sim_client)
+
+# Many synthetic cars on gRPC's callback API (DriveSwarm): load for the drain
+# and thread tests, and the cars of `valet-bench swarm`.
+if(TARGET valet_proto)
+  add_library(valet_swarm STATIC swarm.cc)
+  target_include_directories(valet_swarm PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(valet_swarm PUBLIC valet_proto gRPC::grpc++ Threads::Threads)
+  valet_target_defaults(valet_swarm)
+endif()

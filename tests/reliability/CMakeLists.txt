@@ -21,7 +21,7 @@ endif()
 # SERIAL: a thousand streams want the machine to themselves (the exit is timed).
 valet_add_test(NAME drain_swarm_test LABEL integration TIMEOUT 900 SERIAL
   SOURCES drain_swarm_test.cc
-  LIBS valet_rpc_test_support valet_ledger valet_proto gRPC::grpc++)
+  LIBS valet_rpc_test_support valet_swarm valet_ledger valet_proto gRPC::grpc++)
 target_include_directories(drain_swarm_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(drain_swarm_test valet-server)
 

@@ -27,11 +27,11 @@ add_library(valet_reflection_v1alpha_client STATIC
 target_include_directories(valet_reflection_v1alpha_client PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(valet_reflection_v1alpha_client PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
-add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc drive_swarm.cc)
+add_library(valet_rpc_test_support STATIC server_process.cc car_client.cc)
 target_include_directories(valet_rpc_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(valet_rpc_test_support PUBLIC
   VALET_SERVER_BIN="$<TARGET_FILE:valet-server>")
-target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger valet_process gRPC::grpc++
+target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger valet_process valet_swarm gRPC::grpc++
   GTest::gtest)
 valet_target_defaults(valet_rpc_test_support)
 
@@ -41,6 +41,12 @@ foreach(t ${rpc_tests})
     LIBS valet_rpc_test_support)
   add_dependencies(rpc_${t} valet-server)
 endforeach()
+# 1,000 waiting ReservePath calls and the server's thread count (issue 15).
+# SERIAL: a thousand streams and calls want the machine to themselves.
+valet_add_test(NAME rpc_waiting_threads_test LABEL integration TIMEOUT 300 SERIAL
+  SOURCES waiting_threads_test.cc
+  LIBS valet_rpc_test_support valet_swarm valet_lot)
+add_dependencies(rpc_waiting_threads_test valet-server)
 target_link_libraries(rpc_lifecycle_test PRIVATE valet_grpc_std_protos
   valet_reflection_v1alpha_client)
 target_link_libraries(rpc_bad_input_test PRIVATE valet_db_dump)

@@ -1,0 +1,24 @@
+// What `valet-bench swarm` reads of valet-server from /proc/<pid> (Linux):
+// the CPU time it has used, its resident memory and its thread count.
+#ifndef VALET_BENCH_SWARM_SERVER_STATS_H_
+#define VALET_BENCH_SWARM_SERVER_STATS_H_
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <optional>
+
+namespace valet::bench {
+
+struct ServerStats {
+  std::int64_t cpu_ticks = 0;  // utime + stime of /proc/pid/stat, in clock ticks
+  std::int64_t rss_kb = 0;     // VmRSS of /proc/pid/status
+  int threads = 0;             // Threads: of /proc/pid/status
+};
+
+// nullopt when the process is gone or /proc cannot be read.
+std::optional<ServerStats> ReadServerStats(pid_t pid);
+
+}  // namespace valet::bench
+
+#endif  // VALET_BENCH_SWARM_SERVER_STATS_H_
