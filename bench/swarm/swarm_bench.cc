@@ -110,6 +110,7 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
   // Measure: from the first leg on, for `seconds`.
   const auto before = ReadServerStats(pid);
   if (!before) throw std::runtime_error("valet-server (pid " + std::to_string(pid) + ") is gone");
+  const auto client_before = ReadServerStats(getpid());
   const long reports_before = swarm->reports();
   const auto start = Clock::now();
   swarm->StartDriving();
@@ -124,12 +125,20 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
       max_threads = std::max(max_threads, s->threads);
     }
     if (++tick % 2 == 0) {
-      std::cerr << "swarm: " << cars << " cars: " << Seconds(Clock::now() - start) << " s, "
+      std::cerr << "swarm: " << cars << " cars: " << Fixed(Seconds(Clock::now() - start), 0) << " s, "
                 << counts.granted << " grants, " << counts.errors << " errors\r" << std::flush;
     }
   }
   const double wall_s = Seconds(Clock::now() - start);
   const auto after = ReadServerStats(pid);
+  // The cars share this process's CPU with nothing else: say how busy it
+  // was, so a saturated client is not mistaken for a slow server.
+  if (const auto client_after = ReadServerStats(getpid()); client_before && client_after) {
+    std::cerr << "\nswarm: " << cars << " cars: valet-bench (the cars) used "
+              << Fixed(static_cast<double>(client_after->cpu_ticks - client_before->cpu_ticks) /
+                           static_cast<double>(sysconf(_SC_CLK_TCK)) / wall_s, 2)
+              << " cores, " << client_after->threads << " threads";
+  }
   const long reports = swarm->reports() - reports_before;
   LatencySamples grants;
   std::vector<std::string> samples;
