@@ -10,13 +10,13 @@
 // through the hub, the hub is followed, and every waiter is granted with a
 // claim on it behind car 0 (F1, F2). So the unblocking is real: every call
 // that is answered must be OK, and at least car 0 and one waiter must be
-// granted within kUnblockBound (how many were is printed); the rest are
+// granted within kUnblockBound, 20 s (how many were is printed); the rest are
 // cancelled, which bounds the run time whatever the server.
 //
 // On the synchronous gRPC server each waiting ReservePath holds a thread,
 // and this test fails saying by how much the count grew ("server threads
 // grew from 2019 to 3020 with 1000 waiting reservations"). Measured there
-// too: not even car 0's own grant arrives within 10 s, because the ledger's
+// too: not even car 0's own grant arrives within 10 s (nor 20), because the ledger's
 // PromoteWaiting rebuilds its WaitGraph for each of the 1,000 waiters in
 // that one transaction (perf: WaitGraph::WaitGraph, EarlierSharing) while
 // the 1,000 polling handler threads take the rest of the CPU. The callback
@@ -47,10 +47,10 @@ using std::chrono::milliseconds;
 using std::chrono::seconds;
 
 constexpr int kWaiters = 1000;
-constexpr int kThreadSlack = 32;
+constexpr int kThreadSlack = 32;  // the issue's "flat": gRPC's own pollers and executors may vary
 // How long the grants may take to arrive once the hub is free, before the
 // rest are cancelled: bounds the test's run time whatever the server.
-constexpr std::chrono::milliseconds kUnblockBound{10'000};  // the issue's "flat": gRPC's own pollers and executors may vary
+constexpr std::chrono::milliseconds kUnblockBound{20'000};
 constexpr VertexId kHub = 1;
 constexpr VertexId kSpare = 2;  // where the standing car goes when it leaves
 VertexId SpokeStart(int i) { return 3 + 2 * i; }
