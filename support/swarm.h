@@ -42,16 +42,18 @@ class DriveSwarm {
   using Leg = std::vector<std::int32_t>;
 
   struct Options {
-    std::string address;
+    // Every member has a default, so `{address, cars}` names only what it
+    // needs (GCC's -Wmissing-field-initializers).
+    std::string address{};
     int cars = 1000;
     std::string prefix = "swarm-";
     std::int32_t first_vertex = 1;       // car i says hello on first_vertex + i ...
-    std::vector<std::int32_t> vertices;  // ... unless given here (one per car)
+    std::vector<std::int32_t> vertices{};  // ... unless given here (one per car)
     double battery = 0.9;
     std::chrono::milliseconds pose_every{100};
     bool close_on_shutdown = true;  // the odd cars half-close on `shutdown`
     // Driving: car i drives legs[i] in a loop after StartDriving(). Empty: never.
-    std::vector<std::vector<Leg>> legs;
+    std::vector<std::vector<Leg>> legs{};
     std::chrono::milliseconds edge_time{1000};          // to drive one edge
     std::chrono::milliseconds reserve_deadline{10000};  // of each ReservePath
   };
