@@ -17,9 +17,11 @@
 // and this test fails saying by how much the count grew ("server threads
 // grew from 2019 to 3020 with 1000 waiting reservations"). Measured there
 // too: not even car 0's own grant arrives within 10 s (nor 20), because the ledger's
-// PromoteWaiting rebuilds its WaitGraph for each of the 1,000 waiters in
-// that one transaction (perf: WaitGraph::WaitGraph, EarlierSharing) while
-// the 1,000 polling handler threads take the rest of the CPU. The callback
+// PromoteWaiting rebuilds its WaitGraph (quadratic in the waiters: each
+// one's edges come from EarlierSharing over every earlier waiter on the
+// hub) after every grant of its one pass (perf: WaitGraph::WaitGraph,
+// EarlierSharing), while the 1,000 polling handler threads take the rest
+// of the CPU. The callback
 // API alone fixes the first failure, not the second.
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
