@@ -303,8 +303,10 @@ class DriveSwarm::Car final : public grpc::ClientBidiReactor<v1::CarReport, v1::
         phase_ = grant_.path_size() >= 2 ? Phase::kDriving : Phase::kStanding;
       } else {
         // Not driving: a granted car stays put (the caller only counts);
-        // a refused one tries its leg again at a later tick.
+        // a refused one tries its leg again at a later tick, unless its
+        // session is gone (ABORTED: lost or replaced), which no retry mends.
         phase_ = status.ok() && !drive ? Phase::kHolding : Phase::kStanding;
+        if (status.error_code() == grpc::StatusCode::ABORTED) stopping_ = true;
       }
     }
     {
