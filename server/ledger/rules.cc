@@ -1136,7 +1136,10 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
   // Granting never frees anything, so one FIFO pass finds every grantable one.
   std::vector<RequestId> order;
   for (const auto& [id, w] : s.waiting) order.push_back(id);
-  std::optional<WaitGraph> graph;  // rebuilt after each grant changes the state
+  // Both rebuilt only after a grant changes the state: built per waiter,
+  // the claim queues alone made a pass quadratic in the waiters.
+  std::optional<WaitGraph> graph;
+  std::optional<follow::Queues> queues;
   for (RequestId id : order) {
     auto it = s.waiting.find(id);
     if (it == s.waiting.end()) continue;
@@ -1145,8 +1148,11 @@ void PromoteWaiting(Txn& txn, Granted& granted) {
     if (start == nullptr || start->holder != w.car_id) continue;  // left its start: stays waiting
     // A cut follower (F4) first finishes the grant it was cut to.
     if (s.ActiveGrantOf(w.car_id) != nullptr) continue;
-    if (!graph) graph.emplace(s);
-    if (!ConflictsFor(s, *graph, follow::ClaimQueues(s), w.car_id, w.path, id).empty()) continue;
+    if (!graph) {
+      graph.emplace(s);
+      queues = follow::ClaimQueues(s);
+    }
+    if (!ConflictsFor(s, *graph, *queues, w.car_id, w.path, id).empty()) continue;
     graph.reset();
     const CarRecord* car = s.FindCar(w.car_id);
     Grant g = GrantPath(txn, w.car_id, car->epoch, w.path, id);

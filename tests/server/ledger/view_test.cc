@@ -77,8 +77,9 @@ TEST_F(LedgerViewTest, ACallerReadsItsOwnWritesAndAPublishedViewNeverChanges) {
   ASSERT_TRUE(a.ok()) << a.status().ToString();
   const std::shared_ptr<const LedgerView> before = ledger_->View();
   const std::size_t holds_before = before->state.holds.size();
-  auto granted = ledger_->Reserve({"car-a", a->epoch, {1, 6, 7}, false});
-  ASSERT_TRUE(granted.ok() && granted->kind == ReserveOutcome::Kind::kGranted);
+  auto granted = ledger_->Reserve({"car-a", a->epoch, {1, 6, 2}, false});
+  ASSERT_TRUE(granted.ok()) << granted.status().ToString();
+  ASSERT_EQ(granted->kind, ReserveOutcome::Kind::kGranted);
   const std::shared_ptr<const LedgerView> after = ledger_->View();
   EXPECT_GT(after->version, before->version);
   EXPECT_EQ(after->state.ActiveGrantOf("car-a")->grant_id, granted->grant.grant_id)
@@ -96,17 +97,21 @@ TEST_F(LedgerViewTest, AReadAnswersWhileTheWriterIsStuckInACommit) {
   const int committed = gate_->arrived();
   gate_->Close();
   std::future<Result<ReserveOutcome>> stuck = std::async(std::launch::async, [&] {
-    return ledger_->Reserve({"car-a", a->epoch, {1, 6}, false});
+    return ledger_->Reserve({"car-a", a->epoch, {1, 6, 2}, false});
   });
+  ASSERT_TRUE(gate_->AwaitArrived(committed + 1)) << "the Reserve never reached the store";
+  // The writer is inside Commit; a read through its queue would wait here.
+  std::future<Result<LedgerSnapshot>> read =
+      std::async(std::launch::async, [&] { return ledger_->ReadSnapshot(); });
   // Destroyed before the future: a failed assertion opens the gate before
-  // the future's destructor waits for the stuck Reserve.
+  // the futures' destructors wait for the stuck calls.
   struct OpenOnExit {
     GatedStore* gate;
     ~OpenOnExit() { gate->Open(); }
   } open_on_exit{gate_};
-  ASSERT_TRUE(gate_->AwaitArrived(committed + 1)) << "the Reserve never reached the store";
-  // The writer is inside Commit; a read through its queue would wait here.
-  auto snap = ledger_->ReadSnapshot();
+  ASSERT_EQ(read.wait_for(std::chrono::seconds(10)), std::future_status::ready)
+      << "the read waited for the writer's commit";
+  auto snap = read.get();
   ASSERT_TRUE(snap.ok()) << snap.status().ToString();
   EXPECT_TRUE(snap->active_grants.empty()) << "an uncommitted grant was visible";
   EXPECT_EQ(snap->cars.size(), 1u);
