@@ -143,9 +143,18 @@ class Ledger::Writer {
         Status commit = changes.empty() ? Status::Ok() : Commit(changes, batch.size());
         if (commit.ok()) {
           Count(changes.empty() ? 0 : 1, batch.size(), false);
-          if (!changes.empty()) Publish();
+          if (changes.empty()) {
+            for (Task& t : batch) t.finish(Status::Ok());
+            return;
+          }
+          // The cycles and stalls this group made are committed before any
+          // of its callers is answered, so a caller that reads next sees
+          // them (invariant 8); announced after the group's own rows.
+          std::optional<Report> report = CommitReport();
+          Publish();
           for (std::size_t i = 0; i < batch.size(); ++i) batch[i].finish(Status::Ok());
           Announce(changes, outcomes);
+          if (report) AnnounceReport(*report);
           return;
         }
         Count(0, 0, true);
@@ -182,11 +191,13 @@ class Ledger::Writer {
       return;
     }
     Count(1, 1, false);
+    std::optional<Report> report = CommitReport();
     Publish();
     task.finish(Status::Ok());
     std::vector<Outcome> outcomes;
     outcomes.push_back(std::move(o));
     Announce(changes, outcomes);
+    if (report) AnnounceReport(*report);
   }
 
   void Announce(const std::vector<Change>& changes, const std::vector<Outcome>& outcomes) {
@@ -206,7 +217,6 @@ class Ledger::Writer {
         for (const AuditRecord& row : c.audit) AnnounceFollow(row);
       }
     }
-    ReportDeadlocks();
   }
 
   // The value of `key` ("from=") in a row's detail, up to the next space.
@@ -236,9 +246,18 @@ class Ledger::Writer {
     return std::to_string(stall.request_id) + " " + stall.Describe();
   }
 
+  // New wait-for cycles and stalls, committed, for AnnounceReport.
+  struct Report {
+    std::vector<AuditRecord> rows;
+    std::vector<std::vector<std::string>> cycles;
+    std::vector<Stall> stalls;
+  };
+
   // Invariant 8: a new wait-for cycle or stall is audited once, when it
-  // appears (again after it has gone and come back).
-  void ReportDeadlocks() {
+  // appears (again after it has gone and come back). Commits the rows;
+  // nullopt when there is nothing new (or the commit failed: then it is
+  // tried again after the next change).
+  std::optional<Report> CommitReport() {
     std::set<std::vector<std::string>> now;
     for (auto& cycle : rules::FindDeadlocks(state_)) now.insert(std::move(cycle));
     std::vector<std::vector<std::string>> fresh;
@@ -254,7 +273,7 @@ class Ledger::Writer {
       stalls_now.insert(std::move(key));
     }
     reported_stalls_ = std::move(stalls_now);
-    if (fresh.empty() && fresh_stalls.empty()) return;
+    if (fresh.empty() && fresh_stalls.empty()) return std::nullopt;
     Txn txn(state_, options_.now_ms());
     for (const Stall& stall : fresh_stalls) {
       txn.Audit({.kind = "stall", .car_id = stall.car_id, .vertex_id = stall.at,
@@ -275,19 +294,22 @@ class Ledger::Writer {
       reported_.clear();  // try again after the next commit
       reported_stalls_.clear();
       Reload();
-      return;
+      return std::nullopt;
     }
     Count(1, 0, false);
-    Publish();
+    return Report{std::move(changes[0].audit), std::move(fresh), std::move(fresh_stalls)};
+  }
+
+  void AnnounceReport(const Report& report) {
     const LedgerListener& l = options_.listener;
     if (l.on_audit) {
-      for (const AuditRecord& row : changes[0].audit) l.on_audit(row);
+      for (const AuditRecord& row : report.rows) l.on_audit(row);
     }
     if (l.on_deadlock) {
-      for (const auto& cycle : fresh) l.on_deadlock(cycle);
+      for (const auto& cycle : report.cycles) l.on_deadlock(cycle);
     }
     if (l.on_stall) {
-      for (const Stall& stall : fresh_stalls) l.on_stall(stall);
+      for (const Stall& stall : report.stalls) l.on_stall(stall);
     }
   }
 
