@@ -46,10 +46,12 @@ endfunction()
 
 # valet_add_test(NAME name LABEL unit|integration|e2e SOURCES ... LIBS ... [TIMEOUT s] [SERIAL] [TSAN])
 # SERIAL: ctest runs it alone (a load test whose timing the others would skew).
-# TSAN: also labelled `tsan`, for the ThreadSanitizer pass of scripts/test:
-# the tests whose threads share Valet's state (in the test's process or in
-# the valet-server it starts), which that pass builds (valet-tests-tsan) and
-# runs. The rest are left to the plain and ASan passes, to keep CI's time.
+# TSAN: built by valet-tests-tsan, for the ThreadSanitizer pass of
+# scripts/test: the tests whose threads share Valet's state (in the test's
+# process or in the valet-server it starts). That pass builds only these in
+# build/tsan and runs every test there (a test whose executable is not built
+# is not discovered). The rest are left to the plain and ASan passes, to
+# keep CI's time.
 function(valet_add_test)
   cmake_parse_arguments(T "SERIAL;TSAN" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
@@ -63,13 +65,11 @@ function(valet_add_test)
   if(T_SERIAL)
     set(serial TRUE)
   endif()
-  set(labels ${T_LABEL})
   valet_label_needs(${T_LABEL} ${T_NAME})
   if(T_TSAN)
-    list(APPEND labels tsan)
     valet_label_needs(tsan ${T_NAME})
   endif()
   gtest_discover_tests(${T_NAME}
-    PROPERTIES LABELS "${labels}" TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
+    PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()

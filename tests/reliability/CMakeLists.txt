@@ -19,7 +19,7 @@ endif()
 # SIGTERM under a thousand Drive streams, at random moments (issue 21).
 # VALET_DRAIN_SWARM_RUNS=20 (scripts/drain-storm) is the issue's full count.
 # SERIAL: a thousand streams want the machine to themselves (the exit is timed).
-valet_add_test(NAME drain_swarm_test LABEL integration TIMEOUT 900 SERIAL TSAN
+valet_add_test(NAME drain_swarm_test LABEL integration TIMEOUT 900 SERIAL
   SOURCES drain_swarm_test.cc
   LIBS valet_rpc_test_support valet_swarm valet_ledger valet_proto gRPC::grpc++)
 target_include_directories(drain_swarm_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -36,8 +36,11 @@ target_link_libraries(valet_rpc_test_support PUBLIC valet_proto valet_ledger val
 valet_target_defaults(valet_rpc_test_support)
 
 # Under ThreadSanitizer too: the calls that race each other in the server
-# (streams, waiting reservations, reconnects, the drain).
-set(rpc_tsan_tests fleet_test race_test drain_test reconnect_storm_test pipelined_rpc_test)
+# (streams, waiting reservations, reconnects, hand-overs). Not the drain
+# and race tests: they assert time bounds or wait 30 s for a hand-over, and
+# TSan's slowdown (45x for race_test's seed-16 run here) breaks those
+# without any race.
+set(rpc_tsan_tests fleet_test reconnect_storm_test pipelined_rpc_test)
 foreach(t ${rpc_tests})
   set(tsan)
   if(t IN_LIST rpc_tsan_tests)

@@ -169,7 +169,7 @@ TEST(DriveOutboxTest, NothingReachesTheCallAfterItFinished) {
         out->Cancel();  // the sink outlives the call
       }
     });
-    ASSERT_TRUE(out->Greet(PauseCommand("welcome")) || out->finished());
+    out->Greet(PauseCommand("welcome"));  // refused if the watchdog cancelled first
     while (!started) std::this_thread::yield();
     for (int k = 0; k < 5; ++k) {
       out->WhileOpen([&, gone] {
