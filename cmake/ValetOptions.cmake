@@ -49,9 +49,8 @@ endfunction()
 # TSAN: built by valet-tests-tsan, for the ThreadSanitizer pass of
 # scripts/test: the tests whose threads share Valet's state (in the test's
 # process or in the valet-server it starts). That pass builds only these in
-# build/tsan and runs every test there (a test whose executable is not built
-# is not discovered). The rest are left to the plain and ASan passes, to
-# keep CI's time.
+# build/tsan, where they are labelled `tsan`, and runs `ctest -L tsan`. The
+# rest are left to the plain and ASan passes, to keep CI's time.
 function(valet_add_test)
   cmake_parse_arguments(T "SERIAL;TSAN" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
@@ -66,10 +65,15 @@ function(valet_add_test)
     set(serial TRUE)
   endif()
   valet_label_needs(${T_LABEL} ${T_NAME})
+  set(label ${T_LABEL})
   if(T_TSAN)
     valet_label_needs(tsan ${T_NAME})
+    # In a TSan build these are what the pass runs: `ctest -L tsan`.
+    if(VALET_TSAN)
+      set(label tsan)
+    endif()
   endif()
   gtest_discover_tests(${T_NAME}
-    PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
+    PROPERTIES LABELS ${label} TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()
