@@ -80,7 +80,12 @@ std::size_t WaitingCalls::size() {
 
 void WaitingCalls::Loop() {
   while (true) {
-    std::vector<std::pair<RequestId, std::pair<WaitEnd, std::function<void(WaitEnd)>>>> ended;
+    struct Ended {
+      RequestId request;
+      WaitEnd why;
+      std::function<void(WaitEnd)> gave_up;
+    };
+    std::vector<Ended> ended;
     bool stopping = false;
     {
       MutexLock lock(mu_);
@@ -113,13 +118,13 @@ void WaitingCalls::Loop() {
           ++it;
           continue;
         }
-        ended.emplace_back(it->first, std::make_pair(*end, std::move(e.gave_up)));
+        ended.push_back(Ended{it->first, *end, std::move(e.gave_up)});
         it = entries_.erase(it);
       }
     }
-    for (auto& [request, end] : ended) {
-      board_.StopAwaiting(request);  // a grant from now on stays on the board
-      workers_.Post([end = std::move(end)] { end.second(end.first); });
+    for (Ended& e : ended) {
+      board_.StopAwaiting(e.request);  // a grant from now on stays on the board
+      workers_.Post([why = e.why, gave_up = std::move(e.gave_up)] { gave_up(why); });
     }
     if (stopping) return;
   }
