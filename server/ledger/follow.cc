@@ -42,7 +42,7 @@ std::size_t Front(const LedgerState& s, const GrantRecord& g) {
   return g.path.empty() ? 0 : g.path.size() - 1;
 }
 
-std::vector<VertexId> ClaimsOf(const LedgerState& s, const GrantRecord& g) {
+std::vector<VertexId> ComputeClaims(const LedgerState& s, const GrantRecord& g) {
   std::vector<VertexId> out;
   for (std::size_t i = Front(s, g) + 1; i < g.path.size(); ++i) {
     const HoldRecord* h = s.FindHold(g.path[i]);
@@ -51,13 +51,14 @@ std::vector<VertexId> ClaimsOf(const LedgerState& s, const GrantRecord& g) {
   return out;
 }
 
-Queues ClaimQueues(const LedgerState& s) {
-  Queues out;
-  if (!s.pipelining) return out;
-  for (const auto& [id, g] : s.active_grants) {  // ascending id
-    for (VertexId v : ClaimsOf(s, g)) out[v].push_back(id);
-  }
-  return out;
+std::vector<VertexId> ClaimsOf(const LedgerState& s, const GrantRecord& g) {
+  auto it = s.claims().find(g.grant_id);
+  return it == s.claims().end() ? std::vector<VertexId>{} : it->second;
+}
+
+const Queues& ClaimQueues(const LedgerState& s) {
+  static const Queues kNone;
+  return s.pipelining ? s.claim_queues() : kNone;
 }
 
 std::optional<std::string> WhyNotLeading(const LedgerState& s, const HoldRecord& h,

@@ -26,12 +26,15 @@ std::size_t Front(const LedgerState& s, const GrantRecord& g);
 
 // F2: the vertices of g.path beyond Front that its car does not hold, in
 // path order — what it may not enter until they are handed to it.
+// Computed from the holds; LedgerState keeps the result as an index.
+std::vector<VertexId> ComputeClaims(const LedgerState& s, const GrantRecord& g);
+// The same, read from the state's index.
 std::vector<VertexId> ClaimsOf(const LedgerState& s, const GrantRecord& g);
 
 // Every claimed vertex's queue: the claiming grants in ascending grant id,
-// which is the order they were appended in (F2).
+// which is the order they were appended in (F2). Empty without pipelining.
 using Queues = std::map<VertexId, std::vector<GrantId>>;
-Queues ClaimQueues(const LedgerState& s);
+const Queues& ClaimQueues(const LedgerState& s);
 
 // F1: nullopt when `h`'s car will leave h.vertex_id without waiting for
 // grant `follower` — it drives an earlier grant through it and it is not

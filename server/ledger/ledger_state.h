@@ -1,6 +1,12 @@
 // The ledger's in-memory copy of the committed state, owned by the writer
 // thread. It is rebuilt from the store at start and whenever a commit fails,
 // so the database stays the single source of truth.
+//
+// The records are public to read. They change only through the mutators
+// (Txn calls them), because each mutator also keeps the indexes in step:
+// the rules ask "which grant has this car", "who queues on this vertex" on
+// every decision, and answering that by scanning every grant made each
+// decision linear in the cars, so a thousand cars cost a core (issue 15).
 #ifndef VALET_SERVER_LEDGER_LEDGER_STATE_H_
 #define VALET_SERVER_LEDGER_LEDGER_STATE_H_
 
@@ -38,11 +44,48 @@ struct LedgerState {
 
   static LedgerState FromImage(const LedgerImage& image);
 
+  // Insert or replace the hold on h.vertex_id.
+  void PutHold(HoldRecord h);
+  void EraseHold(VertexId vertex);
+  void PutCar(CarRecord car) { cars[car.car_id] = std::move(car); }
+  // Active grants are kept; a grant in any other state is dropped.
+  void PutGrant(GrantRecord grant);
+  // Waiting requests are kept; a request in any other state is dropped.
+  void PutRequest(RequestRecord request);
+
   const HoldRecord* FindHold(VertexId vertex) const;
   const CarRecord* FindCar(const std::string& car_id) const;
+  // The car's active grant of lowest id (a car has at most one); O(log n).
   const GrantRecord* ActiveGrantOf(const std::string& car_id) const;
+  // The car's waiting request of lowest id (a car has at most one); O(log n).
   const RequestRecord* WaitingOf(const std::string& car_id) const;
   const std::set<VertexId>& HoldsOf(const std::string& holder) const;
+  // The car holds a reserved vertex: it drives a grant (rules.h R2).
+  bool HoldsReserved(const std::string& car_id) const;
+
+  // rules.h F2: what each active grant still waits to be handed (only
+  // grants with claims), and each claimed vertex's queue of claiming
+  // grants, ascending id. Derived from the grants and the holds on their
+  // paths (follow::ComputeClaims), recomputed for exactly the grants whose
+  // path a change touches.
+  const std::map<GrantId, std::vector<VertexId>>& claims() const { return claims_; }
+  const std::map<VertexId, std::vector<GrantId>>& claim_queues() const { return claim_queues_; }
+
+  // Empty when every index matches a recomputation from the records; else
+  // what differs. For the randomized checkers: an index that drifts is a
+  // wrong decision later.
+  std::string CheckIndexes() const;
+
+ private:
+  void RefreshClaims(GrantId grant);
+  void RefreshClaimsThrough(VertexId vertex);
+
+  std::unordered_map<std::string, std::set<GrantId>> grants_of_car_;
+  std::unordered_map<std::string, std::set<RequestId>> requests_of_car_;
+  std::unordered_map<std::string, int> reserved_by_holder_;
+  std::unordered_map<VertexId, std::set<GrantId>> grants_through_;  // active grants, by path vertex
+  std::map<GrantId, std::vector<VertexId>> claims_;
+  std::map<VertexId, std::vector<GrantId>> claim_queues_;
 };
 
 }  // namespace valet

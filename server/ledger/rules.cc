@@ -405,11 +405,10 @@ void Settle(Txn& txn) {
   while (true) {
     const follow::Queues queues = follow::ClaimQueues(s);
     std::optional<std::tuple<GrantId, VertexId, std::string>> cut;
-    for (const auto& [id, g] : s.active_grants) {
+    for (const auto& [id, claims] : s.claims()) {  // the grants with claims, ascending id
+      const GrantRecord& g = s.active_grants.at(id);
       const CarRecord* car = s.FindCar(g.car_id);
       if (car != nullptr && !car->lost && !car->in_doubt) continue;
-      const std::vector<VertexId> claims = follow::ClaimsOf(s, g);
-      if (claims.empty()) continue;
       cut.emplace(id, claims.front(), g.car_id + " is lost: it drives no further");
       break;
     }
@@ -1170,7 +1169,7 @@ std::vector<std::vector<std::string>> FindDeadlocks(const LedgerState& state) {
   // With pipelining, followers wait for the cars ahead of them (F5).
   std::map<std::string, std::set<std::string>> waits_for = follow::FollowEdges(state);
   const WaitGraph graph(state);
-  const follow::Queues queues = follow::ClaimQueues(state);
+  const follow::Queues& queues = follow::ClaimQueues(state);
   for (const auto& [id, w] : state.waiting) {
     // A cut follower's request waits for its own grant to end first.
     if (state.ActiveGrantOf(w.car_id) != nullptr) continue;

@@ -32,8 +32,7 @@ void Txn::SaveManager(ManagerChange change, AuditSeq since) {
 
 void Txn::InsertHold(HoldRecord hold) {
   assert(state_.holds.count(hold.vertex_id) == 0 && "InsertHold over an existing hold");
-  state_.holds_by_holder[hold.holder].insert(hold.vertex_id);
-  state_.holds.emplace(hold.vertex_id, hold);
+  state_.PutHold(hold);
   change_.insert_holds.push_back(std::move(hold));
 }
 
@@ -49,9 +48,9 @@ std::vector<HoldRecord>::iterator Pending(std::vector<HoldRecord>& holds, Vertex
 }  // namespace
 
 void Txn::UpdateHold(HoldRecord hold) {
-  auto it = state_.holds.find(hold.vertex_id);
-  assert(it != state_.holds.end() && it->second.holder == hold.holder);
-  it->second = hold;
+  assert(state_.FindHold(hold.vertex_id) != nullptr &&
+         state_.FindHold(hold.vertex_id)->holder == hold.holder);
+  state_.PutHold(hold);
   if (auto inserted = Pending(change_.insert_holds, hold.vertex_id);
       inserted != change_.insert_holds.end()) {
     *inserted = std::move(hold);
@@ -61,40 +60,29 @@ void Txn::UpdateHold(HoldRecord hold) {
 }
 
 void Txn::EraseHold(VertexId vertex) {
-  auto it = state_.holds.find(vertex);
-  assert(it != state_.holds.end());
-  auto by = state_.holds_by_holder.find(it->second.holder);
-  by->second.erase(vertex);
-  if (by->second.empty()) state_.holds_by_holder.erase(by);
+  const HoldRecord* held = state_.FindHold(vertex);
+  assert(held != nullptr);
   std::erase_if(change_.update_holds, [&](const HoldRecord& h) { return h.vertex_id == vertex; });
   if (auto inserted = Pending(change_.insert_holds, vertex); inserted != change_.insert_holds.end()) {
     change_.insert_holds.erase(inserted);  // never stored: nothing to erase
   } else {
-    change_.erase_holds.push_back(it->second);
+    change_.erase_holds.push_back(*held);
   }
-  state_.holds.erase(it);
+  state_.EraseHold(vertex);
 }
 
 void Txn::PutCar(CarRecord car) {
-  state_.cars[car.car_id] = car;
+  state_.PutCar(car);
   change_.put_cars.push_back(std::move(car));
 }
 
 void Txn::PutGrant(GrantRecord grant) {
-  if (grant.state == GrantState::kActive) {
-    state_.active_grants[grant.grant_id] = grant;
-  } else {
-    state_.active_grants.erase(grant.grant_id);
-  }
+  state_.PutGrant(grant);
   change_.put_grants.push_back(std::move(grant));
 }
 
 void Txn::PutRequest(RequestRecord request) {
-  if (request.state == RequestState::kWaiting) {
-    state_.waiting[request.request_id] = request;
-  } else {
-    state_.waiting.erase(request.request_id);
-  }
+  state_.PutRequest(request);
   change_.put_requests.push_back(std::move(request));
 }
 

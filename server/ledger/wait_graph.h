@@ -12,7 +12,14 @@
 //
 // Edges (used by Reaches, the figure-9 exemption): a waiting car → every car
 // holding a vertex of its path, and → every car with an earlier *live*
-// waiting request that needs a vertex of its path.
+// waiting request that needs a vertex of its path. Only the nearest earlier
+// one per vertex is stored: the live requests for a vertex form a chain in
+// which each has an edge to the one before, so the rest are reached through
+// it and Reaches answers the same. Stored whole, the edges of n requests
+// queued on one vertex were n^2/2, and every search walked them.
+//
+// Building costs O(requests × path length) plus the holds of the cars
+// the requests wait on; nothing scans every hold or grant of the lot.
 #ifndef VALET_SERVER_LEDGER_WAIT_GRAPH_H_
 #define VALET_SERVER_LEDGER_WAIT_GRAPH_H_
 
@@ -43,12 +50,17 @@ class WaitGraph {
   // The request can still be granted by cars that are moving or about to move.
   bool Live(RequestId request) const { return live_.count(request) > 0; }
   // The car holds a reserved vertex: it drives a grant and will free what it passes.
-  bool Moving(const std::string& car) const { return moving_.count(car) > 0; }
+  // Or it claims a vertex: a follower drives as soon as it is handed over (F5).
+  bool Moving(const std::string& car) const {
+    return state_.HoldsReserved(car) || claimants_.count(car) > 0;
+  }
 
  private:
+  void FindLive();
+
   const LedgerState& state_;
   std::unordered_map<VertexId, std::vector<RequestId>> wanted_;  // ascending ids
-  std::unordered_set<std::string> moving_;
+  std::unordered_set<std::string> claimants_;
   std::unordered_set<RequestId> live_;
   std::map<std::string, std::set<std::string>> edges_;
   mutable std::map<std::string, std::set<std::string>> reach_;  // memo of Reaches

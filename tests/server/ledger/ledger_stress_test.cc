@@ -73,6 +73,10 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
           if (auto wrong = testing::CheckFollowGraph(fx.ledger().Snapshot())) {
             failures[t].push_back("after a step of " + car.car() + ": " + *wrong);
           }
+          // The indexes the writer decides from match its records.
+          if (std::string drift = fx.ledger().View()->state.CheckIndexes(); !drift.empty()) {
+            failures[t].push_back("after a step of " + car.car() + ": ledger indexes: " + drift);
+          }
         }
       }
     });

@@ -240,6 +240,11 @@ class Day {
     if (auto wrong = testing::CheckFollowGraph(snap)) {
       return "at step " + std::to_string(step) + ": " + *wrong;
     }
+    // The writer decides from its indexes (which grant a car has, who
+    // queues where): one that drifts from the records is a wrong decision.
+    if (std::string drift = fleet_.ledger().View()->state.CheckIndexes(); !drift.empty()) {
+      return "at step " + std::to_string(step) + ": ledger indexes: " + drift;
+    }
     std::set<std::string> in_cycle;
     for (const auto& cycle : snap.deadlocks) in_cycle.insert(cycle.begin(), cycle.end());
     std::map<RequestId, int> since;
