@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "common/mutex.h"
 #include "server/ledger/rules.h"
 #include "server/ledger/txn.h"
 
@@ -45,6 +46,28 @@ std::string Stall::Describe() const {
 struct Ledger::Task {
   std::function<Status(Txn&, rules::Granted&)> run;
   std::function<void(const Status& commit)> finish;
+};
+
+// Views no reader holds any more, handed back by the shared_ptr's deleter
+// on whichever thread dropped the last reference; the mutex orders that
+// reader's last read before the writer's next change to the view.
+class ViewPool {
+ public:
+  void Give(const LedgerView* view) {
+    std::unique_ptr<LedgerView> owned(const_cast<LedgerView*>(view));
+    MutexLock lock(mu_);
+    // The newest is the one to bring up to date; an older one is freed
+    // (by `owned`, after the lock).
+    if (free_ == nullptr || free_->version < owned->version) std::swap(free_, owned);
+  }
+  std::unique_ptr<LedgerView> Take() {
+    MutexLock lock(mu_);
+    return std::move(free_);
+  }
+
+ private:
+  Mutex mu_;
+  std::unique_ptr<LedgerView> free_ VALET_GUARDED_BY(mu_);
 };
 
 class Ledger::Writer {
@@ -90,7 +113,7 @@ class Ledger::Writer {
   }
 
   std::shared_ptr<const LedgerView> view() {
-    std::lock_guard lock(view_mu_);
+    MutexLock lock(view_mu_);
     return view_;
   }
 
@@ -150,8 +173,9 @@ class Ledger::Writer {
           // The cycles and stalls this group made are committed before any
           // of its callers is answered, so a caller that reads next sees
           // them (invariant 8); announced after the group's own rows.
+          reloaded_ = false;
           std::optional<Report> report = CommitReport();
-          Publish();
+          Publish(reloaded_ ? nullptr : &changes);  // a reload already published them
           for (std::size_t i = 0; i < batch.size(); ++i) batch[i].finish(Status::Ok());
           Announce(changes, outcomes);
           if (report) AnnounceReport(*report);
@@ -191,8 +215,9 @@ class Ledger::Writer {
       return;
     }
     Count(1, 1, false);
+    reloaded_ = false;
     std::optional<Report> report = CommitReport();
-    Publish();
+    Publish(reloaded_ ? nullptr : &changes);  // a reload already published them
     task.finish(Status::Ok());
     std::vector<Outcome> outcomes;
     outcomes.push_back(std::move(o));
@@ -314,6 +339,7 @@ class Ledger::Writer {
   }
 
   bool Reload() {
+    reloaded_ = true;
     auto image = store_->Load();
     if (!image.ok()) {
       healthy_ = false;
@@ -334,15 +360,81 @@ class Ledger::Writer {
 
   // The readers' copy of the committed state (Ledger::View), replaced after
   // every change and before the changing call is answered, so a caller
-  // reads its own writes. A copy per commit: cheap beside the commit's
-  // fsync, and it keeps every read out of the writer's queue.
-  void Publish() {
-    auto view = std::make_shared<LedgerView>();
-    view->state = state_;
-    view->version = ++published_;
+  // reads its own writes; it keeps every read out of the writer's queue.
+  //
+  // Copying the whole state per commit took a fifth of the writer's CPU
+  // with a thousand cars (issue 15), so a view the readers have let go of
+  // comes back to the writer (ViewPool) and is brought up to date by
+  // replaying the records of the commits it missed, through the same
+  // LedgerState mutators the Txn used. `changes` are this publication's;
+  // without them (start, reload) the state is copied whole.
+  void Publish(const std::vector<Change>* changes = nullptr) {
+    ++published_;
+    if (changes == nullptr) {
+      missed_.clear();  // a reload: no older view can catch up
+    } else {
+      missed_.push_back(Missed{published_, RecordsOf(*changes)});
+      if (missed_.size() > kMissedKept) missed_.pop_front();
+    }
+    std::unique_ptr<LedgerView> view = pool_->Take();
+    if (view == nullptr || changes == nullptr || !CatchUp(*view)) {
+      view = std::make_unique<LedgerView>();
+      view->state = state_;
+    }
+    // What no Change carries: the chain's head, the counters, memory-only flags.
+    LedgerState& v = view->state;
+    v.last_seq = state_.last_seq;
+    v.last_hash = state_.last_hash;
+    v.last_grant_id = state_.last_grant_id;
+    v.last_request_id = state_.last_request_id;
+    v.grants_closed = state_.grants_closed;
+    v.pipelining = state_.pipelining;
+    v.paused = state_.paused;
+    view->version = published_;
     view->health = healthy_ ? Status::Ok() : unhealthy_;
-    std::lock_guard lock(view_mu_);
-    view_ = std::move(view);
+    std::shared_ptr<const LedgerView> shared(
+        view.release(), [pool = pool_](const LedgerView* done) { pool->Give(done); });
+    MutexLock lock(view_mu_);
+    view_ = std::move(shared);
+  }
+
+  // The records a publication changed, one Change per commit in order,
+  // without their audit rows or the manager's rows (a view holds neither).
+  static std::vector<Change> RecordsOf(const std::vector<Change>& changes) {
+    std::vector<Change> out;
+    for (const Change& c : changes) {
+      Change records;
+      records.put_cars = c.put_cars;
+      records.put_grants = c.put_grants;
+      records.put_requests = c.put_requests;
+      records.insert_holds = c.insert_holds;
+      records.update_holds = c.update_holds;
+      records.erase_holds = c.erase_holds;
+      out.push_back(std::move(records));
+    }
+    return out;
+  }
+
+  // Brings `view` (an earlier publication) to the newest records, when
+  // every publication since is still kept; false when it is too old.
+  bool CatchUp(LedgerView& view) {
+    if (missed_.empty() || view.version + missed_.size() < published_) return false;
+    for (const Missed& m : missed_) {
+      if (m.version <= view.version) continue;
+      for (const Change& c : m.changes) Apply(c, view.state);
+    }
+    return true;
+  }
+
+  // In the store's order (records.h): erases, then updates, then inserts,
+  // one change after another, which is the order that gives the Txn's state.
+  static void Apply(const Change& c, LedgerState& s) {
+    for (const HoldRecord& h : c.erase_holds) s.EraseHold(h.vertex_id);
+    for (const HoldRecord& h : c.update_holds) s.PutHold(h);
+    for (const HoldRecord& h : c.insert_holds) s.PutHold(h);
+    for (const CarRecord& car : c.put_cars) s.PutCar(car);
+    for (const GrantRecord& g : c.put_grants) s.PutGrant(g);
+    for (const RequestRecord& r : c.put_requests) s.PutRequest(r);
   }
 
   // The store's commit, timed and counted for the metrics: a few relaxed
@@ -382,9 +474,20 @@ class Ledger::Writer {
   std::set<std::vector<std::string>> reported_;
   std::set<std::string> reported_stalls_;  // StallKey
   std::uint64_t published_ = 0;
+  bool reloaded_ = false;  // since the last commit: its changes are in the reloaded state
 
-  std::mutex view_mu_;
-  std::shared_ptr<const LedgerView> view_;  // guarded by view_mu_
+  // The records of the last few publications, for CatchUp. A reader holds
+  // a view for one read, so the one it returns is a publication or two old.
+  struct Missed {
+    std::uint64_t version;
+    std::vector<Change> changes;
+  };
+  static constexpr std::size_t kMissedKept = 4;
+  std::deque<Missed> missed_;
+  std::shared_ptr<ViewPool> pool_ = std::make_shared<ViewPool>();
+
+  Mutex view_mu_;
+  std::shared_ptr<const LedgerView> view_ VALET_GUARDED_BY(view_mu_);
 
   std::mutex mu_;
   std::condition_variable cv_;

@@ -5,7 +5,7 @@ target_include_directories(ledger_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 valet_add_test(NAME ledger_view_test LABEL unit TSAN
   SOURCES view_test.cc
-  LIBS valet_ledger)
+  LIBS valet_ledger valet_planner)
 target_include_directories(ledger_view_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 valet_add_test(NAME ledger_stress_test LABEL unit TIMEOUT 600 TSAN

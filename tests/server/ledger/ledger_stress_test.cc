@@ -11,6 +11,7 @@
 
 #include "tests/server/ledger/car_driver.h"
 #include "tests/server/ledger/follow_check.h"
+#include "tests/server/ledger/view_check.h"
 #include "tests/support/store_backends.h"
 
 namespace valet {
@@ -108,6 +109,9 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
   const LedgerSnapshot snap = fx.ledger().Snapshot();  // every announcement made by now
   for (auto& car : cars) car->Sync();
   if (auto wrong = testing::CheckFollowGraph(snap)) ADD_FAILURE() << *wrong;
+  if (!GetParam().postgres) {  // a second PostgreSQL store would take the lease
+    EXPECT_EQ(testing::ViewDiffersFromStore(fx.ledger().View()->state, fx.db_path()), "");
+  }
   std::map<std::string, std::set<VertexId>> actual;
   for (const HoldRecord& h : snap.holds) actual[h.holder].insert(h.vertex_id);
   for (const auto& car : cars) {

@@ -9,7 +9,9 @@
 #include <mutex>
 #include <thread>
 
+#include "tests/server/ledger/car_driver.h"
 #include "tests/server/ledger/ledger_fixture.h"
+#include "tests/server/ledger/view_check.h"
 
 namespace valet {
 namespace {
@@ -121,6 +123,44 @@ TEST_F(LedgerViewTest, AReadAnswersWhileTheWriterIsStuckInACommit) {
   auto outcome = stuck.get();
   ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
   EXPECT_EQ(ledger_->ReadSnapshot()->active_grants.size(), 1u);
+}
+
+// Views are recycled and brought up to date from the records of the
+// commits they missed; one a reader still holds is not reused, and one too
+// far behind is replaced by a whole copy. Random operations of eight cars,
+// some views held across several of them so that every path is taken;
+// after each operation (the writer idle: the call has been answered) the
+// newest view must be exactly the committed records.
+TEST(LedgerViewReplay, EveryPublishedViewIsExactlyTheCommittedRecords) {
+  testing::LedgerFixture fx("seed-16", 64, "", true);
+  std::vector<std::unique_ptr<testing::CarDriver>> cars;
+  std::vector<VertexId> starts;
+  for (const Vertex& v : fx.lot().vertices()) {
+    if (v.role != Role::kNone) starts.push_back(v.id);
+  }
+  for (int i = 0; i < 8; ++i) {
+    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.board(),
+                                                        "car-" + std::to_string(i), 500 + i));
+    ASSERT_EQ(cars.back()->Start(starts[static_cast<std::size_t>(i)]), std::nullopt);
+  }
+  std::vector<std::shared_ptr<const LedgerView>> held;
+  std::uint64_t versions_seen = 0;
+  std::uint64_t last_version = fx.ledger().View()->version;
+  for (int step = 0; step < 300; ++step) {
+    auto& car = *cars[static_cast<std::size_t>(step % 8)];
+    if (auto failure = car.Step(nullptr)) ADD_FAILURE() << *failure;
+    const std::shared_ptr<const LedgerView> view = fx.ledger().View();
+    if (view->version != last_version) ++versions_seen;
+    last_version = view->version;
+    const std::string wrong = testing::ViewDiffersFromStore(view->state, fx.db_path());
+    ASSERT_EQ(wrong, "") << "after step " << step << " (" << car.car() << "), view "
+                         << view->version;
+    // Hold every seventh view for five steps: the pool then has none to
+    // reuse, or only one too old to catch up.
+    if (step % 7 == 0) held.push_back(view);
+    if (held.size() > 0 && step % 7 == 5) held.erase(held.begin());
+  }
+  EXPECT_GT(versions_seen, 100u) << "the cars changed too little to test the replay";
 }
 
 }  // namespace
