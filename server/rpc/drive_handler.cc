@@ -355,6 +355,14 @@ class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::Server
   }
 
   void OnReadDone(bool ok) override {
+    // Poses and heartbeats, nine reports in ten at 10 Hz, only touch the
+    // session registry: handled right here, because nothing in them waits.
+    // Queued behind them on the workers, 1,000 cars' arrivals and
+    // reservations waited for 10,000 poses a second (issue 15).
+    if (ok && outbox_ != nullptr && SessionOnly(report_) &&
+        core_.sessions().Touch(session_.session_id)) {
+      return Apply(/*on_worker=*/false);
+    }
     core_.workers().Post([self = shared_from_this(), ok] {
       if (ok) {
         self->Handle();
@@ -367,9 +375,20 @@ class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::Server
   void OnDone() override { self_.reset(); }
 
  private:
+  static bool SessionOnly(const v1::CarReport& r) {
+    return r.report_case() == v1::CarReport::kPose ||
+           r.report_case() == v1::CarReport::kHeartbeat;
+  }
+
   void Handle() {
     if (!outbox_) return Hello();
     if (!core_.sessions().Touch(session_.session_id)) return End();  // fenced or lost meanwhile
+    Apply(/*on_worker=*/true);
+  }
+
+  // Off a worker, nothing here may block: End (which may quarantine the
+  // car in the ledger) is then posted to the workers.
+  void Apply(bool on_worker) {
     Status applied = ApplyReport(core_, session_, report_);
     if (!applied.ok()) {
       const std::string_view name = ReportName(report_.report_case());
@@ -381,13 +400,15 @@ class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::Server
       cmd.mutable_rejected()->set_report(std::string(name));
       outbox_->Push(std::move(cmd));
     }
-    ReadNext();
+    ReadNext(on_worker);
   }
 
-  void ReadNext() {
+  void ReadNext(bool on_worker) {
     // Finished meanwhile (the session was replaced or lost): no read is
     // pending, so its end is handled here.
-    if (!outbox_->WhileOpen([this] { StartRead(&report_); })) End();
+    if (outbox_->WhileOpen([this] { StartRead(&report_); })) return;
+    if (on_worker) return End();
+    core_.workers().Post([self = shared_from_this()] { self->End(); });
   }
 
   void Hello();
@@ -398,8 +419,9 @@ class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::Server
   grpc::CallbackServerContext* const context_;
   const std::optional<std::string> certified_car_;
   std::shared_ptr<DriveCall> self_;  // gRPC's reference, until OnDone
-  // Read and written on one worker at a time: the next read starts only
-  // after the last report was handled.
+  // Read and written by one thread at a time (a worker, or gRPC's own for
+  // a pose or heartbeat): the next read starts only after the last report
+  // was handled.
   v1::CarReport report_;
   std::shared_ptr<DriveOutbox> outbox_;  // set by the hello; then never reset
   CarSession session_;
@@ -484,7 +506,7 @@ void DriveCall::Hello() {
                             std::to_string(session_.epoch) + " vertex=" +
                             std::to_string(session_.vertex) +
                             " resumed=" + (attached->resumed ? "1" : "0"));
-  ReadNext();
+  ReadNext(/*on_worker=*/true);
 }
 
 void DriveCall::End() {

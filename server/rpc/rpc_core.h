@@ -43,7 +43,10 @@ struct RpcLimits {
   std::int32_t max_audit_rows = 100000;
   // Threads running the blocking part of Fleet calls (CallWorkers): each
   // waits for a ledger commit at most, so a few serve any number of cars.
-  int call_workers = 8;
+  // They also bound a group commit: with 8, a thousand cars' arrivals and
+  // reservations queued for them (grant p50 350 ms against 130 ms with 64,
+  // bench/README.md swarm).
+  int call_workers = 32;
 };
 
 using AuditSourceFactory = std::function<Result<std::unique_ptr<AuditSource>>()>;
