@@ -8,26 +8,17 @@
 // of 1,000 cars a spoke a_i – 1 – b_i. Every car asks for [a_i, 1, b_i] and
 // waits behind car 0. Car 0 then reserves [1, spare]: now it drives a grant
 // through the hub, the hub is followed, and every waiter is granted with a
-// claim on it behind car 0 (F1, F2). So the unblocking is real: every call
-// answered within kUnblockBound (20 s) must be OK, and how many were granted
-// is printed; the rest are cancelled, which bounds the run time whatever
-// the server. That all are granted is not asserted, because it depends on
-// the ledger, not on the RPC layer this test is about: with
-// VALET_WAITING_THREADS_CARS=50, 200, 400 all were granted within 46 ms,
-// 0.67 s and 3.3 s of the hub's release (about n^2.3); with 1,000, none
-// within 20 s.
+// claim on it behind car 0 (F1, F2). So the unblocking is real: every one
+// of the 1,001 calls must be granted within kUnblockBound (20 s, a bound on
+// a frozen lot, not a speed target: 2.2 s here on a loaded machine).
 //
-// On the synchronous gRPC server each waiting ReservePath holds a thread,
-// and this test fails saying by how much the count grew ("server threads
-// grew from 2019 to 3020 with 1000 waiting reservations"). Measured there
-// too: not even car 0's own grant arrives within 20 s, because the ledger's
-// PromoteWaiting rebuilds its WaitGraph (quadratic in the waiters: each
-// one's edges come from EarlierSharing over every earlier waiter on the
-// hub) after every grant of its one pass (perf: WaitGraph::WaitGraph,
-// EarlierSharing), while the 1,000 polling handler threads take the rest
-// of the CPU. The callback API removes the threads; the promotion's cost
-// is the ledger's (issue 15: "the deadlock search runs where it is
-// needed, not on every read").
+// Before issue 15 this failed twice over. On the synchronous gRPC server
+// each waiting ReservePath held a thread (threads grew from 2,019 to
+// 3,020). And none was granted within 20 s: the ledger's promotion rebuilt
+// its WaitGraph after every grant, with edges from each waiter to every
+// earlier waiter on the hub, so freeing the hub cost n^3 (with 50, 200, 400
+// waiters: 46 ms, 0.67 s, 3.3 s). The wait graph now keeps one edge per
+// vertex to the nearest earlier waiter, and the claim queues are an index.
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 
@@ -110,7 +101,7 @@ int ThreadsOf(pid_t pid) {
   return n;
 }
 
-TEST(WaitingThreads, AThousandWaitingReservationsKeepTheServerThreadCountFlat) {
+TEST(WaitingThreads, AThousandWaitingReservationsKeepTheThreadCountFlatAndAreAllGranted) {
   TempDir dir;
   const std::string lot = WriteStarLot(dir);
   ASSERT_FALSE(lot.empty());
@@ -164,10 +155,9 @@ TEST(WaitingThreads, AThousandWaitingReservationsKeepTheServerThreadCountFlat) {
       << "server threads grew from " << threads_open << " to " << threads_waiting << " with "
       << kWaiters << " waiting reservations";
 
-  // Car 0 leaves the hub: every waiter may be granted behind it. Grants
-  // must arrive; how many within the bound is printed, not asserted (the
-  // ledger's promotion of 1,000 waiters is issue 15's other half). What is
-  // still waiting then is cancelled by the swarm's destructor.
+  // Car 0 leaves the hub: every waiter may be granted behind it, and must
+  // be. What is still waiting at the bound is cancelled by the swarm's
+  // destructor.
   const auto unblocked = std::chrono::steady_clock::now();
   ASSERT_TRUE(swarm.Reserve(0, {kHub, kSpare}));
   const bool all = swarm.Await(counts.reserves_ended, kWaiters + 1, kUnblockBound);
@@ -176,6 +166,9 @@ TEST(WaitingThreads, AThousandWaitingReservationsKeepTheServerThreadCountFlat) {
             << (all ? "all " : "") << "within " << took.count() << " ms of the hub's release; "
             << "server threads " << threads_open << " with the sessions open, " << threads_waiting
             << " with the reservations waiting" << std::endl;
+  EXPECT_TRUE(all) << "only " << counts.reserves_ended << " of " << kWaiters + 1
+                   << " ReservePath calls ended within " << kUnblockBound.count()
+                   << " ms of the hub's release: the lot froze";
   std::lock_guard lock(counts.mu);
   for (const auto& [code, calls] : counts.reserve_codes) {
     EXPECT_EQ(code, 0) << calls << " ReservePath calls ended with status " << code;
