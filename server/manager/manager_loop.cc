@@ -47,7 +47,10 @@ void ManagerLoop::Run() {
       manager_->Tick();
       continue;
     }
-    std::function<void(ParkingManager&)> next;
+    // Then everything queued so far, as one batch: NextDeadline walks every
+    // car, and checked after each event it took a twentieth of the server's
+    // CPU with a thousand cars (issue 15).
+    std::deque<std::function<void(ParkingManager&)>> batch;
     {
       MutexLock lock(mu_);
       if (queue_.empty()) {
@@ -57,10 +60,9 @@ void ManagerLoop::Run() {
         cv_.WaitFor(mu_, std::chrono::milliseconds(sleep_ms));  // the loop re-checks all
         continue;
       }
-      next = std::move(queue_.front());
-      queue_.pop_front();
+      batch.swap(queue_);
     }
-    next(*manager_);
+    for (auto& next : batch) next(*manager_);
   }
 }
 
