@@ -84,7 +84,7 @@ valet_target_defaults(valet-bench)
 
 if(TARGET benchmark::benchmark)
   add_executable(valet-bench-micro micro/micro_bench.cc)
-  target_link_libraries(valet-bench-micro PRIVATE valet_bench_support valet_ledger valet_planner
+  target_link_libraries(valet-bench-micro PRIVATE valet_bench_support valet_audit valet_ledger valet_planner
     benchmark::benchmark)
   valet_target_defaults(valet-bench-micro)
 else()

@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "bench/support/bundled_lots.h"
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 #include "server/ledger/ledger_state.h"
 #include "server/ledger/rules.h"
 #include "server/ledger/txn.h"

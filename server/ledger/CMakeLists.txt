@@ -1,6 +1,4 @@
 add_library(valet_ledger STATIC
-  audit_chain.cc
-  audit_replay.cc
   follow.cc
   wait_graph.cc
   ledger.cc
@@ -8,5 +6,5 @@ add_library(valet_ledger STATIC
   rules.cc
   txn.cc)
 target_include_directories(valet_ledger PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_ledger PUBLIC valet_store valet_metrics valet_lot valet_common OpenSSL::Crypto Threads::Threads)
+target_link_libraries(valet_ledger PUBLIC valet_audit valet_store valet_metrics valet_lot valet_domain valet_common Threads::Threads)
 valet_target_defaults(valet_ledger)

@@ -1,6 +1,6 @@
 #include "server/ledger/ledger_state.h"
 
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 
 namespace valet {
 

@@ -11,7 +11,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "server/store/records.h"
+#include "server/domain/records.h"
+#include "server/store/store.h"
 
 namespace valet {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cassert>
 
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 
 namespace valet {
 

@@ -11,8 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "server/domain/records.h"
 #include "server/ledger/ledger_state.h"
-#include "server/store/records.h"
+#include "server/store/store.h"
 
 namespace valet {
 

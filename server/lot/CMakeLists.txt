@@ -8,5 +8,5 @@ add_library(valet_lot STATIC
   policy_rules.cc
   summary.cc
   text_file.cc)
-target_link_libraries(valet_lot PUBLIC valet_common PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(valet_lot PUBLIC valet_domain valet_common PRIVATE tomlplusplus::tomlplusplus)
 valet_target_defaults(valet_lot)

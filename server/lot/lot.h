@@ -13,10 +13,9 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/domain/ids.h"
 
 namespace valet {
-
-using VertexId = std::int32_t;  // as written in the file (seed-16 is 1-based)
 
 // A vertex with kNone is a lane or an intersection: never a navigation target.
 enum class Role { kNone, kDropoff, kPickup, kCharging, kParking };

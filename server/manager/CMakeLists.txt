@@ -9,5 +9,5 @@ add_library(valet_manager STATIC
   parking_manager_shutdown.cc
   pickup_queue.cc)
 target_include_directories(valet_manager PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_manager PUBLIC valet_lot valet_common Threads::Threads)
+target_link_libraries(valet_manager PUBLIC valet_lot valet_domain valet_common Threads::Threads)
 valet_target_defaults(valet_manager)

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/domain/records.h"
 #include "server/lot/lot.h"
-#include "server/store/records.h"
 
 namespace valet {
 

@@ -4,7 +4,7 @@
 # used only by valet-server's serving part.
 add_library(valet_metrics STATIC registry.cc server_metrics.cc process_metrics.cc)
 target_include_directories(valet_metrics PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_metrics PUBLIC valet_store)
+target_link_libraries(valet_metrics PUBLIC valet_domain valet_common)
 valet_target_defaults(valet_metrics)
 
 add_library(valet_metrics_http STATIC metrics_http.cc)

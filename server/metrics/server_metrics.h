@@ -11,9 +11,9 @@
 #include <map>
 #include <string>
 
+#include "server/domain/records.h"
 #include "server/metrics/ledger_metrics.h"
 #include "server/metrics/registry.h"
-#include "server/store/records.h"
 
 namespace valet::metrics {
 

@@ -33,7 +33,7 @@ add_library(valet_rpc STATIC
   waiting_calls.cc)
 target_include_directories(valet_rpc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_rpc
-  PUBLIC valet_proto valet_grpc_std_protos valet_metrics valet_ledger valet_manager valet_planner valet_lot valet_common gRPC::grpc++
+  PUBLIC valet_proto valet_grpc_std_protos valet_metrics valet_audit valet_ledger valet_manager valet_planner valet_lot valet_domain valet_common gRPC::grpc++
   PRIVATE gRPC::grpc++_reflection valet_metrics_http spdlog::spdlog OpenSSL::Crypto)
 valet_target_defaults(valet_rpc)
 target_compile_definitions(valet_rpc PRIVATE VALET_VERSION="${PROJECT_VERSION}")

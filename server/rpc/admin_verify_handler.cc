@@ -3,8 +3,8 @@
 // (never the writer), the log and the holds table read as one committed state.
 #include <algorithm>
 
-#include "server/ledger/audit_chain.h"
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_chain.h"
+#include "server/audit/audit_replay.h"
 #include "server/rpc/admin_handlers.h"
 #include "server/rpc/convert.h"
 

@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/domain/records.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot.h"
-#include "server/store/records.h"
 #include "valet/v1/admin.pb.h"
 #include "valet/v1/fleet.pb.h"
 #include "valet/v1/types.pb.h"

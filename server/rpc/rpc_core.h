@@ -15,6 +15,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "server/audit/audit_source.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot.h"
 #include "server/manager/manager_loop.h"
@@ -24,7 +25,6 @@
 #include "server/rpc/grant_board.h"
 #include "server/rpc/session_registry.h"
 #include "server/rpc/waiting_calls.h"
-#include "server/store/store.h"
 
 namespace valet::rpc {
 

@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/domain/records.h"
 #include "server/lot/lot.h"
 #include "server/rpc/command_sink.h"
-#include "server/store/records.h"
 
 namespace valet::rpc {
 

@@ -24,7 +24,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 
 add_library(valet_store STATIC
-  records.cc
   sqlite_db.cc
   migrations.cc
   sqlite_store.cc
@@ -36,5 +35,5 @@ add_library(valet_store STATIC
   "${embedded}"
   "${pg_embedded}")
 target_include_directories(valet_store PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_store PUBLIC valet_common SQLite::SQLite3 PkgConfig::LIBPQ)
+target_link_libraries(valet_store PUBLIC valet_audit valet_domain valet_common SQLite::SQLite3 PkgConfig::LIBPQ)
 valet_target_defaults(valet_store)

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "server/audit/audit_source.h"
 #include "server/store/store.h"
 
 namespace valet {

@@ -13,8 +13,8 @@
 #include <string>
 
 #include "common/status.h"
+#include "server/domain/records.h"
 #include "server/store/pg_conn.h"
-#include "server/store/records.h"
 
 namespace valet {
 

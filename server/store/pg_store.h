@@ -1,7 +1,7 @@
 // The PostgreSQL backend of Store, with the SQLite backend's guarantees:
 // the holds table's primary key refuses a second holder, one transaction per
 // group commit, the audit log append-only by triggers and hash-chained with
-// the same canonical content (server/ledger/audit_chain.h), migrations one
+// the same canonical content (server/audit/audit_chain.h), migrations one
 // transaction each with a newer schema refused. Prepared statements only.
 // Not thread-safe: one thread (the ledger's writer) owns it.
 //
@@ -18,6 +18,7 @@
 #include <span>
 #include <string>
 
+#include "server/audit/audit_source.h"
 #include "server/store/pg_conn.h"
 #include "server/store/pg_migrations.h"
 #include "server/store/store.h"

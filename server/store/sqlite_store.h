@@ -8,6 +8,7 @@
 #include <span>
 #include <string>
 
+#include "server/audit/audit_source.h"
 #include "server/store/migrations.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/store.h"

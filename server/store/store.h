@@ -5,16 +5,46 @@
 #ifndef VALET_SERVER_STORE_STORE_H_
 #define VALET_SERVER_STORE_STORE_H_
 
-#include <cstddef>
-#include <functional>
 #include <optional>
 #include <span>
-#include <string>
+#include <vector>
 
 #include "common/status.h"
-#include "server/store/records.h"
+#include "server/domain/records.h"
 
 namespace valet {
+
+// One atomic unit of change. A hold is inserted (never upserted) so the
+// store's primary key refuses a second holder; updates and erasures name the
+// expected holder and fail if it is not the one there.
+struct Change {
+  std::vector<CarRecord> put_cars;         // insert or replace
+  std::vector<GrantRecord> put_grants;     // insert or replace
+  std::vector<RequestRecord> put_requests; // insert or replace
+  std::vector<HoldRecord> insert_holds;    // must not exist yet
+  std::vector<HoldRecord> update_holds;    // same vertex and holder must exist
+  std::vector<HoldRecord> erase_holds;     // vertex and holder must match
+  std::vector<AuditRecord> audit;          // appended in order
+  ManagerChange manager;                   // the parking manager's rows
+
+  bool empty() const {
+    return put_cars.empty() && put_grants.empty() && put_requests.empty() &&
+           insert_holds.empty() && update_holds.empty() && erase_holds.empty() && audit.empty() &&
+           manager.empty();
+  }
+};
+
+// Everything the ledger needs to resume after a restart.
+struct LedgerImage {
+  std::vector<CarRecord> cars;
+  std::vector<GrantRecord> active_grants;
+  std::vector<HoldRecord> holds;
+  std::vector<RequestRecord> waiting_requests;  // FIFO order
+  std::optional<AuditRecord> last_audit;
+  GrantId max_grant_id = 0;
+  RequestId max_request_id = 0;
+  ManagerImage manager;  // not part of the ledger's state: handed to the manager at start
+};
 
 class Store {
  public:
@@ -27,33 +57,6 @@ class Store {
   // configured synchronous level); any error means none of it was applied.
   // UNAVAILABLE when another process holds the write lock past the busy timeout.
   virtual Status Commit(std::span<const Change> changes) = 0;
-};
-
-struct AuditQuery {
-  std::optional<std::string> car_id;
-  std::optional<VertexId> vertex_id;
-  std::optional<std::string> kind;
-  std::optional<std::int64_t> since_ms;  // inclusive
-  std::optional<std::int64_t> until_ms;  // exclusive
-  AuditSeq after_seq = 0;                // rows with seq > after_seq
-  std::size_t limit = 0;                 // 0: no limit
-};
-
-// Reads the audit log, in seq order. Separate from Store so readers (RPC
-// queries, valetctl --db) use their own connection and never wait on the writer.
-class AuditSource {
- public:
-  virtual ~AuditSource() = default;
-  // Calls `sink` for each matching row until it returns false.
-  virtual Status ReadAudit(const AuditQuery& query,
-                           const std::function<bool(const AuditRecord&)>& sink) = 0;
-  // The holds table as committed, for replay checks.
-  virtual Result<std::vector<HoldRecord>> ReadHolds() = 0;
-  // Runs `reads` (calls of ReadAudit and ReadHolds) so that all of them see
-  // one committed state, even while a writer commits meanwhile: the audit log
-  // and the holds table of a live database agree only read this way.
-  // Default: runs `reads` as is (a source with no concurrent writer).
-  virtual Status ReadConsistently(const std::function<Status()>& reads) { return reads(); }
 };
 
 }  // namespace valet

@@ -8,7 +8,7 @@
 #include <regex>
 #include <sstream>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/open_store.h"
 #include "server/store/sqlite_store.h"
 #include "transport/client_channel.h"

@@ -24,7 +24,7 @@
 #include <thread>
 #include <vector>
 
-#include "server/store/records.h"
+#include "server/domain/records.h"
 #include "tests/sim_adapter/sim_process.h"
 #include "tests/support/process.h"
 #include "tests/support/temp_dir.h"

@@ -23,7 +23,7 @@
 #include <set>
 #include <thread>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "server/store/sqlite_store.h"
 #include "tests/server/rpc/car_client.h"

@@ -18,7 +18,7 @@
 #include <random>
 #include <set>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/sqlite_store.h"
 #include "tests/server/rpc/drive_swarm.h"
 #include "tests/server/rpc/server_process.h"

@@ -14,7 +14,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/open_store.h"
 #include "server/store/pg_conn.h"
 #include "tests/server/rpc/car_client.h"

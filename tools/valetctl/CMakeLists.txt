@@ -34,7 +34,7 @@ add_library(valetctl_lib STATIC
   "${dashboard_assets}")
 target_include_directories(valetctl_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valetctl_lib
-  PUBLIC valet_proto valet_transport valet_ledger valet_store valet_lot valet_common gRPC::grpc++
+  PUBLIC valet_proto valet_transport valet_audit valet_store valet_lot valet_domain valet_common gRPC::grpc++
          CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt SQLite::SQLite3 Threads::Threads)
 valet_target_defaults(valetctl_lib)
 # The dashboard serves through cpp-httplib (common/http_listener.h).

@@ -1,15 +1,15 @@
 // audit: the audit log, filtered, from the live server (QueryAudit) or from a
 // copy of its database (--db). audit verify: the hash chain and the replay of
-// the log against the holds table (server/ledger/audit_replay.h), naming the
+// the log against the holds table (server/audit/audit_replay.h), naming the
 // first bad row: on the live server (Admin.VerifyAudit) or offline (--db).
 #include <algorithm>
 #include <memory>
 #include <optional>
 
-#include "server/ledger/audit_chain.h"
-#include "server/ledger/audit_replay.h"
-#include "tools/valetctl/commands.h"
+#include "server/audit/audit_chain.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/open_store.h"
+#include "tools/valetctl/commands.h"
 #include "tools/valetctl/db_snapshot.h"
 #include "tools/valetctl/proto_rows.h"
 #include "tools/valetctl/time_text.h"

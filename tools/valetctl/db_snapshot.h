@@ -14,7 +14,7 @@
 #include <string>
 
 #include "common/status.h"
-#include "server/store/store.h"
+#include "server/audit/audit_source.h"
 
 namespace valet::ctl {
 

@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "server/domain/records.h"
 #include "server/lot/lot.h"
-#include "server/store/records.h"
 #include "valet/v1/admin.pb.h"
 
 namespace valet::ctl {

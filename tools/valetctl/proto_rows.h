@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "server/store/records.h"
+#include "server/domain/records.h"
 #include "tools/valetctl/output.h"
 #include "valet/v1/admin.pb.h"
 #include "valet/v1/types.pb.h"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "tools/valetctl/admin_client.h"
 #include "tools/valetctl/lot_scene.h"
 

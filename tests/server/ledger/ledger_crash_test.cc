@@ -15,7 +15,7 @@
 #include <set>
 #include <thread>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/sqlite_store.h"
 #include "tests/support/temp_dir.h"
 

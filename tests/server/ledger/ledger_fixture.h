@@ -15,7 +15,7 @@
 #include <set>
 #include <string>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/ledger/ledger.h"
 #include "server/lot/lot_file.h"
 #include "server/store/open_store.h"

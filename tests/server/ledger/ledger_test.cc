@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include "server/store/sqlite_db.h"
 #include "tests/server/ledger/ledger_fixture.h"
 
 namespace valet {
@@ -642,27 +641,6 @@ TEST_F(LedgerTest, FollowPose_RefusesAStaleEpochAndUnknownVertices) {
   EXPECT_EQ(ledger().FollowPose("car-a", a, {99}, "off_path").status().code(),
             Code::kInvalidArgument);
   EXPECT_EQ(Holders(), (std::map<VertexId, std::string>{{2, "car-a"}}));
-}
-
-TEST_F(LedgerTest, TamperedAuditRowIsNamedByVerification) {
-  const Epoch a = Enter("car-a", 1);
-  Reserve("car-a", a, {1, 6, 5});
-  Close();
-  {
-    auto db = sqlite::Db::Open(db_path(), 1000);
-    ASSERT_TRUE(db->Exec("DROP TRIGGER audit_is_append_only_update").ok());
-    ASSERT_TRUE(db->Exec("UPDATE audit SET detail = 'path=1,6,2' WHERE seq = 3").ok());
-  }
-  auto source = SqliteAuditSource::Open(db_path());
-  auto verdict = VerifyAudit(**source);
-  ASSERT_TRUE(verdict.ok());
-  ASSERT_TRUE(verdict->chain_break);
-  EXPECT_EQ(*verdict->chain_break,
-            "audit row 3: content does not match its hash (row was altered)");
-  EXPECT_FALSE(verdict->holds_mismatch.empty());  // replay now disagrees with the table
-  // Restore so TearDown's consistency check applies to an honest log.
-  auto db = sqlite::Db::Open(db_path(), 1000);
-  ASSERT_TRUE(db->Exec("UPDATE audit SET detail = 'path=1,6,5' WHERE seq = 3").ok());
 }
 
 }  // namespace

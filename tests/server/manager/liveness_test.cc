@@ -21,7 +21,7 @@
 #include <filesystem>
 #include <random>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "server/planner/planner.h"
 #include "tests/server/ledger/follow_check.h"

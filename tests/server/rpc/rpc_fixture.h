@@ -13,7 +13,7 @@
 #include <memory>
 #include <string>
 
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 #include "server/store/sqlite_store.h"
 #include "tests/server/rpc/car_client.h"
 #include "tests/server/rpc/server_process.h"

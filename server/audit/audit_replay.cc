@@ -1,9 +1,9 @@
-#include "server/ledger/audit_replay.h"
+#include "server/audit/audit_replay.h"
 
 #include <algorithm>
 #include <limits>
 
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 
 namespace valet {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/store/records.h"
+#include "server/domain/records.h"
 
 #include <charconv>
 

@@ -1,4 +1,4 @@
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 
 #include <openssl/evp.h>
 

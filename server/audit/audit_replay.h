@@ -2,8 +2,8 @@
 // the invariants along the way. It shares no code with the ledger's rules:
 // it is the independent witness that the log tells the whole story
 // (invariants 1, 3, 4, 6, 9), used by `valetctl audit verify` and the tests.
-#ifndef VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
-#define VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
+#ifndef VALET_SERVER_AUDIT_AUDIT_REPLAY_H_
+#define VALET_SERVER_AUDIT_AUDIT_REPLAY_H_
 
 #include <map>
 #include <optional>
@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/store/records.h"
-#include "server/store/store.h"
+#include "server/audit/audit_source.h"
+#include "server/domain/records.h"
 
 namespace valet {
 
@@ -89,4 +89,4 @@ Result<AuditVerdict> VerifyAudit(AuditSource& source);
 
 }  // namespace valet
 
-#endif  // VALET_SERVER_LEDGER_AUDIT_REPLAY_H_
+#endif  // VALET_SERVER_AUDIT_AUDIT_REPLAY_H_

@@ -1,9 +1,9 @@
-// The rows the ledger keeps, as plain values. The ledger decides; a Store
-// only persists these records, so a second backend (a PostgreSQL-compatible
-// distributed database is planned) implements Store without touching the
-// ledger's logic.
-#ifndef VALET_SERVER_STORE_RECORDS_H_
-#define VALET_SERVER_STORE_RECORDS_H_
+// The rows of the lot's state as plain values: cars, grants, holds,
+// requests, the audit log and the parking manager's missions. The ledger and
+// the manager decide; a Store (server/store/) only persists these records,
+// and the audit (server/audit/) checks them, so none of them knows SQL.
+#ifndef VALET_SERVER_DOMAIN_RECORDS_H_
+#define VALET_SERVER_DOMAIN_RECORDS_H_
 
 #include <cstdint>
 #include <optional>
@@ -11,17 +11,9 @@
 #include <string_view>
 #include <vector>
 
+#include "server/domain/ids.h"
+
 namespace valet {
-
-using VertexId = std::int32_t;  // the same alias as server/lot/lot.h
-using GrantId = std::int64_t;
-using RequestId = std::int64_t;
-using AuditSeq = std::int64_t;
-using Epoch = std::int64_t;
-using RobotId = std::int32_t;  // the simulator's robot id (dss ids start at 0)
-
-// The holder of an operator block. '#' cannot start a car id.
-inline constexpr std::string_view kOperatorHolder = "#operator";
 
 enum class HoldKind { kReserved, kOccupied, kQuarantined, kBlocked };
 std::string_view HoldKindName(HoldKind kind);
@@ -130,42 +122,10 @@ struct ManagerImage {
   std::int64_t last_pickup_id = 0;
 };
 
-// One atomic unit of change. A hold is inserted (never upserted) so the
-// store's primary key refuses a second holder; updates and erasures name the
-// expected holder and fail if it is not the one there.
-struct Change {
-  std::vector<CarRecord> put_cars;         // insert or replace
-  std::vector<GrantRecord> put_grants;     // insert or replace
-  std::vector<RequestRecord> put_requests; // insert or replace
-  std::vector<HoldRecord> insert_holds;    // must not exist yet
-  std::vector<HoldRecord> update_holds;    // same vertex and holder must exist
-  std::vector<HoldRecord> erase_holds;     // vertex and holder must match
-  std::vector<AuditRecord> audit;          // appended in order
-  ManagerChange manager;                   // the parking manager's rows
-
-  bool empty() const {
-    return put_cars.empty() && put_grants.empty() && put_requests.empty() &&
-           insert_holds.empty() && update_holds.empty() && erase_holds.empty() && audit.empty() &&
-           manager.empty();
-  }
-};
-
-// Everything the ledger needs to resume after a restart.
-struct LedgerImage {
-  std::vector<CarRecord> cars;
-  std::vector<GrantRecord> active_grants;
-  std::vector<HoldRecord> holds;
-  std::vector<RequestRecord> waiting_requests;  // FIFO order
-  std::optional<AuditRecord> last_audit;
-  GrantId max_grant_id = 0;
-  RequestId max_request_id = 0;
-  ManagerImage manager;  // not part of the ledger's state: handed to the manager at start
-};
-
 // "1,6,10" <-> {1, 6, 10}
 std::string FormatPath(const std::vector<VertexId>& path);
 std::optional<std::vector<VertexId>> ParsePath(std::string_view text);
 
 }  // namespace valet
 
-#endif  // VALET_SERVER_STORE_RECORDS_H_
+#endif  // VALET_SERVER_DOMAIN_RECORDS_H_

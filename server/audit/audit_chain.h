@@ -1,15 +1,15 @@
 // The audit log's hash chain (invariant 6). Each row's hash covers the
 // previous row's hash and the row's canonical content, so editing, removing
 // or reordering any committed row breaks every hash after it.
-#ifndef VALET_SERVER_LEDGER_AUDIT_CHAIN_H_
-#define VALET_SERVER_LEDGER_AUDIT_CHAIN_H_
+#ifndef VALET_SERVER_AUDIT_AUDIT_CHAIN_H_
+#define VALET_SERVER_AUDIT_AUDIT_CHAIN_H_
 
 #include <optional>
 #include <string>
 
 #include "common/status.h"
-#include "server/store/records.h"
-#include "server/store/store.h"
+#include "server/audit/audit_source.h"
+#include "server/domain/records.h"
 
 namespace valet {
 
@@ -42,4 +42,4 @@ Result<std::optional<ChainBreak>> VerifyAuditChain(AuditSource& source);
 
 }  // namespace valet
 
-#endif  // VALET_SERVER_LEDGER_AUDIT_CHAIN_H_
+#endif  // VALET_SERVER_AUDIT_AUDIT_CHAIN_H_

@@ -1,0 +1,6 @@
+# The audit's verdict on logs the ledger wrote (the ledger only produces the
+# input: valet_audit itself does not depend on it).
+valet_add_test(NAME audit_verify_test LABEL unit
+  SOURCES audit_verify_test.cc
+  LIBS valet_audit valet_ledger)
+target_include_directories(audit_verify_test PRIVATE ${PROJECT_SOURCE_DIR})
