@@ -4,3 +4,9 @@ valet_add_test(NAME audit_verify_test LABEL unit
   SOURCES audit_verify_test.cc
   LIBS valet_audit valet_ledger)
 target_include_directories(audit_verify_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The chain alone, over rows in memory: valet_audit needs neither store nor ledger.
+valet_add_test(NAME audit_chain_test LABEL unit
+  SOURCES audit_chain_test.cc
+  LIBS valet_audit)
+target_include_directories(audit_chain_test PRIVATE ${PROJECT_SOURCE_DIR})
