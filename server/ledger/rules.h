@@ -131,7 +131,7 @@
 //    early, so F5's argument holds as it stands; live: the paused car's
 //    followers wait as requests (R4) and never behind a car that cannot move.
 //
-// The audit replay (audit_replay.cc) applies R1–R4 and F1–F3 again,
+// The audit replay (server/audit/audit_replay.cc) applies R1–R4 and F1–F3 again,
 // independently, to every log; the randomized checkers (tests/server/ledger,
 // tests/server/manager/liveness_test.cc) are the judge.
 #ifndef VALET_SERVER_LEDGER_RULES_H_

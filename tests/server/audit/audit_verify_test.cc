@@ -4,9 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <string>
-#include <vector>
-
 #include "server/store/sqlite_db.h"
 #include "server/store/sqlite_store.h"
 #include "tests/server/ledger/ledger_fixture.h"
@@ -17,15 +14,6 @@ namespace {
 class AuditVerifyTest : public ::testing::Test, protected testing::LedgerFixture {
  protected:
   AuditVerifyTest() : LedgerFixture("seed-16", 64, "", /*pipelining=*/false) {}
-  Epoch Enter(const std::string& car, VertexId v) {
-    auto s = ledger().Attach(car, v);
-    EXPECT_TRUE(s.ok()) << s.status().ToString();
-    return s.ok() ? s->epoch : 0;
-  }
-  void Reserve(const std::string& car, Epoch epoch, std::vector<VertexId> path) {
-    auto r = ledger().Reserve({car, epoch, std::move(path), /*wait=*/false});
-    EXPECT_TRUE(r.ok()) << r.status().ToString();
-  }
   void TearDown() override {
     Close();
     ExpectAuditConsistent();
@@ -33,8 +21,10 @@ class AuditVerifyTest : public ::testing::Test, protected testing::LedgerFixture
 };
 
 TEST_F(AuditVerifyTest, TamperedAuditRowIsNamedByVerification) {
-  const Epoch a = Enter("car-a", 1);
-  Reserve("car-a", a, {1, 6, 5});
+  auto entered = ledger().Attach("car-a", 1);
+  ASSERT_TRUE(entered.ok()) << entered.status().ToString();
+  auto reserved = ledger().Reserve({"car-a", entered->epoch, {1, 6, 5}, /*wait=*/false});
+  ASSERT_TRUE(reserved.ok()) << reserved.status().ToString();
   Close();
   {
     auto db = sqlite::Db::Open(db_path(), 1000);
