@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "server/ledger/audit_chain.h"
+#include "server/audit/audit_chain.h"
 #include "server/ledger/follow.h"
 
 namespace valet {
