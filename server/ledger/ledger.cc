@@ -8,6 +8,7 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <utility>
 
 #include "common/mutex.h"
 #include "server/ledger/rules.h"
@@ -394,8 +395,11 @@ class Ledger::Writer {
     view->health = healthy_ ? Status::Ok() : unhealthy_;
     std::shared_ptr<const LedgerView> shared(
         view.release(), [pool = pool_](const LedgerView* done) { pool->Give(done); });
-    MutexLock lock(view_mu_);
-    view_ = std::move(shared);
+    std::shared_ptr<const LedgerView> previous;  // let go after the lock: it may be freed
+    {
+      MutexLock lock(view_mu_);
+      previous = std::exchange(view_, std::move(shared));
+    }
   }
 
   // The records a publication changed, one Change per commit in order,
