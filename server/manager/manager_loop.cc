@@ -34,13 +34,16 @@ void ManagerLoop::Post(std::function<void(ParkingManager&)> event) {
 void ManagerLoop::BeginDrain() {
   {
     MutexLock lock(mu_);
-    queue_.push_front([](ParkingManager& m) { m.BeginDrain(); });
+    drain_requested_ = true;  // set under mu_: the loop checks it before it sleeps
   }
   cv_.NotifyOne();
 }
 
+bool ManagerLoop::TakeDrainRequest() { return drain_requested_.exchange(false); }
+
 void ManagerLoop::Run() {
   while (true) {
+    if (TakeDrainRequest()) manager_->BeginDrain();
     // Timed checks first, so a steady stream of reports cannot starve them.
     const std::optional<std::int64_t> due = manager_->NextDeadline();
     if (due && clock_() >= *due) {
@@ -54,6 +57,7 @@ void ManagerLoop::Run() {
     {
       MutexLock lock(mu_);
       if (queue_.empty()) {
+        if (drain_requested_) continue;
         if (stopping_) return;
         const std::int64_t sleep_ms =
             due ? std::clamp<std::int64_t>(*due - clock_(), 1, kMaxSleepMs) : kMaxSleepMs;
@@ -62,7 +66,11 @@ void ManagerLoop::Run() {
       }
       batch.swap(queue_);
     }
-    for (auto& next : batch) next(*manager_);
+    for (auto& next : batch) {
+      // The drain overtakes whatever is still queued, in this batch or not.
+      if (TakeDrainRequest()) manager_->BeginDrain();
+      next(*manager_);
+    }
   }
 }
 

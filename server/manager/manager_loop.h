@@ -8,6 +8,7 @@
 #ifndef VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 #define VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 
+#include <atomic>
 #include <deque>
 #include <functional>
 #include <future>
@@ -47,6 +48,7 @@ class ManagerLoop {
 
  private:
   void Run();
+  bool TakeDrainRequest();
 
   std::unique_ptr<ParkingManager> manager_;  // touched only by thread_
   ManagerClock clock_;
@@ -54,6 +56,9 @@ class ManagerLoop {
   CondVar cv_;
   std::deque<std::function<void(ParkingManager&)>> queue_ VALET_GUARDED_BY(mu_);
   bool stopping_ VALET_GUARDED_BY(mu_) = false;
+  // Set by BeginDrain, taken by the loop before its next event: a flag, not
+  // a queued event, because the loop runs what is queued in batches.
+  std::atomic<bool> drain_requested_ = false;
   std::thread thread_;
 };
 
