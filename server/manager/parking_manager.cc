@@ -75,6 +75,7 @@ void ParkingManager::OnEntered(const std::string& car_id, Epoch epoch, VertexId 
   if (shutdown_) return CheckShutdown();  // no new missions; it may come to rest
   if (known && resumed) {  // its mission goes on where it was
     if (car.restored) ContinueMission(car_id, car);
+    RecheckStallsBehind(car_id);
     return Reconcile();
   }
   SetPhase(car_id, car, Phase::kIdle, 0);
@@ -91,7 +92,16 @@ void ParkingManager::OnEntered(const std::string& car_id, Epoch epoch, VertexId 
     return;
   }
   Adopt(car_id, car, vertex, view);
+  RecheckStallsBehind(car_id);
   Reconcile();
+}
+
+// A stall is announced when its row commits, and a car's resync commits the
+// row before the car's session is registered: the manager may look at the
+// stall while its blocker still seems offline, and nothing else brings the
+// stall back. So a blocker seen offline is looked at again when it is back.
+void ParkingManager::RecheckStallsBehind(const std::string& car_id) {
+  if (offline_blockers_.count(car_id) > 0) ResolveBlockages(port_.View());
 }
 
 // A car at rest on `vertex` that is on no mission: what its place means.
@@ -315,6 +325,7 @@ void ParkingManager::OnResynced(const std::string& car_id, VertexId vertex,
   // Parked or charging before: the place it is found on says what it is now.
   SetPhase(car_id, car, Phase::kIdle, 0);
   Adopt(car_id, car, vertex, port_.View());
+  RecheckStallsBehind(car_id);
   Reconcile();
 }
 
@@ -516,6 +527,7 @@ void ParkingManager::OnStall() {
 
 void ParkingManager::ResolveBlockages(const LotView& view) {
   std::set<std::string> still;
+  std::set<std::string> offline;
   // A stall behind a car that stands with no plan: move that car aside.
   for (const StallView& stall : view.stalls) {
     auto it = cars_.find(stall.blocker);
@@ -537,7 +549,10 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     const bool movable = seen != nullptr && seen->connected && !seen->halted &&
                          seen->ahead.empty() && seen->waiting.empty() && Ready(car.phase) &&
                          seen->vertex == stall.at;
-    if (!movable) continue;
+    if (!movable) {
+      if (seen == nullptr || !seen->connected) offline.insert(stall.blocker);
+      continue;
+    }
     const std::string key = "stall " + stall.car_id + " " + stall.blocker;
     std::set<VertexId> clear(stall.path.begin(), stall.path.end());
     const std::string why = "make room for " + stall.car_id + ", whose request waits for vertex " +
@@ -592,6 +607,7 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     }
   }
   unresolved_ = std::move(still);
+  offline_blockers_ = std::move(offline);
 }
 
 bool ParkingManager::MakeRoom(const std::string& car_id, Car& car,

@@ -226,6 +226,7 @@ class ParkingManager {
 
   // Stalls and deadlocks.
   void ResolveBlockages(const LotView& view);
+  void RecheckStallsBehind(const std::string& car_id);
   bool MakeRoom(const std::string& car_id, Car& car, const std::set<VertexId>& keep_clear,
                 const std::string& why, bool withdraw, const LotView& view);
   void Resume(const std::string& car_id, Car& car);
@@ -254,6 +255,8 @@ class ParkingManager {
   PickupQueue pickups_;
   std::optional<ShutdownState> shutdown_;
   std::set<std::string> unresolved_;  // blockages audited as make_room_failed, until they end
+  // Stalled behind, but not connected when the stall was looked at (RecheckStallsBehind).
+  std::set<std::string> offline_blockers_;
   bool stopped_ = false;
   bool draining_ = false;
   // The durable state as last handed to the port.
