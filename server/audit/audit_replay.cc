@@ -98,8 +98,9 @@ std::set<RequestId> AuditReplay::LiveRequests() const {
         const HoldRecord& hold = h->second;
         if (hold.kind == HoldKind::kBlocked || hold.kind == HoldKind::kQuarantined) {
           ok = false;
-        } else if (pipelining_ && !NotLeaving(hold, std::numeric_limits<GrantId>::max())) {
-          continue;  // followed: its car is leaving it
+        } else if (pipelining_ && !Paused(hold.holder) &&
+                   !NotLeaving(hold, std::numeric_limits<GrantId>::max())) {
+          continue;  // followed: its car is leaving it (a paused car leaves nothing, F6)
         } else if (moving.count(hold.holder) == 0) {
           auto r = request_of.find(hold.holder);
           ok = r != request_of.end() && live.count(r->second) > 0;
@@ -178,6 +179,14 @@ void AuditReplay::Feed(const AuditRecord& row) {
   }
   if (row.kind == "enter") {
     if (need_vertex()) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
+  } else if (row.kind == "pause" || row.kind == "resume") {
+    const bool paused = row.kind == "pause";
+    if (row.car_id) {
+      if (paused) paused_.insert(car); else paused_.erase(car);
+    } else {
+      everyone_paused_ = paused;  // the row does not name the connected cars it paused
+      if (!paused) paused_.clear();
+    }
   } else if (row.kind == "request") {
     auto path = PathIn(row.detail);
     if (!path || !row.request_id) {

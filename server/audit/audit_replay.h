@@ -64,6 +64,16 @@ class AuditReplay {
   void EndGrant(const std::string& car);
   // Why `h` may not be followed by grant `follower` (F1), or nullopt.
   std::optional<std::string> NotLeaving(const HoldRecord& h, GrantId follower) const;
+  // Whether `car` may be paused by an operator (rules.h F6: its holds are
+  // not followed, so a waiter behind them is not live). The log cannot say
+  // more: a lot-wide pause row does not name its cars, and a restarted
+  // server has paused nobody. So this errs towards paused, which only
+  // ever excuses an overtaking (R4), never flags one.
+  bool Paused(const std::string& car) const {
+    return everyone_paused_ || paused_.count(car) > 0;
+  }
+  std::set<std::string> paused_;
+  bool everyone_paused_ = false;
   std::map<std::string, Granted> grants_;
   std::map<VertexId, std::vector<GrantId>> queues_;  // FIFO: the order claims were appended
   std::map<GrantId, std::string> claimant_;          // grant id -> car, for queued grants

@@ -10,3 +10,9 @@ valet_add_test(NAME audit_chain_test LABEL unit
   SOURCES audit_chain_test.cc
   LIBS valet_audit)
 target_include_directories(audit_chain_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The replay alone, over hand-written logs.
+valet_add_test(NAME audit_replay_test LABEL unit
+  SOURCES audit_replay_test.cc
+  LIBS valet_audit)
+target_include_directories(audit_replay_test PRIVATE ${PROJECT_SOURCE_DIR})

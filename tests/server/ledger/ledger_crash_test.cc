@@ -87,8 +87,9 @@ std::set<GrantId> RunAndKill(const std::string& db, int seed, int grants, int ex
   return printed;
 }
 
-// Shows the end of the log, so a model/ledger disagreement can be traced.
-void PrintAuditTail(const std::string& db) {
+// Shows the end of the log, and the rows before each of `around` (the rows
+// a violation was found at), so a model/ledger disagreement can be traced.
+void PrintAuditTail(const std::string& db, const std::vector<AuditSeq>& around = {}) {
   auto source = SqliteAuditSource::Open(db);
   std::vector<AuditRecord> rows;
   if (source.ok()) {
@@ -97,13 +98,23 @@ void PrintAuditTail(const std::string& db) {
       return true;
     });
   }
-  const std::size_t from = rows.size() > 60 ? rows.size() - 60 : 0;
-  for (std::size_t i = from; i < rows.size(); ++i) {
-    const AuditRecord& r = rows[i];
-    std::cout << r.seq << " " << r.kind << " " << r.car_id.value_or("-") << " v="
-              << (r.vertex_id ? std::to_string(*r.vertex_id) : "-") << " g="
-              << (r.grant_id ? std::to_string(*r.grant_id) : "-") << " " << r.detail << "\n";
+  auto print = [&](std::size_t from, std::size_t to) {
+    for (std::size_t i = from; i < std::min(to, rows.size()); ++i) {
+      const AuditRecord& r = rows[i];
+      std::cout << r.seq << " " << r.kind << " " << r.car_id.value_or("-") << " v="
+                << (r.vertex_id ? std::to_string(*r.vertex_id) : "-") << " g="
+                << (r.grant_id ? std::to_string(*r.grant_id) : "-") << " r="
+                << (r.request_id ? std::to_string(*r.request_id) : "-") << " " << r.detail
+                << "\n";
+    }
+  };
+  for (AuditSeq seq : around) {  // seq n is rows[n - 1]
+    const auto at = static_cast<std::size_t>(seq);
+    std::cout << "--- before audit row " << seq << ":\n";
+    print(at > 80 ? at - 80 : 0, at);
   }
+  std::cout << "--- the end of the log:\n";
+  print(rows.size() > 60 ? rows.size() - 60 : 0, rows.size());
 }
 
 TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
@@ -133,7 +144,11 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
     auto verdict = VerifyAudit(**source);
     ASSERT_TRUE(verdict.ok()) << verdict.status().ToString();
     ASSERT_FALSE(verdict->chain_break) << *verdict->chain_break;
-    for (const auto& v : verdict->violations) ADD_FAILURE() << v.what;
+    std::vector<AuditSeq> violated;
+    for (const auto& v : verdict->violations) {
+      ADD_FAILURE() << v.what;
+      violated.push_back(v.seq);
+    }
     for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << d;
 
     std::set<GrantId> committed;
@@ -149,7 +164,7 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
       ASSERT_TRUE(committed.count(g)) << "grant " << g << " was acknowledged but is lost";
     }
     if (::testing::Test::HasFailure()) {
-      PrintAuditTail(db);
+      PrintAuditTail(db, violated);
       FAIL() << "after kill " << kill_no;
     }
   }
