@@ -165,4 +165,8 @@ bool Statement::ColumnIsNull(int index) const {
 
 int Statement::Changes() const { return sqlite3_changes(db_); }
 
+int Statement::FullScanSteps() const {
+  return stmt_ == nullptr ? 0 : sqlite3_stmt_status(stmt_, SQLITE_STMTSTATUS_FULLSCAN_STEP, 0);
+}
+
 }  // namespace valet::sqlite

@@ -82,6 +82,11 @@ class Statement {
   // Rows changed by the last Run() of this statement's connection.
   int Changes() const;
 
+  // Steps this statement took through a table scanned whole, over all its
+  // runs (SQLITE_STMTSTATUS_FULLSCAN_STEP). A write that scans costs in
+  // proportion to the table, which for the history tables grows forever.
+  int FullScanSteps() const;
+
  private:
   friend class Db;
   Statement(sqlite3_stmt* stmt, sqlite3* db) : stmt_(stmt), db_(db) {}

@@ -81,19 +81,31 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
     sqlite::Statement* target;
     std::string_view sql;
   };
+  // Upserts, not INSERT OR REPLACE: a replace deletes the old row first,
+  // and with foreign keys on, deleting a parent row (a car, a grant) makes
+  // SQLite scan every child table without an index on the key for rows
+  // that pointed at it, so each put cost a pass over all grants ever made.
+  // An update in place of non-key columns checks nothing.
   const Spec specs[] = {
       {&stmts->begin, "BEGIN IMMEDIATE"},
       {&stmts->commit, "COMMIT"},
       {&stmts->rollback, "ROLLBACK"},
       {&stmts->put_car,
-       "INSERT OR REPLACE INTO cars(car_id, epoch, lost, active, robot_id, in_doubt) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+       "INSERT INTO cars(car_id, epoch, lost, active, robot_id, in_doubt) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (car_id) DO UPDATE SET "
+       "epoch = excluded.epoch, lost = excluded.lost, active = excluded.active, "
+       "robot_id = excluded.robot_id, in_doubt = excluded.in_doubt"},
       {&stmts->put_grant,
-       "INSERT OR REPLACE INTO grants(grant_id, car_id, epoch, path, state, granted_seq, "
-       "request_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
+       "INSERT INTO grants(grant_id, car_id, epoch, path, state, granted_seq, request_id) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7) ON CONFLICT (grant_id) DO UPDATE SET "
+       "car_id = excluded.car_id, epoch = excluded.epoch, path = excluded.path, "
+       "state = excluded.state, granted_seq = excluded.granted_seq, "
+       "request_id = excluded.request_id"},
       {&stmts->put_request,
-       "INSERT OR REPLACE INTO requests(request_id, car_id, path, state, grant_id, requested_seq) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+       "INSERT INTO requests(request_id, car_id, path, state, grant_id, requested_seq) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (request_id) DO UPDATE SET "
+       "car_id = excluded.car_id, path = excluded.path, state = excluded.state, "
+       "grant_id = excluded.grant_id, requested_seq = excluded.requested_seq"},
       {&stmts->insert_hold,
        "INSERT INTO holds(vertex_id, holder, kind, grant_id, since_seq) VALUES (?1, ?2, ?3, ?4, ?5)"},
       {&stmts->update_hold,
@@ -103,11 +115,14 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
        "INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, "
        "prev_hash, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"},
       {&stmts->put_mission,
-       "INSERT OR REPLACE INTO missions(car_id, phase, target, pickup_id, pickup_car, since_seq) "
-       "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+       "INSERT INTO missions(car_id, phase, target, pickup_id, pickup_car, since_seq) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (car_id) DO UPDATE SET "
+       "phase = excluded.phase, target = excluded.target, pickup_id = excluded.pickup_id, "
+       "pickup_car = excluded.pickup_car, since_seq = excluded.since_seq"},
       {&stmts->erase_mission, "DELETE FROM missions WHERE car_id = ?1"},
       {&stmts->put_pickup,
-       "INSERT OR REPLACE INTO pickup_queue(pickup_id, car_id) VALUES (?1, ?2)"},
+       "INSERT INTO pickup_queue(pickup_id, car_id) VALUES (?1, ?2) "
+       "ON CONFLICT (pickup_id) DO UPDATE SET car_id = excluded.car_id"},
       {&stmts->erase_pickup, "DELETE FROM pickup_queue WHERE pickup_id = ?1"},
       {&stmts->set_last_pickup, "UPDATE manager_counters SET last_pickup_id = ?1 WHERE id = 1"},
   };
@@ -340,6 +355,18 @@ Status SqliteStore::Commit(std::span<const Change> changes) {
     return applied;
   }
   return Status::Ok();
+}
+
+int SqliteStore::FullScanSteps() const {
+  const Statements& s = *stmts_;
+  int steps = 0;
+  for (const sqlite::Statement* stmt :
+       {&s.put_car, &s.put_grant, &s.put_request, &s.insert_hold, &s.update_hold, &s.erase_hold,
+        &s.insert_audit, &s.put_mission, &s.erase_mission, &s.put_pickup, &s.erase_pickup,
+        &s.set_last_pickup}) {
+    steps += stmt->FullScanSteps();
+  }
+  return steps;
 }
 
 Result<std::string> SqliteStore::IntegrityCheck() {

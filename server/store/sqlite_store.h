@@ -38,6 +38,10 @@ class SqliteStore final : public Store {
   // "ok", or SQLite's first complaint.
   Result<std::string> IntegrityCheck();
 
+  // Rows the write statements have stepped through in whole-table scans
+  // since Open. Every write is meant to go by key: tests hold this at 0.
+  int FullScanSteps() const;
+
  private:
   struct Statements;
   SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements);

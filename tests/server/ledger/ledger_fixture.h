@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <map>
@@ -128,6 +129,26 @@ class GrantBoard {
   std::vector<Cut> cut_list_;
 };
 
+// SQLite under the ledger, counting the whole-table scan steps its writes
+// made (SqliteStore::FullScanSteps), read on the writer thread after each
+// commit so the test thread reads an atomic.
+class ScanCountingStore final : public Store {
+ public:
+  ScanCountingStore(std::unique_ptr<SqliteStore> inner, std::atomic<int>& steps)
+      : inner_(std::move(inner)), steps_(steps), before_(steps.load()) {}
+  Result<LedgerImage> Load() override { return inner_->Load(); }
+  Status Commit(std::span<const Change> changes) override {
+    Status s = inner_->Commit(changes);
+    steps_ = before_ + inner_->FullScanSteps();
+    return s;
+  }
+
+ private:
+  std::unique_ptr<SqliteStore> inner_;
+  std::atomic<int>& steps_;
+  const int before_;  // earlier stores' steps, before a Reopen
+};
+
 class LedgerFixture {
  public:
   // `db_spec`: the store to run on; empty: a SQLite file in a temp dir.
@@ -144,6 +165,11 @@ class LedgerFixture {
     ledger_.reset();
     auto store = OpenStore(spec_);
     ASSERT_TRUE(store.ok()) << store.status().ToString();
+    if (auto* sqlite = dynamic_cast<SqliteStore*>(store->get())) {
+      (void)store->release();
+      store = std::unique_ptr<Store>(std::make_unique<ScanCountingStore>(
+          std::unique_ptr<SqliteStore>(sqlite), full_scan_steps_));
+    }
     LedgerOptions options;
     options.max_group = max_group_;
     options.listener.on_granted = [this](RequestId id, const Grant& g) { board_.Post(id, g); };
@@ -169,6 +195,8 @@ class LedgerFixture {
   }
 
   std::string db_path() const { return dir_.File("ledger.db"); }
+  // Whole-table scan steps of the SQLite store's writes so far (0 on PostgreSQL).
+  int full_scan_steps() const { return full_scan_steps_.load(); }
   Ledger& ledger() { return *ledger_; }
   const Lot& lot() const { return lot_; }
   GrantBoard& board() { return board_; }
@@ -179,6 +207,7 @@ class LedgerFixture {
   std::size_t max_group_;
   std::string spec_;
   GrantBoard board_;
+  std::atomic<int> full_scan_steps_{0};
   std::unique_ptr<Ledger> ledger_;
 };
 

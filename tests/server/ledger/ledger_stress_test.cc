@@ -111,6 +111,8 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
   if (auto wrong = testing::CheckFollowGraph(snap)) ADD_FAILURE() << *wrong;
   if (!GetParam().postgres) {  // a second PostgreSQL store would take the lease
     EXPECT_EQ(testing::ViewDiffersFromStore(fx.ledger().View()->state, fx.db_path()), "");
+    // Every write goes by key: a scan would cost more as the history grows.
+    EXPECT_EQ(fx.full_scan_steps(), 0);
   }
   std::map<std::string, std::set<VertexId>> actual;
   for (const HoldRecord& h : snap.holds) actual[h.holder].insert(h.vertex_id);
