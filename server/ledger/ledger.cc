@@ -526,24 +526,30 @@ Ledger::Ledger(const Lot& lot, std::unique_ptr<Store> store, LedgerOptions optio
 Ledger::~Ledger() = default;
 
 template <typename T>
-Result<T> Ledger::Call(std::function<Result<T>(Txn&, GrantedList&)> op) {
-  std::promise<Result<T>> promise;
-  auto future = promise.get_future();
+void Ledger::Post(std::function<Result<T>(Txn&, GrantedList&)> op,
+                  std::function<void(Result<T>)> done) {
   auto out = std::make_shared<std::optional<Result<T>>>();
   writer_->Post(Task{
       .run = [op = std::move(op), out](Txn& txn, rules::Granted& granted) {
         out->emplace(op(txn, granted));
         return (*out)->status();
       },
-      .finish = [out, &promise](const Status& commit) {
+      .finish = [out, done = std::move(done)](const Status& commit) {
         if (!commit.ok()) {
-          promise.set_value(commit);
+          done(commit);
         } else if (!out->has_value()) {
-          promise.set_value(Status::Internal("ledger task did not run"));
+          done(Status::Internal("ledger task did not run"));
         } else {
-          promise.set_value(std::move(**out));
+          done(std::move(**out));
         }
       }});
+}
+
+template <typename T>
+Result<T> Ledger::Call(std::function<Result<T>(Txn&, GrantedList&)> op) {
+  std::promise<Result<T>> promise;
+  auto future = promise.get_future();
+  Post<T>(std::move(op), [&promise](Result<T> answer) { promise.set_value(std::move(answer)); });
   return future.get();
 }
 
@@ -572,6 +578,13 @@ Result<ReserveOutcome> Ledger::Reserve(const ReserveRequest& request) {
       [&](Txn& txn, GrantedList& g) { return rules::Reserve(lot_, txn, request, g); });
 }
 
+void Ledger::Reserve(const ReserveRequest& request,
+                     std::function<void(Result<ReserveOutcome>)> done) {
+  Post<ReserveOutcome>(
+      [this, request](Txn& txn, GrantedList& g) { return rules::Reserve(lot_, txn, request, g); },
+      std::move(done));
+}
+
 Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId request,
                         std::string reason) {
   return CallStatus([&](Txn& txn, GrantedList& g) {
@@ -579,25 +592,49 @@ Status Ledger::Withdraw(const std::string& car_id, Epoch epoch, RequestId reques
   });
 }
 
+namespace {
+// Arrive's decision; true when it completed the car's grant.
+Result<bool> ArriveIn(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch,
+                      VertexId vertex, rules::Granted& g) {
+  const GrantRecord* grant = txn.state().ActiveGrantOf(car_id);
+  const std::optional<GrantId> before =
+      grant != nullptr ? std::optional<GrantId>(grant->grant_id) : std::nullopt;
+  VALET_RETURN_IF_ERROR(rules::Arrive(lot, txn, car_id, epoch, vertex, g));
+  return before && txn.state().active_grants.count(*before) == 0;
+}
+}  // namespace
+
 Status Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex,
                       bool* grant_done) {
-  return CallStatus([&](Txn& txn, GrantedList& g) {
-    std::optional<GrantId> before;
-    for (const auto& [id, grant] : txn.state().active_grants) {
-      if (grant.car_id == car_id) before = id;
-    }
-    VALET_RETURN_IF_ERROR(rules::Arrive(lot_, txn, car_id, epoch, vertex, g));
-    if (grant_done != nullptr) {
-      *grant_done = before && txn.state().active_grants.count(*before) == 0;
-    }
-    return Status::Ok();
-  });
+  auto done = Call<bool>(
+      [&](Txn& txn, GrantedList& g) { return ArriveIn(lot_, txn, car_id, epoch, vertex, g); });
+  if (done.ok() && grant_done != nullptr) *grant_done = *done;
+  return done.status();
+}
+
+void Ledger::Arrive(const std::string& car_id, Epoch epoch, VertexId vertex,
+                    std::function<void(Result<bool>)> done) {
+  Post<bool>(
+      [this, car_id, epoch, vertex](Txn& txn, GrantedList& g) {
+        return ArriveIn(lot_, txn, car_id, epoch, vertex, g);
+      },
+      std::move(done));
 }
 
 Status Ledger::Release(const std::string& car_id, Epoch epoch, VertexId vertex) {
   return CallStatus([&](Txn& txn, GrantedList& g) {
     return rules::Release(lot_, txn, car_id, epoch, vertex, g);
   });
+}
+
+void Ledger::Release(const std::string& car_id, Epoch epoch, VertexId vertex,
+                     std::function<void(Status)> done) {
+  Post<Done>(
+      [this, car_id, epoch, vertex](Txn& txn, GrantedList& g) -> Result<Done> {
+        VALET_RETURN_IF_ERROR(rules::Release(lot_, txn, car_id, epoch, vertex, g));
+        return Done{};
+      },
+      [done = std::move(done)](Result<Done> answer) { done(answer.status()); });
 }
 
 Status Ledger::StopAt(const std::string& car_id, Epoch epoch, VertexId vertex,

@@ -232,6 +232,20 @@ class Ledger {
                 bool* grant_done = nullptr);
   // The car has left `vertex`'s radius (or gives up a reserved vertex ahead).
   Status Release(const std::string& car_id, Epoch epoch, VertexId vertex);
+
+  // Reserve, Arrive and Release without a thread waiting for the commit:
+  // `done` gets the same answer on the writer's thread once the commit's
+  // outcome is known. It must be quick and must not call the ledger's
+  // blocking forms (the writer would wait for itself); hand the answer to
+  // another thread for anything more. A thousand cars' reports then group
+  // into one commit however few threads serve the calls.
+  void Reserve(const ReserveRequest& request,
+               std::function<void(Result<ReserveOutcome>)> done);
+  // `done`'s bool is Arrive's `grant_done`.
+  void Arrive(const std::string& car_id, Epoch epoch, VertexId vertex,
+              std::function<void(Result<bool>)> done);
+  void Release(const std::string& car_id, Epoch epoch, VertexId vertex,
+               std::function<void(Status)> done);
   // The car's grant now ends at `vertex` (stop at next vertex); the rest of
   // the path is released.
   Status StopAt(const std::string& car_id, Epoch epoch, VertexId vertex, std::string reason);
@@ -311,6 +325,9 @@ class Ledger {
          ManagerImage manager);
 
   using GrantedList = std::vector<std::pair<RequestId, Grant>>;
+  template <typename T>
+  void Post(std::function<Result<T>(Txn&, GrantedList&)> op,
+            std::function<void(Result<T>)> done);
   template <typename T>
   Result<T> Call(std::function<Result<T>(Txn&, GrantedList&)> op);
   Status CallStatus(std::function<Status(Txn&, GrantedList&)> op);

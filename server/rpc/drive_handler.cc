@@ -224,19 +224,10 @@ Status ApplyReport(RpcCore& core, const CarSession& s, const v1::CarReport& r) {
       return Status::Ok();
     case v1::CarReport::kHeartbeat:
       return Status::Ok();  // being alive is the news
-    case v1::CarReport::kArrived: {
-      const VertexId v = r.arrived().vertex_id();
-      VALET_RETURN_IF_ERROR(ledger.Arrive(s.car_id, s.epoch, v));
-      core.sessions().Touch(s.session_id, [&](CarSession& cs) {
-        cs.vertex = v;
-        cs.resync_told.reset();  // it drives again: it took the last resync
-      });
-      core.ToManager([car = s.car_id, v](ParkingManager& m) { m.OnArrived(car, v); });
-      return Status::Ok();
-    }
-    case v1::CarReport::kDeparted: {
-      return ReportDeparture(core, s, r.departed().vertex_id());
-    }
+    case v1::CarReport::kArrived:
+    case v1::CarReport::kDeparted:
+      // Answered once their commit lands, without a thread waiting for it.
+      return Status::Internal("arrivals and departures are applied by DriveCall::Apply");
     case v1::CarReport::kStoppingAt: {
       const VertexId v = r.stopping_at().vertex_id();
       VALET_RETURN_IF_ERROR(
@@ -387,9 +378,28 @@ class DriveCall final : public grpc::ServerBidiReactor<v1::CarReport, v1::Server
   }
 
   // Off a worker, nothing here may block: End (which may quarantine the
-  // car in the ledger) is then posted to the workers.
+  // car in the ledger) is then posted to the workers. An arrival or a
+  // departure goes on once its commit lands, on the ledger's writer thread
+  // (fleet_handlers.h), so not on a worker.
   void Apply(bool on_worker) {
-    Status applied = ApplyReport(core_, session_, report_);
+    switch (report_.report_case()) {
+      case v1::CarReport::kArrived:
+        return ReportArrival(core_, session_, report_.arrived().vertex_id(),
+                             [self = shared_from_this()](const Result<bool>& arrived) {
+                               self->Applied(arrived.status(), /*on_worker=*/false);
+                             });
+      case v1::CarReport::kDeparted:
+        return ReportDeparture(core_, session_, report_.departed().vertex_id(),
+                               [self = shared_from_this()](const Status& departed) {
+                                 self->Applied(departed, /*on_worker=*/false);
+                               });
+      default:
+        return Applied(ApplyReport(core_, session_, report_), on_worker);
+    }
+  }
+
+  // The next report is read only now, so one stream's reports stay in order.
+  void Applied(const Status& applied, bool on_worker) {
     if (!applied.ok()) {
       const std::string_view name = ReportName(report_.report_case());
       spdlog::warn("event=report_rejected car={} report={} why=\"{}\"", session_.car_id, name,

@@ -26,16 +26,28 @@ grpc::ServerUnaryReactor* StartReservePath(RpcCore& core, grpc::CallbackServerCo
                                            const v1::ReservePathRequest* request,
                                            v1::ReservePathReply* reply,
                                            std::function<grpc::Status()> admit);
-// vertex_report_handlers.cc
+// vertex_report_handlers.cc. Neither waits for the ledger: `done` runs on
+// the ledger's writer thread once the commit has landed (or on the calling
+// thread, when there is nothing to commit), so it must be quick and must
+// not call the ledger's blocking forms (Ledger::Reserve's async form).
 // A departure (Drive's `departed`, Fleet.ReleaseVertex): the ledger frees
 // the vertex and the parking manager hears of it. A car handed over to its
 // user that leaves the pick-up vertex is driven away: the ledger would
 // refuse to free a car's last vertex, so the manager's Leave ends its holds.
-Status ReportDeparture(RpcCore& core, const CarSession& session, VertexId vertex);
-grpc::Status HandleReleaseVertex(RpcCore& core, const v1::ReleaseVertexRequest& request,
-                                 v1::ReleaseVertexReply* reply);
-grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& request,
-                                 v1::ReportArrivalReply* reply);
+void ReportDeparture(RpcCore& core, const CarSession& session, VertexId vertex,
+                     std::function<void(Status)> done);
+// An arrival (Drive's `arrived`, Fleet.ReportArrival): the car occupies
+// `vertex`; `done`'s bool says whether that completed its grant.
+void ReportArrival(RpcCore& core, const CarSession& session, VertexId vertex,
+                   std::function<void(Result<bool>)> done);
+// The unary calls' reactors; `admitted` is the access check's verdict.
+grpc::ServerUnaryReactor* StartReleaseVertex(RpcCore& core, grpc::CallbackServerContext* context,
+                                             const v1::ReleaseVertexRequest* request,
+                                             grpc::Status admitted);
+grpc::ServerUnaryReactor* StartReportArrival(RpcCore& core, grpc::CallbackServerContext* context,
+                                             const v1::ReportArrivalRequest* request,
+                                             v1::ReportArrivalReply* reply,
+                                             grpc::Status admitted);
 // map_handler.cc
 grpc::Status HandleGetMap(RpcCore& core, const v1::GetMapRequest& request, v1::GetMapReply* reply);
 

@@ -108,8 +108,8 @@ Status GiveUp(RpcCore& core, WaitEnd end, const CarSession& s, const std::vector
   return why;
 }
 
-// One ReservePath call. Run() works on the CallWorkers (it waits for the
-// ledger); a waiting request is then WaitingCalls' to finish. Finish is the
+// One ReservePath call. Run() works on the CallWorkers; Reserved() takes
+// the ledger's answer; a waiting request is then WaitingCalls' to finish. Finish is the
 // last thing that touches the call: gRPC deletes it (OnDone) right after.
 class ReserveCall final : public grpc::ServerUnaryReactor {
  public:
@@ -137,8 +137,23 @@ class ReserveCall final : public grpc::ServerUnaryReactor {
     auto path = RequestedPath(core_, *session, request_);
     if (!path.ok()) return Done(ToGrpc(path.status()));
 
-    auto outcome = core_.ledger().Reserve(
-        ReserveRequest{session->car_id, session->epoch, *path, request_.wait()});
+    session_ = *session;
+    path_ = *std::move(path);
+    // No thread waits for the commit. A grant or a refusal ends the call
+    // on the writer's thread; a wait goes to a worker, because a wait that
+    // ends at once (the call was cancelled) withdraws through the ledger.
+    core_.ledger().Reserve(
+        ReserveRequest{session_.car_id, session_.epoch, path_, request_.wait()},
+        [this](const Result<ReserveOutcome>& outcome) {
+          if (outcome.ok() && outcome->kind == ReserveOutcome::Kind::kWaiting) {
+            core_.workers().Post([this, outcome] { Reserved(outcome); });
+          } else {
+            Reserved(outcome);
+          }
+        });
+  }
+
+  void Reserved(Result<ReserveOutcome> outcome) {
     if (!outcome.ok()) return Done(ToGrpc(outcome.status()));
     switch (outcome->kind) {
       case ReserveOutcome::Kind::kGranted:
@@ -146,14 +161,12 @@ class ReserveCall final : public grpc::ServerUnaryReactor {
         return Done(grpc::Status::OK);
       case ReserveOutcome::Kind::kDenied:
         return Done(ToGrpc(Status::FailedPrecondition(
-            "path " + FormatPath(*path) + " not granted: " +
+            "path " + FormatPath(path_) + " not granted: " +
             DescribeConflicts(outcome->conflicts) + "; retry later, or set wait to queue for it")));
       case ReserveOutcome::Kind::kWaiting:
         break;
     }
     for (const Conflict& c : outcome->conflicts) ToProto(c, reply_->add_waited_for());
-    session_ = *session;
-    path_ = *std::move(path);
     waiting_outcome_ = *std::move(outcome);
     const RequestId request = waiting_outcome_.request_id;
     waiting_ = request;
@@ -191,7 +204,7 @@ class ReserveCall final : public grpc::ServerUnaryReactor {
   const std::function<grpc::Status()> admit_;
   const steady_clock::time_point start_ = steady_clock::now();
   std::atomic<RequestId> waiting_{0};
-  // Set before the wait is registered, read by whoever ends it.
+  // Set before the ledger is asked, read by Reserved and whoever ends the wait.
   CarSession session_;
   std::vector<VertexId> path_;
   ReserveOutcome waiting_outcome_;

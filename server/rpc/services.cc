@@ -28,21 +28,17 @@ grpc::ServerUnaryReactor* FleetService::ReservePath(grpc::CallbackServerContext*
     return AdmitSession(*context, request->session_id(), request->epoch());
   });
 }
-grpc::Status FleetService::ReleaseVertex(grpc::ServerContext* context,
-                                         const v1::ReleaseVertexRequest* request,
-                                         v1::ReleaseVertexReply* reply) {
-  RpcCore::CallScope call(core_);
-  grpc::Status admitted = AdmitSession(*context, request->session_id(), request->epoch());
-  if (!admitted.ok()) return admitted;
-  return HandleReleaseVertex(core_, *request, reply);
+grpc::ServerUnaryReactor* FleetService::ReleaseVertex(grpc::CallbackServerContext* context,
+                                                      const v1::ReleaseVertexRequest* request,
+                                                      v1::ReleaseVertexReply* /*reply*/) {
+  return StartReleaseVertex(core_, context, request,
+                            AdmitSession(*context, request->session_id(), request->epoch()));
 }
-grpc::Status FleetService::ReportArrival(grpc::ServerContext* context,
-                                         const v1::ReportArrivalRequest* request,
-                                         v1::ReportArrivalReply* reply) {
-  RpcCore::CallScope call(core_);
-  grpc::Status admitted = AdmitSession(*context, request->session_id(), request->epoch());
-  if (!admitted.ok()) return admitted;
-  return HandleReportArrival(core_, *request, reply);
+grpc::ServerUnaryReactor* FleetService::ReportArrival(grpc::CallbackServerContext* context,
+                                                      const v1::ReportArrivalRequest* request,
+                                                      v1::ReportArrivalReply* reply) {
+  return StartReportArrival(core_, context, request, reply,
+                            AdmitSession(*context, request->session_id(), request->epoch()));
 }
 // The map names no car, so any peer that may connect (under mTLS: any
 // certificate of the CA) may read it.

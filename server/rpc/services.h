@@ -15,11 +15,12 @@
 
 namespace valet::rpc {
 
-// Drive and ReservePath, the calls every car keeps open or waits in, are on
-// gRPC's callback API: no thread is any car's. The short unary calls stay
-// synchronous.
-using FleetServiceBase =
-    v1::Fleet::WithCallbackMethod_Drive<v1::Fleet::WithCallbackMethod_ReservePath<v1::Fleet::Service>>;
+// Drive, ReservePath and the arrival and departure reports are on gRPC's
+// callback API: no thread is any car's, and none waits for a commit.
+// GetMap, which only reads, stays synchronous.
+using FleetServiceBase = v1::Fleet::WithCallbackMethod_Drive<
+    v1::Fleet::WithCallbackMethod_ReservePath<v1::Fleet::WithCallbackMethod_ReleaseVertex<
+        v1::Fleet::WithCallbackMethod_ReportArrival<v1::Fleet::Service>>>>;
 
 class FleetService final : public FleetServiceBase {
  public:
@@ -28,15 +29,19 @@ class FleetService final : public FleetServiceBase {
   // The generated synchronous forms, which the callback bases seal.
   using FleetServiceBase::Drive;
   using FleetServiceBase::ReservePath;
+  using FleetServiceBase::ReleaseVertex;
+  using FleetServiceBase::ReportArrival;
   grpc::ServerBidiReactor<v1::CarReport, v1::ServerCommand>* Drive(
       grpc::CallbackServerContext* context) override;
   grpc::ServerUnaryReactor* ReservePath(grpc::CallbackServerContext* context,
                                         const v1::ReservePathRequest* request,
                                         v1::ReservePathReply* reply) override;
-  grpc::Status ReleaseVertex(grpc::ServerContext* context, const v1::ReleaseVertexRequest* request,
-                             v1::ReleaseVertexReply* reply) override;
-  grpc::Status ReportArrival(grpc::ServerContext* context, const v1::ReportArrivalRequest* request,
-                             v1::ReportArrivalReply* reply) override;
+  grpc::ServerUnaryReactor* ReleaseVertex(grpc::CallbackServerContext* context,
+                                          const v1::ReleaseVertexRequest* request,
+                                          v1::ReleaseVertexReply* reply) override;
+  grpc::ServerUnaryReactor* ReportArrival(grpc::CallbackServerContext* context,
+                                          const v1::ReportArrivalRequest* request,
+                                          v1::ReportArrivalReply* reply) override;
   grpc::Status GetMap(grpc::ServerContext* context, const v1::GetMapRequest* request,
                       v1::GetMapReply* reply) override;
 

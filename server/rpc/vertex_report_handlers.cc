@@ -1,45 +1,100 @@
 // Fleet.ReleaseVertex and Fleet.ReportArrival: the unary forms of Drive's
 // departed and arrived reports, checked against the caller's session. Like
 // Drive's, they reach the parking manager once the ledger has applied them.
+//
+// No thread waits for the ledger's commit: the checks run on gRPC's thread
+// (they only look things up), and the rest, which only touches the session
+// registry, posts to the parking manager and ends the call, runs on the
+// ledger's writer thread once the commit lands. With a thread held per
+// report, the threads bounded how many reports one commit could carry; a
+// hop to the CallWorkers per answer cost the writer more than the commit
+// (issue 15, bench/README.md).
+#include <memory>
+
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
 
 namespace valet::rpc {
 
-Status ReportDeparture(RpcCore& core, const CarSession& session, VertexId vertex) {
+void ReportDeparture(RpcCore& core, const CarSession& session, VertexId vertex,
+                     std::function<void(Status)> done) {
   const auto latest = core.sessions().FindCar(session.car_id);
   const bool driven_away = latest && latest->session_id == session.session_id &&
                            latest->handed_over && latest->vertex == vertex;
-  if (!driven_away) {
-    VALET_RETURN_IF_ERROR(core.ledger().Release(session.car_id, session.epoch, vertex));
+  if (driven_away) {
+    core.ToManager([car = session.car_id, vertex](ParkingManager& m) { m.OnDeparted(car, vertex); });
+    return done(Status::Ok());
   }
-  core.ToManager([car = session.car_id, vertex](ParkingManager& m) { m.OnDeparted(car, vertex); });
-  return Status::Ok();
+  core.ledger().Release(
+      session.car_id, session.epoch, vertex,
+      [&core, car = session.car_id, vertex, done = std::move(done)](const Status& released) {
+        if (released.ok()) {
+          core.ToManager([car, vertex](ParkingManager& m) { m.OnDeparted(car, vertex); });
+        }
+        done(released);
+      });
 }
 
-grpc::Status HandleReleaseVertex(RpcCore& core, const v1::ReleaseVertexRequest& request,
-                                 v1::ReleaseVertexReply* /*reply*/) {
-  auto session = core.sessions().Resolve(request.session_id(), request.epoch());
-  if (!session.ok()) return ToGrpc(session.status());
+void ReportArrival(RpcCore& core, const CarSession& session, VertexId vertex,
+                   std::function<void(Result<bool>)> done) {
+  core.ledger().Arrive(
+      session.car_id, session.epoch, vertex,
+      [&core, session, vertex, done = std::move(done)](const Result<bool>& arrived) {
+        if (arrived.ok()) {
+          core.sessions().Touch(session.session_id, [&](CarSession& s) {
+            s.vertex = vertex;
+            s.resync_told.reset();  // it drives again: it took the last resync
+          });
+          core.ToManager(
+              [car = session.car_id, vertex](ParkingManager& m) { m.OnArrived(car, vertex); });
+        }
+        done(arrived);
+      });
+}
+
+grpc::ServerUnaryReactor* StartReleaseVertex(RpcCore& core, grpc::CallbackServerContext* context,
+                                             const v1::ReleaseVertexRequest* request,
+                                             grpc::Status admitted) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (!admitted.ok()) {
+    reactor->Finish(admitted);
+    return reactor;
+  }
+  auto session = core.sessions().Resolve(request->session_id(), request->epoch());
+  if (!session.ok()) {
+    reactor->Finish(ToGrpc(session.status()));
+    return reactor;
+  }
   core.sessions().Touch(session->session_id);
-  return ToGrpc(ReportDeparture(core, *session, request.vertex_id()));
+  auto scope = std::make_shared<RpcCore::CallScope>(core);  // a drain waits for the call
+  ReportDeparture(core, *session, request->vertex_id(), [reactor, scope](const Status& departed) {
+    reactor->Finish(ToGrpc(departed));
+  });
+  return reactor;
 }
 
-grpc::Status HandleReportArrival(RpcCore& core, const v1::ReportArrivalRequest& request,
-                                 v1::ReportArrivalReply* reply) {
-  auto session = core.sessions().Resolve(request.session_id(), request.epoch());
-  if (!session.ok()) return ToGrpc(session.status());
-  bool grant_done = false;
-  Status arrived =
-      core.ledger().Arrive(session->car_id, session->epoch, request.vertex_id(), &grant_done);
-  if (!arrived.ok()) return ToGrpc(arrived);
-  core.sessions().Touch(session->session_id,
-                        [&](CarSession& s) { s.vertex = request.vertex_id(); });
-  core.ToManager([car = session->car_id, v = request.vertex_id()](ParkingManager& m) {
-    m.OnArrived(car, v);
-  });
-  reply->set_grant_done(grant_done);
-  return grpc::Status::OK;
+grpc::ServerUnaryReactor* StartReportArrival(RpcCore& core, grpc::CallbackServerContext* context,
+                                             const v1::ReportArrivalRequest* request,
+                                             v1::ReportArrivalReply* reply,
+                                             grpc::Status admitted) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (!admitted.ok()) {
+    reactor->Finish(admitted);
+    return reactor;
+  }
+  auto session = core.sessions().Resolve(request->session_id(), request->epoch());
+  if (!session.ok()) {
+    reactor->Finish(ToGrpc(session.status()));
+    return reactor;
+  }
+  auto scope = std::make_shared<RpcCore::CallScope>(core);
+  ReportArrival(core, *session, request->vertex_id(),
+                [reactor, reply, scope](const Result<bool>& arrived) {
+                  if (!arrived.ok()) return reactor->Finish(ToGrpc(arrived.status()));
+                  reply->set_grant_done(*arrived);
+                  reactor->Finish(grpc::Status::OK);
+                });
+  return reactor;
 }
 
 }  // namespace valet::rpc
