@@ -94,6 +94,9 @@ void AddSwarm(CLI::App& app, valet::bench::SwarmBenchOptions& o) {
   cmd->add_option("--seconds", o.seconds, "seconds measured per cell")->check(CLI::PositiveNumber);
   cmd->add_option("--edge-seconds", o.edge_seconds, "how long a car drives one edge")
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--in-step", o.in_step,
+                "all cars tick at once (every 100 ms, all their calls arrive together); "
+                "default: their ticks are spread over the 100 ms, as independent cars' are");
   cmd->add_option("--lot", o.lot,
                   "lot name (lots/NAME.toml) or .toml path with enough disjoint adjacent role "
                   "pairs; default: a generated lot of one private pair per car");

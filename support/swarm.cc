@@ -536,12 +536,16 @@ void DriveSwarm::CallEnded() {
 }
 
 void DriveSwarm::PoseLoop() {
+  const std::size_t groups = options_.in_step ? 1 : 10;
+  const auto every = options_.pose_every / static_cast<int>(groups);
+  std::size_t group = 0;
   std::unique_lock lock(mu_);
-  while (!cv_.wait_for(lock, options_.pose_every, [&] { return stopping_; })) {
+  while (!cv_.wait_for(lock, every, [&] { return stopping_; })) {
     lock.unlock();
     const auto now = Clock::now();
     const bool drive = driving_.load();
-    for (auto& car : cars_) car->Tick(now, drive);
+    for (std::size_t i = group; i < cars_.size(); i += groups) cars_[i]->Tick(now, drive);
+    group = (group + 1) % groups;
     lock.lock();
   }
 }

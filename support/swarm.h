@@ -51,6 +51,10 @@ class DriveSwarm {
     std::vector<std::int32_t> vertices{};  // ... unless given here (one per car)
     double battery = 0.9;
     std::chrono::milliseconds pose_every{100};
+    // Each car's clock is its own, as with real car processes: the cars
+    // tick in 10 groups spread over `pose_every`. In step: all on one tick,
+    // so every 100 ms a thousand cars' calls arrive at once (the worst case).
+    bool in_step = false;
     bool close_on_shutdown = true;  // the odd cars half-close on `shutdown`
     // Driving: car i drives legs[i] in a loop after StartDriving(). Empty: never.
     std::vector<std::vector<Leg>> legs{};

@@ -93,6 +93,7 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
   for (int i = 0; i < cars; ++i) swarm_options.vertices.push_back(pairs[static_cast<std::size_t>(i)].first);
   swarm_options.legs = Legs(pairs, cars);
   swarm_options.edge_time = milliseconds(static_cast<long>(options.edge_seconds * 1000));
+  swarm_options.in_step = options.in_step;
   auto swarm = std::make_unique<support::DriveSwarm>(swarm_options);
   if (!swarm->Start()) throw std::runtime_error("swarm: " + swarm->why());
   auto& counts = swarm->counts();
@@ -176,7 +177,9 @@ int RunSwarmBench(const SwarmBenchOptions& options, std::ostream& out) {
   text << "SQLite commit on this disk (WAL, synchronous=FULL): p50 " << Fixed(floor.commit.p50_ms, 2)
        << " ms, p99 " << Fixed(floor.commit.p99_ms, 2) << " ms (" << Int(floor.commits_per_s)
        << " commits/s); the goal is grant p99 under 3x that, " << Fixed(3 * floor.commit.p99_ms, 2)
-       << " ms.\n\n";
+       << " ms.\n"
+       << (options.in_step ? "The cars tick in step: every 100 ms all their calls arrive at once.\n\n"
+                           : "The cars' ticks are spread over each 100 ms (--in-step: all at once).\n\n");
   Table table({"cars", "server cpu cores", "rss MiB", "threads", "grant p50 ms", "grant p99 ms",
                "max ms", "reports/s", "errors"});
   int rc = 0;

@@ -16,6 +16,7 @@ struct SwarmBenchOptions {
   std::vector<int> cars = {100, 1000, 5000};
   double seconds = 20;       // measured per cell, after every car is welcomed
   double edge_seconds = 1;   // a car drives one edge in this long
+  bool in_step = false;      // all cars tick together (support/swarm.h)
   std::string lot;           // empty: a generated lot of private vertex pairs per cell
   std::string out;           // also write the table here; empty: stdout only
   std::string dir;           // scratch: databases, lots, server logs
