@@ -1,5 +1,5 @@
 add_library(valet_common STATIC status.cc caller_text.cc credential_files.cc random_id.cc text_table.cc
-  xml_escape.cc)
+  work_queue.cc xml_escape.cc)
 target_include_directories(valet_common PUBLIC ${PROJECT_SOURCE_DIR})
 # RandomHexId draws from OpenSSL's RAND_bytes; no OpenSSL type is in a header.
 target_link_libraries(valet_common PRIVATE OpenSSL::Crypto)

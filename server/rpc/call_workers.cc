@@ -4,45 +4,23 @@ namespace valet::rpc {
 
 CallWorkers::CallWorkers(int threads) {
   threads_.reserve(static_cast<std::size_t>(threads));
-  for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { Loop(); });
+  for (int i = 0; i < threads; ++i) {
+    threads_.emplace_back([this] {
+      while (std::optional<WorkQueue::Work> work = queue_.TakeOne()) (*work)();
+    });
+  }
 }
 
 CallWorkers::~CallWorkers() { Stop(); }
 
 void CallWorkers::Post(std::function<void()> work) {
-  {
-    MutexLock lock(mu_);
-    if (!stopping_) {
-      queue_.push_back(std::move(work));
-      cv_.NotifyOne();
-      return;
-    }
-  }
-  work();
+  if (!queue_.Push(work)) work();  // no thread is left to run it
 }
 
 void CallWorkers::Stop() {
-  {
-    MutexLock lock(mu_);
-    stopping_ = true;
-  }
-  cv_.NotifyAll();
+  queue_.Close();
   for (std::thread& t : threads_) {
     if (t.joinable()) t.join();
-  }
-}
-
-void CallWorkers::Loop() {
-  while (true) {
-    std::function<void()> work;
-    {
-      MutexLock lock(mu_);
-      while (!stopping_ && queue_.empty()) cv_.Wait(mu_);
-      if (queue_.empty()) return;  // stopping, and nothing left
-      work = std::move(queue_.front());
-      queue_.pop_front();
-    }
-    work();
   }
 }
 

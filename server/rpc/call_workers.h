@@ -11,12 +11,11 @@
 #ifndef VALET_SERVER_RPC_CALL_WORKERS_H_
 #define VALET_SERVER_RPC_CALL_WORKERS_H_
 
-#include <deque>
 #include <functional>
 #include <thread>
 #include <vector>
 
-#include "common/mutex.h"
+#include "common/work_queue.h"
 
 namespace valet::rpc {
 
@@ -36,12 +35,7 @@ class CallWorkers {
   void Stop();
 
  private:
-  void Loop();
-
-  Mutex mu_;
-  CondVar cv_;
-  std::deque<std::function<void()>> queue_ VALET_GUARDED_BY(mu_);
-  bool stopping_ VALET_GUARDED_BY(mu_) = false;
+  WorkQueue queue_;
   std::vector<std::thread> threads_;
 };
 

@@ -21,3 +21,7 @@ valet_add_test(NAME common_caller_text_test LABEL unit
 valet_add_test(NAME common_random_id_test LABEL unit
   SOURCES random_id_test.cc
   LIBS valet_common)
+
+valet_add_test(NAME common_work_queue_test LABEL unit TSAN
+  SOURCES work_queue_test.cc
+  LIBS valet_common)
