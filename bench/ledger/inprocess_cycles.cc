@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "bench/ledger/grant_board.h"
+#include "server/ledger/grant_board.h"
 #include "server/ledger/ledger.h"
 #include "server/store/open_store.h"
 #include "server/store/sqlite_store.h"
@@ -54,7 +54,7 @@ void DriveCar(Ledger& ledger, GrantBoard& board, const std::string& car, Epoch e
       continue;
     }
     if (out->kind == ReserveOutcome::Kind::kWaiting &&
-        !board.Take(out->request_id, std::chrono::seconds(60))) {
+        !board.Wait(out->request_id, Clock::now() + std::chrono::seconds(60))) {
       tally.Error("a waiting request was not granted within 60 s");
       return;
     }

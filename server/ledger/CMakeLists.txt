@@ -1,5 +1,6 @@
 add_library(valet_ledger STATIC
   follow.cc
+  grant_board.cc
   wait_graph.cc
   ledger.cc
   ledger_state.cc

@@ -11,32 +11,29 @@ namespace {
 constexpr std::int64_t kMaxSleepMs = 200;
 }  // namespace
 
-ManagerLoop::ManagerLoop(std::unique_ptr<ParkingManager> manager, ManagerClock clock)
-    : manager_(std::move(manager)), clock_(std::move(clock)), thread_([this] { Run(); }) {}
+ManagerLoop::ManagerLoop(ManagerClock clock) : clock_(std::move(clock)) {}
 
-ManagerLoop::~ManagerLoop() {
-  {
-    MutexLock lock(mu_);
-    stopping_ = true;
-  }
-  cv_.NotifyOne();
-  thread_.join();
+ManagerLoop::~ManagerLoop() { Stop(); }
+
+void ManagerLoop::Start(std::unique_ptr<ParkingManager> manager) {
+  manager_ = std::move(manager);
+  thread_ = std::thread([this] { Run(); });
+}
+
+void ManagerLoop::Stop() {
+  queue_.Close();
+  if (thread_.joinable()) thread_.join();
+  manager_.reset();
 }
 
 void ManagerLoop::Post(std::function<void(ParkingManager&)> event) {
-  {
-    MutexLock lock(mu_);
-    queue_.push_back(std::move(event));
-  }
-  cv_.NotifyOne();
+  WorkQueue::Work work = [this, event = std::move(event)] { event(*manager_); };
+  (void)queue_.Push(work);  // refused only after Stop: nobody is left to hear it
 }
 
 void ManagerLoop::BeginDrain() {
-  {
-    MutexLock lock(mu_);
-    drain_requested_ = true;  // set under mu_: the loop checks it before it sleeps
-  }
-  cv_.NotifyOne();
+  drain_requested_ = true;
+  queue_.Interrupt();  // after the flag: the loop looks at it before it waits again
 }
 
 bool ManagerLoop::TakeDrainRequest() { return drain_requested_.exchange(false); }
@@ -52,24 +49,17 @@ void ManagerLoop::Run() {
     }
     // Then everything queued so far, as one batch: NextDeadline walks every
     // car, and checked after each event it took a twentieth of the server's
-    // CPU with a thousand cars (issue 15).
-    std::deque<std::function<void(ParkingManager&)>> batch;
-    {
-      MutexLock lock(mu_);
-      if (queue_.empty()) {
-        if (drain_requested_) continue;
-        if (stopping_) return;
-        const std::int64_t sleep_ms =
-            due ? std::clamp<std::int64_t>(*due - clock_(), 1, kMaxSleepMs) : kMaxSleepMs;
-        cv_.WaitFor(mu_, std::chrono::milliseconds(sleep_ms));  // the loop re-checks all
-        continue;
-      }
-      batch.swap(queue_);
-    }
-    for (auto& next : batch) {
+    // CPU with a thousand cars (issue 15). An empty batch (the sleep ended,
+    // or a drain was requested) goes round again.
+    const std::int64_t sleep_ms =
+        due ? std::clamp<std::int64_t>(*due - clock_(), 1, kMaxSleepMs) : kMaxSleepMs;
+    std::optional<std::deque<WorkQueue::Work>> batch =
+        queue_.TakeAll(std::chrono::milliseconds(sleep_ms));
+    if (!batch) return;  // stopped, and nothing left
+    for (WorkQueue::Work& next : *batch) {
       // The drain overtakes whatever is still queued, in this batch or not.
       if (TakeDrainRequest()) manager_->BeginDrain();
-      next(*manager_);
+      next();
     }
   }
 }

@@ -5,17 +5,21 @@
 //
 // Posting never blocks (the Drive handlers post every report). A request
 // (Call) blocks its caller until the manager has answered.
+//
+// The loop exists before its manager: the ledger announces stalls from the
+// moment it opens, and the manager can only be built once the ledger is
+// open (its port reads and writes through the ledger). What is posted
+// before Start waits in the queue for the manager.
 #ifndef VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 #define VALET_SERVER_MANAGER_MANAGER_LOOP_H_
 
 #include <atomic>
-#include <deque>
 #include <functional>
 #include <future>
 #include <memory>
 #include <thread>
 
-#include "common/mutex.h"
+#include "common/work_queue.h"
 #include "server/manager/parking_manager.h"
 
 namespace valet {
@@ -23,11 +27,19 @@ namespace valet {
 class ManagerLoop {
  public:
   // `clock` must be the manager's clock (ms, monotonic).
-  ManagerLoop(std::unique_ptr<ParkingManager> manager, ManagerClock clock);
-  ~ManagerLoop();  // handles what is queued, then stops the thread
+  explicit ManagerLoop(ManagerClock clock);
+  ~ManagerLoop();  // Stop()
 
   ManagerLoop(const ManagerLoop&) = delete;
   ManagerLoop& operator=(const ManagerLoop&) = delete;
+
+  // Starts the thread that hands events to `manager`. Once, before the
+  // first Call (a Call before it waits until then).
+  void Start(std::unique_ptr<ParkingManager> manager);
+  // Handles what is queued (also what that posts), stops the thread and
+  // lets the manager go; events posted after that are dropped, since no
+  // manager is left to hear them. Idempotent.
+  void Stop();
 
   void Post(std::function<void(ParkingManager&)> event);
   // The server drains: the manager hears it before anything still queued
@@ -50,12 +62,11 @@ class ManagerLoop {
   void Run();
   bool TakeDrainRequest();
 
-  std::unique_ptr<ParkingManager> manager_;  // touched only by thread_
   ManagerClock clock_;
-  Mutex mu_;
-  CondVar cv_;
-  std::deque<std::function<void(ParkingManager&)>> queue_ VALET_GUARDED_BY(mu_);
-  bool stopping_ VALET_GUARDED_BY(mu_) = false;
+  // Set by Start before thread_ starts; touched only by thread_ until Stop
+  // has joined it.
+  std::unique_ptr<ParkingManager> manager_;
+  WorkQueue queue_;
   // Set by BeginDrain, taken by the loop before its next event: a flag, not
   // a queued event, because the loop runs what is queued in batches.
   std::atomic<bool> drain_requested_ = false;

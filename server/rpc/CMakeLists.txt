@@ -18,12 +18,12 @@ add_library(valet_rpc STATIC
   drive_handler.cc
   drive_outbox.cc
   event_hub.cc
-  grant_board.cc
   heartbeat_watchdog.cc
   manager_port.cc
   map_handler.cc
   reflection_v1.cc
   reserve_handler.cc
+  outlets.cc
   rpc_core.cc
   services.cc
   session_registry.cc

@@ -173,12 +173,11 @@ class ReserveCall final : public grpc::ServerUnaryReactor {
   }
 
   void Done(grpc::Status status) {
-    if (metrics::ServerMetrics* m = core_.metrics()) {
-      if (status.ok()) {
-        m->ObserveGrant(std::chrono::duration<double>(steady_clock::now() - start_).count());
-      } else {
-        m->CountReserveRefused(status.error_code());
-      }
+    if (status.ok()) {
+      core_.metrics().ObserveGrant(
+          std::chrono::duration<double>(steady_clock::now() - start_).count());
+    } else {
+      core_.metrics().CountReserveRefused(status.error_code());
     }
     Finish(std::move(status));
   }

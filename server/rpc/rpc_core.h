@@ -1,7 +1,10 @@
-// What every RPC handler shares: the lot, the ledger, the sessions, the
-// grant board, the event hub, and the server's own state (draining, lot
-// shut down). Handlers only ever change reservations through the Ledger;
-// audit queries go through an AuditSource on its own read connection.
+// What every RPC handler shares: the lot, the ledger, the parking manager's
+// loop, the sessions, the grant board, the event hub (these three and the
+// metrics are the Outlets, built before the ledger opens), the call
+// workers, and the server's own state (draining, lot shut down). Built
+// whole, once the ledger is open; nothing in it is set later. Handlers only
+// ever change reservations through the Ledger; audit queries go through an
+// AuditSource on its own read connection.
 #ifndef VALET_SERVER_RPC_RPC_CORE_H_
 #define VALET_SERVER_RPC_RPC_CORE_H_
 
@@ -21,9 +24,7 @@
 #include "server/manager/manager_loop.h"
 #include "server/metrics/server_metrics.h"
 #include "server/rpc/call_workers.h"
-#include "server/rpc/event_hub.h"
-#include "server/rpc/grant_board.h"
-#include "server/rpc/session_registry.h"
+#include "server/rpc/outlets.h"
 #include "server/rpc/waiting_calls.h"
 
 namespace valet::rpc {
@@ -53,35 +54,31 @@ using AuditSourceFactory = std::function<Result<std::unique_ptr<AuditSource>>()>
 
 class RpcCore {
  public:
-  RpcCore(const Lot& lot, AuditSourceFactory open_audit, RpcLimits limits = {});
+  // `lot`, `outlets` and `ledger` must outlive it. `on_lot_stopped` is
+  // called once, when the lot's ordered shutdown is complete (LotStopped).
+  RpcCore(const Lot& lot, Outlets& outlets, Ledger& ledger, AuditSourceFactory open_audit,
+          RpcLimits limits, std::function<void()> on_lot_stopped);
+  RpcCore(const RpcCore&) = delete;
+  RpcCore& operator=(const RpcCore&) = delete;
 
-  // The ledger's listener, wired to the grant board, the event hub and the
-  // log. Give it to Ledger::Open, then SetLedger.
-  LedgerListener Listener();
-  void SetLedger(Ledger* ledger) { ledger_ = ledger; }
-  // Counted from the listener and the Fleet calls; set once, before Listener().
-  void SetMetrics(metrics::ServerMetrics* metrics) { metrics_ = metrics; }
-  metrics::ServerMetrics* metrics() { return metrics_; }
-
-  // The parking manager's loop (set once at start, before serving).
-  void SetManager(ManagerLoop* manager) { manager_ = manager; }
-  ManagerLoop& manager() { return *manager_; }
+  metrics::ServerMetrics& metrics() { return outlets_.metrics(); }
+  ManagerLoop& manager() { return outlets_.manager(); }
   // Hands a car report to the parking manager, after the ledger applied it.
   void ToManager(std::function<void(ParkingManager&)> event) {
-    if (manager_ != nullptr) manager_->Post(std::move(event));
+    outlets_.manager().Post(std::move(event));
   }
 
   const Lot& lot() const { return lot_; }
-  Ledger& ledger() { return *ledger_; }
-  SessionRegistry& sessions() { return sessions_; }
-  GrantBoard& board() { return board_; }
+  Ledger& ledger() { return ledger_; }
+  SessionRegistry& sessions() { return outlets_.sessions(); }
+  GrantBoard& board() { return outlets_.board(); }
   CallWorkers& workers() { return workers_; }
   WaitingCalls& waits() { return waits_; }
   // After the gRPC server has stopped: runs what the calls left queued (a
   // stream's end posted after its Finish), then stops the threads. Before
   // the manager and the ledger go.
   void StopCalls();
-  EventHub& events() { return events_; }
+  EventHub& events() { return outlets_.events(); }
   const RpcLimits& limits() const { return limits_; }
   Result<std::unique_ptr<AuditSource>> OpenAudit() { return open_audit_(); }
   std::chrono::steady_clock::time_point started() const { return started_; }
@@ -95,10 +92,9 @@ class RpcCore {
   bool ShutDownLot(const std::string& reason);
   // The ordered shutdown is complete: every car is being told `shutdown`,
   // so their streams closing is expected (no quarantine). Calls the
-  // callback given to SetOnLotStopped once (the process then exits).
+  // constructor's `on_lot_stopped` once (the process then exits).
   void LotStopped();
   bool lot_stopped() const { return lot_stopped_.load(); }
-  void SetOnLotStopped(std::function<void()> then) { on_lot_stopped_ = std::move(then); }
 
   // Counts a Fleet/Admin call while it runs, so a drain can tell when every
   // call has finished (gRPC's own shutdown also waits for idle connections
@@ -117,24 +113,22 @@ class RpcCore {
   bool WaitIdle(std::chrono::steady_clock::time_point deadline);
 
   void PublishCarEvent(const std::string& car_id, const std::string& what,
-                       const std::string& detail);
+                       const std::string& detail) {
+    outlets_.PublishCarEvent(car_id, what, detail);
+  }
 
   // INVALID_ARGUMENT when `text` (named `field`) is too long, or empty and `required`.
   Status CheckText(const std::string& field, const std::string& text, bool required) const;
 
  private:
   const Lot& lot_;
+  Outlets& outlets_;
+  Ledger& ledger_;
   AuditSourceFactory open_audit_;
   RpcLimits limits_;
-  Ledger* ledger_ = nullptr;
-  ManagerLoop* manager_ = nullptr;
-  metrics::ServerMetrics* metrics_ = nullptr;
-  std::function<void()> on_lot_stopped_;  // set before serving
-  SessionRegistry sessions_;
-  GrantBoard board_;
+  const std::function<void()> on_lot_stopped_;
   CallWorkers workers_;
-  WaitingCalls waits_;  // after board_ and workers_, which it uses
-  EventHub events_;
+  WaitingCalls waits_;  // after workers_, which it uses
   std::atomic<bool> draining_{false};
   std::atomic<bool> lot_shut_down_{false};
   std::atomic<bool> lot_stopped_{false};

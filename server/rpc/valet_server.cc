@@ -127,31 +127,30 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   }();
   if (!store.ok()) return store.status().WithContext(DescribeStore(s->config_.db_path));
   const std::string db = s->config_.db_path;
+  const RpcLimits& limits = s->config_.limits;
   s->metrics_ = std::make_unique<metrics::ServerMetrics>();
-  s->core_ = std::make_unique<RpcCore>(
-      lot,
-      [db]() -> Result<std::unique_ptr<AuditSource>> {
-        return OpenAuditSource(db);
-      },
-      s->config_.limits);
-  s->core_->SetMetrics(s->metrics_.get());
+  s->manager_ = std::make_unique<ManagerLoop>(ManagerNowMs);
+  s->outlets_ = std::make_unique<Outlets>(*s->metrics_, *s->manager_, limits.max_watchers,
+                                          limits.watcher_queue);
   LedgerOptions options;
-  options.listener = s->core_->Listener();
+  options.listener = s->outlets_->Listener();
   options.metrics = s->metrics_->ledger();
   auto ledger = Ledger::Open(lot, std::move(store).value(), std::move(options));
   if (!ledger.ok()) return ledger.status().WithContext(DescribeStore(db));
   s->ledger_ = std::move(ledger).value();
-  s->core_->SetLedger(s->ledger_.get());
+  s->core_ = std::make_unique<RpcCore>(
+      lot, *s->outlets_, *s->ledger_,
+      [db]() -> Result<std::unique_ptr<AuditSource>> { return OpenAuditSource(db); }, limits,
+      s->config_.on_lot_stopped);
   VALET_RETURN_IF_ERROR(s->Resume());
   s->manager_port_ = std::make_unique<ManagerPort>(*s->core_);
   auto manager =
       std::make_unique<ParkingManager>(lot, *s->manager_port_, ManagerNowMs, s->config_.manager);
   // Missions and the pick-up queue as the last process left them (issue 16);
-  // before serving, so every car's reconnection finds its mission.
+  // before serving, so every car's reconnection finds its mission. What the
+  // ledger announced since it opened (stalls) is queued for it meanwhile.
   manager->Resume(s->ledger_->manager_at_open());
-  s->manager_ = std::make_unique<ManagerLoop>(std::move(manager), ManagerNowMs);
-  s->core_->SetManager(s->manager_.get());
-  s->core_->SetOnLotStopped(s->config_.on_lot_stopped);
+  s->manager_->Start(std::move(manager));
 
   grpc::EnableDefaultHealthCheckService(true);
   // gRPC's default health service is not built from generated code, so its
@@ -255,7 +254,7 @@ void ValetServer::Drain() {
   core_->StopCalls();  // the ends of streams still queued; they use the manager and the ledger
   metrics_endpoint_.reset();  // its scrapes read the sessions and the ledger
   watchdog_.reset();
-  manager_.reset();  // handles what the streams posted last; may still use the ledger
+  manager_->Stop();  // handles what the streams posted last; may still use the ledger
   ledger_.reset();   // finishes queued tasks; closes the database
   spdlog::info("event=stopped");
 }
@@ -275,13 +274,19 @@ void ValetServer::Abandon() {
   core_->StopCalls();
   metrics_endpoint_.reset();
   watchdog_.reset();
-  manager_.reset();
+  manager_->Stop();
   ledger_.reset();  // whatever it still tries to commit is refused by the fence
   spdlog::info("event=stopped why=\"stepped down\"");
 }
 
 ValetServer::~ValetServer() {
-  if (server_) Drain();
+  if (server_) {
+    Drain();
+  } else if (manager_) {
+    // Start failed before serving: the manager's thread may be running, and
+    // it uses the ledger, which goes first.
+    manager_->Stop();
+  }
 }
 
 }  // namespace valet::rpc

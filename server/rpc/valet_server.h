@@ -84,11 +84,15 @@ class ValetServer {
   Status StartMetrics(const Lot& lot);
 
   ServerConfig config_;
-  std::unique_ptr<metrics::ServerMetrics> metrics_;  // before the ledger: it holds pointers into it
-  std::unique_ptr<RpcCore> core_;
+  // Built in this order, each taking references to the ones before it; the
+  // ledger's listener reaches the outlets, which post to the manager's loop,
+  // so both outlive the ledger. Drain stops them in its own order.
+  std::unique_ptr<metrics::ServerMetrics> metrics_;
+  std::unique_ptr<ManagerLoop> manager_;  // started once the ledger is open
+  std::unique_ptr<Outlets> outlets_;
   std::unique_ptr<Ledger> ledger_;
-  std::unique_ptr<ManagerPort> manager_port_;
-  std::unique_ptr<ManagerLoop> manager_;
+  std::unique_ptr<RpcCore> core_;
+  std::unique_ptr<ManagerPort> manager_port_;  // the manager's; it uses core_
   AccessPolicy access_;  // read by the services' threads; set before they start
   std::unique_ptr<FleetService> fleet_;
   std::unique_ptr<AdminService> admin_;

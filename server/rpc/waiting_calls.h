@@ -23,7 +23,7 @@
 #include "common/mutex.h"
 #include "server/ledger/ledger.h"
 #include "server/rpc/call_workers.h"
-#include "server/rpc/grant_board.h"
+#include "server/ledger/grant_board.h"
 
 namespace valet::rpc {
 

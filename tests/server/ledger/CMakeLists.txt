@@ -3,6 +3,11 @@ valet_add_test(NAME ledger_test LABEL unit
   LIBS valet_ledger)
 target_include_directories(ledger_test PRIVATE ${PROJECT_SOURCE_DIR})
 
+valet_add_test(NAME ledger_grant_board_test LABEL unit
+  SOURCES grant_board_test.cc
+  LIBS valet_ledger)
+target_include_directories(ledger_grant_board_test PRIVATE ${PROJECT_SOURCE_DIR})
+
 valet_add_test(NAME ledger_view_test LABEL unit TSAN
   SOURCES view_test.cc
   LIBS valet_ledger valet_planner)

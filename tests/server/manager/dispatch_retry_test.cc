@@ -242,7 +242,8 @@ TEST(ManagerLoopDrain, BeginDrainOvertakesTheQueue) {
   std::shared_future<void> released = release.get_future().share();
   Result<PickupOutcome> pickup = Status::Internal("not answered");
   {
-    ManagerLoop loop(std::make_unique<ParkingManager>(lot, fleet, Frozen), Frozen);
+    ManagerLoop loop(Frozen);
+    loop.Start(std::make_unique<ParkingManager>(lot, fleet, Frozen));
     loop.Post([](ParkingManager& m) { m.OnEntered("car-a", 1, 5, 0.5, false); });
     loop.Post([&busy, released](ParkingManager&) {  // the manager is busy
       busy.set_value();

@@ -1,9 +1,12 @@
 // ManagerLoop: requests are answered in order on the manager's own thread,
-// and a timed check runs when its deadline passes without any event.
+// a timed check runs when its deadline passes without any event, and what
+// is posted before the manager is started reaches it once it is.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <string>
+#include <vector>
 
 #include "server/manager/manager_loop.h"
 #include "tests/server/manager/fake_fleet.h"
@@ -33,7 +36,8 @@ TEST(ManagerLoop, AnswersCallsInOrderAndRunsTheObstructionTimeoutOnItsOwn) {
   fleet.Stand("car-a", 2);
   std::atomic<bool> stopped{false};
   {
-    ManagerLoop loop(std::make_unique<ParkingManager>(lot, fleet, SteadyMs), SteadyMs);
+    ManagerLoop loop(SteadyMs);
+    loop.Start(std::make_unique<ParkingManager>(lot, fleet, SteadyMs));
     loop.Post([](ParkingManager& m) { m.OnEntered("car-a", 1, 2, 0.8, false); });
     EXPECT_EQ(loop.Call<std::optional<Phase>>([](ParkingManager& m) { return m.PhaseOf("car-a"); }),
               Phase::kParked);
@@ -49,6 +53,29 @@ TEST(ManagerLoop, AnswersCallsInOrderAndRunsTheObstructionTimeoutOnItsOwn) {
   EXPECT_TRUE(stopped);
   EXPECT_EQ(fleet.lot_stopped, 1);
   EXPECT_TRUE(fleet.WasTold("car-a", CarCommand::kShutdown));
+}
+
+TEST(ManagerLoop, HandsWhatWasPostedBeforeStartToTheManagerInOrder) {
+  const Lot lot = OneSpotLot();
+  FakeFleet fleet;
+  fleet.Stand("car-a", 2);
+  std::vector<std::string> seen;  // only the manager's thread touches it
+  ManagerLoop loop(SteadyMs);
+  loop.Post([&seen](ParkingManager& m) {
+    seen.push_back(m.PhaseOf("car-a") ? "known" : "unknown");
+  });
+  loop.Post([](ParkingManager& m) { m.OnEntered("car-a", 1, 2, 0.8, false); });
+  loop.Post([&seen](ParkingManager& m) {
+    seen.push_back(m.PhaseOf("car-a") == Phase::kParked ? "parked" : "not parked");
+  });
+  loop.Start(std::make_unique<ParkingManager>(lot, fleet, SteadyMs));
+  EXPECT_EQ(loop.Call<std::vector<std::string>>([&seen](ParkingManager&) { return seen; }),
+            (std::vector<std::string>{"unknown", "parked"}));
+  loop.Stop();
+  bool heard_after_stop = false;
+  loop.Post([&heard_after_stop](ParkingManager&) { heard_after_stop = true; });
+  loop.Stop();
+  EXPECT_FALSE(heard_after_stop);
 }
 
 }  // namespace

@@ -1,12 +1,12 @@
 // Grants of waiting requests, as the ledger announces them (on_granted, on
-// its writer thread), for whatever waits for them: a waiting ReservePath
-// (WaitingCalls) or a SendCar that must push `navigate` once its request
-// is granted.
+// its writer thread), for whatever waits for them: in the server a waiting
+// ReservePath (rpc::WaitingCalls) or a dispatch that must push `navigate`
+// once its request is granted; in `valet-bench ledger` a client thread.
 //
 // A grant can be announced before its waiter has registered (the Reserve
 // reply and the promotion race), so grants are kept until taken.
-#ifndef VALET_SERVER_RPC_GRANT_BOARD_H_
-#define VALET_SERVER_RPC_GRANT_BOARD_H_
+#ifndef VALET_SERVER_LEDGER_GRANT_BOARD_H_
+#define VALET_SERVER_LEDGER_GRANT_BOARD_H_
 
 #include <chrono>
 #include <functional>
@@ -16,7 +16,7 @@
 #include "common/mutex.h"
 #include "server/ledger/ledger.h"
 
-namespace valet::rpc {
+namespace valet {
 
 class GrantBoard {
  public:
@@ -52,6 +52,6 @@ class GrantBoard {
   std::map<RequestId, Then> calls_ VALET_GUARDED_BY(mu_);
 };
 
-}  // namespace valet::rpc
+}  // namespace valet
 
-#endif  // VALET_SERVER_RPC_GRANT_BOARD_H_
+#endif  // VALET_SERVER_LEDGER_GRANT_BOARD_H_

@@ -1,6 +1,6 @@
-#include "server/rpc/grant_board.h"
+#include "server/ledger/grant_board.h"
 
-namespace valet::rpc {
+namespace valet {
 
 void GrantBoard::Post(RequestId request, const Grant& grant) {
   Then then;
@@ -76,4 +76,4 @@ void GrantBoard::StopAwaiting(RequestId request) {
   calls_.erase(request);
 }
 
-}  // namespace valet::rpc
+}  // namespace valet
