@@ -120,22 +120,22 @@ std::vector<CarRoute> PickShared(const Lot& lot, int cars, int length) {
   for (std::size_t v = 0; v < vs.size(); ++v) {
     if (t.depth[v] > 0 && IsLeafTarget(lot, vs[v])) leaves.push_back(v);
   }
-  std::set<std::size_t> homes;
+  // Every leaf is one car's home or one car's target, never both and never
+  // twice: a target is booked by at most one request or grant (rules.h R3),
+  // so two cars with one target would refuse each other instead of queueing
+  // at the hub.
+  std::set<std::size_t> taken;
   std::vector<std::pair<std::size_t, std::size_t>> chosen;  // home, target
   const int tolerance = std::max(1, length / 10);
   for (int gap = 0; gap <= tolerance && static_cast<int>(chosen.size()) < cars; ++gap) {
     for (std::size_t a : leaves) {
       if (static_cast<int>(chosen.size()) >= cars) break;
-      if (homes.count(a) > 0) continue;
+      if (taken.count(a) > 0) continue;
       for (std::size_t b : leaves) {
-        if (b == a || homes.count(b) > 0 || t.branch[a] == t.branch[b]) continue;
+        if (b == a || taken.count(b) > 0 || t.branch[a] == t.branch[b]) continue;
         if (std::abs(t.depth[a] + t.depth[b] + 1 - length) != gap) continue;
-        // A target already chosen as someone's target is fine (it is given
-        // back every cycle), but never someone's home.
-        bool target_of_other = false;
-        for (const auto& [h, g] : chosen) target_of_other |= g == a;
-        if (target_of_other) continue;
-        homes.insert(a);
+        taken.insert(a);
+        taken.insert(b);
         chosen.emplace_back(a, b);
         break;
       }

@@ -3,7 +3,8 @@
 // Disjoint: no two cars' paths share a vertex, so the ledger never makes one
 // wait for another — what is left is the cost of the transaction itself.
 // Shared: every path runs through one hub vertex, so every pair conflicts and
-// grants are strictly one at a time (a queue with FIFO promotion).
+// grants are strictly one at a time (a queue with FIFO promotion). Each car
+// has a target of its own: a target is booked by one request at a time.
 //
 // A car's home is never on another car's path (it would block it for good);
 // shared cars stand on leaves (degree-1 role vertices) for that reason.
