@@ -38,7 +38,8 @@ class ManagerLoop {
   void Start(std::unique_ptr<ParkingManager> manager);
   // Handles what is queued (also what that posts), stops the thread and
   // lets the manager go; events posted after that are dropped, since no
-  // manager is left to hear them. Idempotent.
+  // manager is left to hear them (a Call then throws std::future_error).
+  // Idempotent; not from the manager's own thread.
   void Stop();
 
   void Post(std::function<void(ParkingManager&)> event);
