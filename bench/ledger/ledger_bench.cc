@@ -1,8 +1,10 @@
 #include "bench/ledger/ledger_bench.h"
 
 #include <algorithm>
+#include <fstream>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 #include <memory>
 #include <set>
 
@@ -14,6 +16,7 @@
 #include "bench/support/bundled_lots.h"
 #include "bench/support/scratch_dir.h"
 #include "bench/support/table.h"
+#include "server/lot/lot_writer.h"
 #include "server/store/pg_conn.h"
 
 namespace valet::bench {
@@ -132,6 +135,26 @@ class Bench {
     return routes;
   }
 
+  // The lot `name` with whole-path grants (policy.pipelining off), under a
+  // name of its own, and written out as a lot file for valet-server: the
+  // name, and the file in lot_files_.
+  std::string WholePathLot(const std::string& name) {
+    const std::string key = name + " (whole-path grants)";
+    if (lots_.count(key) > 0) return key;
+    const Lot& lot = GetLot(name);
+    Policy policy = lot.policy();
+    policy.pipelining = false;
+    auto whole = Lot::Build(lot.name(), lot.vertices(), policy);
+    if (!whole.ok()) throw std::runtime_error(whole.status().ToString());
+    const std::string stem = dir_.Fresh("whole-path-lot");
+    const std::string graph = stem + ".graph";
+    std::ofstream(graph) << FormatGraph(*whole);
+    std::ofstream(stem + ".toml") << FormatLotToml(*whole, graph);
+    lot_files_[key] = stem + ".toml";
+    lots_.emplace(key, std::move(whole).value());
+    return key;
+  }
+
   void Note(const std::string& n) {
     if (std::find(notes_.begin(), notes_.end(), n) == notes_.end()) notes_.push_back(n);
   }
@@ -203,19 +226,25 @@ class Bench {
       Note("gRPC cells skipped: no valet-server binary");
       return;
     }
+    // These clients give every vertex of a grant back as if all were held.
+    // With pipelined grants (rules.h F1-F5) a shared car's grant may claim
+    // hub vertices another car still holds, and a claim is not the car's to
+    // release; so both sides of these cells run the lot with whole-path
+    // grants. Disjoint grants never claim anything either way.
     const std::string& lot_name = o_.grpc_lot;
+    const std::string whole = WholePathLot(lot_name);
     for (Contention c : {Contention::kDisjoint, Contention::kShared}) {
       int last_got = -1;
       for (int clients : o_.grpc_clients) {
-        auto routes = Routes(lot_name, clients, o_.grpc_length, c);
+        auto routes = Routes(whole, clients, o_.grpc_length, c);
         if (routes.empty() || static_cast<int>(routes.size()) == last_got) break;
         last_got = static_cast<int>(routes.size());
         std::cerr << "[ledger] gRPC " << lot_name << " " << ContentionName(c) << " clients=" << routes.size() << "\n";
-        GrpcCell cell{o_.server_binary, LotFile(lot_name), routes, Seconds_d(o_.seconds),
+        GrpcCell cell{o_.server_binary, lot_files_.at(whole), routes, Seconds_d(o_.seconds),
                       FreshDb("server"), dir_.path().string() + "/server.log"};
         CycleResult g = RunGrpcCycles(cell);
         if (g.errors > 0) failed_ = true;
-        CycleResult in = RunInProcess(lot_name, routes, 64, GiveBack::kReleaseEach);
+        CycleResult in = RunInProcess(whole, routes, 64, GiveBack::kReleaseEach);
         grpc_.Add({lot_name, ContentionName(c), Fixed(g.path_length, 1), CarsCell(clients, last_got),
                    Int(g.ops_per_s()), XFloor(g.ops_per_s()), Int(in.ops_per_s()), XFloor(in.ops_per_s()),
                    Fixed(g.ops_per_s() / std::max(1e-9, in.ops_per_s()), 2), Ms(g.grant.p50_ms),
@@ -230,6 +259,7 @@ class Bench {
   ScratchDir dir_;
   std::unique_ptr<PgScratch> pg_;  // set with --db postgresql://…
   std::map<std::string, Lot> lots_;
+  std::map<std::string, std::string> lot_files_;  // of the lots WholePathLot wrote
   std::vector<std::pair<std::string, FloorResult>> floors_;
   std::vector<std::pair<std::string, FloorResult>> pg_floors_;
   Table inprocess_{{"lot", "contention", "path asked→got", "cars", "ops/s", "×floor", "cycles/s",
