@@ -2,8 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include "server/rpc/convert.h"
-
 namespace valet::rpc {
 
 RpcCore::RpcCore(const Lot& lot, Outlets& outlets, Ledger& ledger, AuditSourceFactory open_audit,
