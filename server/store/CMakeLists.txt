@@ -27,6 +27,7 @@ add_library(valet_store STATIC
   sqlite_db.cc
   migrations.cc
   sqlite_store.cc
+  wal_checkpointer.cc
   pg_conn.cc
   pg_migrations.cc
   pg_store.cc
@@ -35,5 +36,6 @@ add_library(valet_store STATIC
   "${embedded}"
   "${pg_embedded}")
 target_include_directories(valet_store PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_store PUBLIC valet_audit valet_domain valet_common SQLite::SQLite3 PkgConfig::LIBPQ)
+target_link_libraries(valet_store PUBLIC valet_audit valet_domain valet_common SQLite::SQLite3 PkgConfig::LIBPQ
+  PRIVATE spdlog::spdlog)
 valet_target_defaults(valet_store)

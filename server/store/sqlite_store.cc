@@ -131,14 +131,27 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
     if (!stmt.ok()) return stmt.status().WithContext(path);
     *spec.target = std::move(stmt).value();
   }
-  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(db), std::move(stmts)));
+  std::unique_ptr<WalCheckpointer> checkpointer;
+  if (options.checkpoint == SqliteOptions::Checkpoint::kBackground) {
+    auto started = WalCheckpointer::Start(db, path, options.vfs);
+    if (!started.ok()) return started.status().WithContext(path);
+    checkpointer = std::move(started).value();
+  }
+  return std::unique_ptr<SqliteStore>(
+      new SqliteStore(std::move(db), std::move(stmts), std::move(checkpointer)));
 }
 
-SqliteStore::SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements)
-    : db_(std::move(db)), stmts_(std::move(statements)) {}
+SqliteStore::SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements,
+                         std::unique_ptr<WalCheckpointer> checkpointer)
+    : db_(std::move(db)), stmts_(std::move(statements)), checkpointer_(std::move(checkpointer)) {}
 
-// Statements must be finalized before the connection closes.
-SqliteStore::~SqliteStore() { stmts_.reset(); }
+// Statements must be finalized, and the checkpointer's connection closed,
+// before the writer's connection closes (the last one to close checkpoints
+// the whole WAL and removes it).
+SqliteStore::~SqliteStore() {
+  checkpointer_.reset();
+  stmts_.reset();
+}
 
 Result<LedgerImage> SqliteStore::Load() {
   LedgerImage image;

@@ -12,6 +12,7 @@
 #include "server/store/migrations.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/store.h"
+#include "server/store/wal_checkpointer.h"
 
 namespace valet {
 
@@ -21,6 +22,11 @@ struct SqliteOptions {
   enum class Sync { kFull, kNormal } synchronous = Sync::kFull;
   int busy_timeout_ms = 2000;
   std::string vfs;  // a registered SQLite VFS; empty: the default (fault injection in tests)
+  // Background: the WAL is copied back on a thread of its own
+  // (wal_checkpointer.h), never inside a commit. Inline: SQLite's own
+  // automatic checkpoint, in the commit that crosses 1,000 pages — for the
+  // fault-injection tests, whose write counts must come from commits alone.
+  enum class Checkpoint { kBackground, kInline } checkpoint = Checkpoint::kBackground;
 };
 
 class SqliteStore final : public Store {
@@ -44,13 +50,15 @@ class SqliteStore final : public Store {
 
  private:
   struct Statements;
-  SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements);
+  SqliteStore(sqlite::Db db, std::unique_ptr<Statements> statements,
+              std::unique_ptr<WalCheckpointer> checkpointer);
   Status ApplyOne(const Change& change);
   Status ApplyManager(const ManagerChange& change);
   Status LoadManager(ManagerImage& image);
 
   sqlite::Db db_;
   std::unique_ptr<Statements> stmts_;
+  std::unique_ptr<WalCheckpointer> checkpointer_;  // null: SQLite checkpoints inline
 };
 
 class SqliteAuditSource final : public AuditSource {

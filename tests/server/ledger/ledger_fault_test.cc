@@ -43,6 +43,7 @@ TEST_P(LedgerFaultTest, EveryFailureIsCleanAndNothingAcknowledgedIsLost) {
     {
       SqliteOptions options;
       options.vfs = testing::kFaultVfs;
+      options.checkpoint = SqliteOptions::Checkpoint::kInline;  // the faults count commits' I/O
       auto store = SqliteStore::Open(db, options);
       ASSERT_TRUE(store.ok()) << store.status().ToString();
       auto ledger = Ledger::Open(lot, std::move(store).value());

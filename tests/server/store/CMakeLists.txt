@@ -9,3 +9,8 @@ valet_add_test(NAME store_pg_test LABEL unit TIMEOUT 120
   SOURCES pg_store_test.cc
   LIBS valet_store valet_pg_cluster)
 target_include_directories(store_pg_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+valet_add_test(NAME wal_checkpointer_test LABEL unit TSAN
+  SOURCES wal_checkpointer_test.cc
+  LIBS valet_store)
+target_include_directories(wal_checkpointer_test PRIVATE ${PROJECT_SOURCE_DIR})
