@@ -132,7 +132,8 @@
 //    followers wait as requests (R4) and never behind a car that cannot move.
 //
 // The audit replay (server/audit/audit_replay.cc) applies R1–R4 and F1–F3 again,
-// independently, to every log; the randomized checkers (tests/server/ledger,
+// independently, to every log (with F6: a waiter behind a car that may be
+// paused may be overtaken, since the paused car leaves nothing); the randomized checkers (tests/server/ledger,
 // tests/server/manager/liveness_test.cc) are the judge.
 #ifndef VALET_SERVER_LEDGER_RULES_H_
 #define VALET_SERVER_LEDGER_RULES_H_
