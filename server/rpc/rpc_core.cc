@@ -21,7 +21,7 @@ Status RpcCore::AcceptingWork() const {
     return Status::Unavailable("valet-server is shutting down; retry against the restarted server");
   }
   if (lot_shut_down_) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     return Status::FailedPrecondition("the lot is shut down (" + shutdown_reason_ +
                                       "); no new reservations are accepted until the server "
                                       "restarts");
@@ -37,7 +37,7 @@ void RpcCore::BeginDrain() {
 
 bool RpcCore::ShutDownLot(const std::string& reason) {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (lot_shut_down_) return false;
     shutdown_reason_ = reason;
     lot_shut_down_ = true;
@@ -53,21 +53,24 @@ void RpcCore::LotStopped() {
 }
 
 RpcCore::CallScope::CallScope(RpcCore& core) : core_(core) {
-  std::lock_guard lock(core_.mu_);
+  MutexLock lock(core_.mu_);
   ++core_.calls_;
 }
 
 RpcCore::CallScope::~CallScope() {
   {
-    std::lock_guard lock(core_.mu_);
+    MutexLock lock(core_.mu_);
     --core_.calls_;
   }
-  core_.idle_cv_.notify_all();
+  core_.idle_cv_.NotifyAll();
 }
 
 bool RpcCore::WaitIdle(std::chrono::steady_clock::time_point deadline) {
-  std::unique_lock lock(mu_);
-  return idle_cv_.wait_until(lock, deadline, [&] { return calls_ == 0; });
+  MutexLock lock(mu_);
+  while (calls_ != 0) {
+    if (!idle_cv_.WaitUntil(mu_, deadline)) return calls_ == 0;
+  }
+  return true;
 }
 
 Status RpcCore::CheckText(const std::string& field, const std::string& text,

@@ -17,6 +17,7 @@
 #include <optional>
 #include <string>
 
+#include "common/mutex.h"
 #include "common/status.h"
 #include "server/audit/audit_source.h"
 #include "server/ledger/ledger.h"
@@ -132,10 +133,10 @@ class RpcCore {
   std::atomic<bool> draining_{false};
   std::atomic<bool> lot_shut_down_{false};
   std::atomic<bool> lot_stopped_{false};
-  mutable std::mutex mu_;
-  std::string shutdown_reason_;  // guarded by mu_
-  std::condition_variable idle_cv_;
-  int calls_ = 0;                // guarded by mu_
+  mutable Mutex mu_;
+  std::string shutdown_reason_ VALET_GUARDED_BY(mu_);
+  CondVar idle_cv_;
+  int calls_ VALET_GUARDED_BY(mu_) = 0;
   const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };
 

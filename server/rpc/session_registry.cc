@@ -24,7 +24,7 @@ void SessionRegistry::Stamp(CarSession& s) {
 }
 
 Result<std::shared_ptr<CommandSink>> SessionRegistry::Open(CarSession session) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::shared_ptr<CommandSink> replaced;
   auto it = cars_.find(session.car_id);
   if (it != cars_.end()) {
@@ -60,7 +60,7 @@ void SessionRegistry::ReplacedLocked(const std::string& car, const std::string& 
 
 std::optional<CarSession> SessionRegistry::Live(const std::string& car_id,
                                                 SteadyClock::duration timeout) const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return std::nullopt;
   const CarSession& s = it->second;
@@ -71,7 +71,7 @@ std::optional<CarSession> SessionRegistry::Live(const std::string& car_id,
 std::optional<std::string> SessionRegistry::ReplacedBy(const std::string& car_id,
                                                        const std::string& instance_id) const {
   if (instance_id.empty()) return std::nullopt;
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = replaced_.find(car_id);
   if (it == replaced_.end()) return std::nullopt;
   for (const Replaced& r : it->second) {
@@ -82,7 +82,7 @@ std::optional<std::string> SessionRegistry::ReplacedBy(const std::string& car_id
 
 std::optional<CarSession> SessionRegistry::TakeOver(const std::string& car_id,
                                                     const std::string& why) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = cars_.find(car_id);
   if (it == cars_.end() || it->second.session_id.empty()) return std::nullopt;
   CarSession& s = it->second;
@@ -100,7 +100,7 @@ std::unique_lock<std::mutex> SessionRegistry::LockHello(const std::string& car_i
 bool SessionRegistry::ShouldAuditRefusal(const std::string& car_id, const std::string& cause,
                                          SteadyClock::duration every) {
   const auto now = SteadyClock::now();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::map<std::string, SteadyClock::time_point>& audited = refusals_[car_id];
   std::erase_if(audited, [&](const auto& entry) { return now - entry.second > every; });
   if (audited.count(cause) > 0 || audited.size() >= kRefusalCauses) return false;
@@ -109,7 +109,7 @@ bool SessionRegistry::ShouldAuditRefusal(const std::string& car_id, const std::s
 }
 
 void SessionRegistry::ExpectReconnect(const std::string& car_id, Epoch epoch) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (cars_.count(car_id) != 0) return;
   CarSession s;
   s.car_id = car_id;
@@ -123,7 +123,7 @@ Result<CarSession> SessionRegistry::Resolve(const std::string& session_id, Epoch
     return Status::InvalidArgument("session_id is empty; open Fleet.Drive and use the "
                                    "session id of its welcome");
   }
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto at = by_session_.find(session_id);
   if (at == by_session_.end()) {
     return Status::Aborted("unknown session " + QuoteForMessage(session_id) +
@@ -144,21 +144,21 @@ Result<CarSession> SessionRegistry::Resolve(const std::string& session_id, Epoch
 }
 
 std::optional<CarSession> SessionRegistry::FindCar(const std::string& car_id) const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = cars_.find(car_id);
   if (it == cars_.end()) return std::nullopt;
   return it->second;
 }
 
 std::vector<CarSession> SessionRegistry::All() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::vector<CarSession> out;
   for (const auto& [id, s] : cars_) out.push_back(s);
   return out;
 }
 
 std::size_t SessionRegistry::connected() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::size_t n = 0;
   for (const auto& [id, s] : cars_) n += (s.sink && !s.lost) ? 1 : 0;
   return n;
@@ -172,7 +172,7 @@ CarSession* SessionRegistry::CurrentLocked(const std::string& session_id) {
 }
 
 bool SessionRegistry::Close(const std::string& session_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto at = by_session_.find(session_id);
   if (at == by_session_.end()) return false;
   CarSession& s = cars_.at(at->second);
@@ -184,7 +184,7 @@ bool SessionRegistry::Close(const std::string& session_id) {
 
 std::vector<CarSession> SessionRegistry::TakeSilent(SteadyClock::duration timeout) {
   const auto now = SteadyClock::now();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::vector<CarSession> out;
   for (auto& [id, s] : cars_) {
     if (s.lost || now - s.last_report <= timeout) continue;
@@ -197,7 +197,7 @@ std::vector<CarSession> SessionRegistry::TakeSilent(SteadyClock::duration timeou
 bool SessionRegistry::Push(const std::string& car_id, const v1::ServerCommand& command) {
   std::shared_ptr<CommandSink> sink;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     auto it = cars_.find(car_id);
     if (it == cars_.end() || it->second.lost) return false;
     sink = it->second.sink;
@@ -206,7 +206,7 @@ bool SessionRegistry::Push(const std::string& car_id, const v1::ServerCommand& c
 }
 
 std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> SessionRegistry::Sinks() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> out;
   for (const auto& [id, s] : cars_) {
     if (s.sink && !s.lost) out.emplace_back(id, s.sink);

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common/mutex.h"
 #include "common/status.h"
 #include "server/domain/records.h"
 #include "server/lot/lot.h"
@@ -113,7 +114,7 @@ class SessionRegistry {
   // `update` to it. False when the session is no longer current.
   template <typename F>
   bool Touch(const std::string& session_id, F&& update) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     CarSession* s = CurrentLocked(session_id);
     if (s == nullptr) return false;
     Stamp(*s);
@@ -137,7 +138,7 @@ class SessionRegistry {
   // Sets a flag on a connected car; false when it has no open stream.
   template <typename F>
   bool Update(const std::string& car_id, F&& update) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     auto it = cars_.find(car_id);
     if (it == cars_.end() || !it->second.sink || it->second.lost) return false;
     update(it->second);
@@ -147,11 +148,12 @@ class SessionRegistry {
   std::vector<std::pair<std::string, std::shared_ptr<CommandSink>>> Sinks() const;
 
  private:
-  CarSession* CurrentLocked(const std::string& session_id);
+  CarSession* CurrentLocked(const std::string& session_id) VALET_REQUIRES(mu_);
   static void Stamp(CarSession& s);
 
-  // Remembers that `instance` of `car` was replaced, and why (mu_ held).
-  void ReplacedLocked(const std::string& car, const std::string& instance, std::string why);
+  // Remembers that `instance` of `car` was replaced, and why.
+  void ReplacedLocked(const std::string& car, const std::string& instance, std::string why)
+      VALET_REQUIRES(mu_);
 
   struct Replaced {
     std::string instance_id;
@@ -161,13 +163,15 @@ class SessionRegistry {
   static constexpr std::size_t kRefusalCauses = 16;
   static constexpr std::size_t kHelloStripes = 64;
 
-  mutable std::mutex mu_;
-  std::map<std::string, CarSession> cars_;           // guarded by mu_; by car id
-  std::map<std::string, std::vector<Replaced>> replaced_;  // guarded by mu_; by car id
-  // guarded by mu_; car id → cause → when last audited
-  std::map<std::string, std::map<std::string, SteadyClock::time_point>> refusals_;
+  mutable Mutex mu_;
+  std::map<std::string, CarSession> cars_ VALET_GUARDED_BY(mu_);  // by car id
+  std::map<std::string, std::vector<Replaced>> replaced_ VALET_GUARDED_BY(mu_);  // by car id
+  // car id → cause → when last audited
+  std::map<std::string, std::map<std::string, SteadyClock::time_point>> refusals_
+      VALET_GUARDED_BY(mu_);
+  // Held by the caller of LockHello across a hello, not by this class.
   std::array<std::mutex, kHelloStripes> hello_mu_;
-  std::map<std::string, std::string> by_session_;    // guarded by mu_; session id → car id
+  std::map<std::string, std::string> by_session_ VALET_GUARDED_BY(mu_);  // session id → car id
 };
 
 }  // namespace valet::rpc

@@ -396,6 +396,11 @@ TEST_F(CarSigstopTest, FrozenWhileStandingKeepsItsVertexAndResyncsOnIt) {
   EXPECT_TRUE(RestsAt("car-a", static_cast<int>(aside->vertex_id())))
       << Logs() << CarProcess("car-a")->Log();
   EXPECT_TRUE(RestsAt("car-b", 9)) << Logs();
+  // The event stream can trail what ListCars shows (a CI run read it one
+  // row short): wait for car-b's arrival row itself before reading the log.
+  ASSERT_TRUE(events().WaitAudit([](const v1::AuditEvent& e) {
+    return e.kind() == "arrive" && e.car_id() == "car-b" && e.vertex_id() == 9;
+  })) << events().Describe();
   // car-b enters 9 only after car-a left it (pipelined, it may be granted
   // behind car-a before that).
   std::int64_t a_left_9 = 0, b_grant = 0, b_entered_9 = 0;
