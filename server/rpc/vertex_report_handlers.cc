@@ -10,6 +10,7 @@
 // hop to the CallWorkers per answer cost the writer more than the commit
 // (issue 15, bench/README.md).
 #include <memory>
+#include <optional>
 
 #include "server/rpc/convert.h"
 #include "server/rpc/fleet_handlers.h"
@@ -52,19 +53,33 @@ void ReportArrival(RpcCore& core, const CarSession& session, VertexId vertex,
       });
 }
 
+namespace {
+
+// A unary report's admission: the caller's session, or nullopt with the
+// call already ended with why not.
+std::optional<CarSession> Admit(RpcCore& core, grpc::ServerUnaryReactor* reactor,
+                                const grpc::Status& admitted, const std::string& session_id,
+                                std::int64_t epoch) {
+  if (!admitted.ok()) {
+    reactor->Finish(admitted);
+    return std::nullopt;
+  }
+  auto session = core.sessions().Resolve(session_id, epoch);
+  if (!session.ok()) {
+    reactor->Finish(ToGrpc(session.status()));
+    return std::nullopt;
+  }
+  return *std::move(session);
+}
+
+}  // namespace
+
 grpc::ServerUnaryReactor* StartReleaseVertex(RpcCore& core, grpc::CallbackServerContext* context,
                                              const v1::ReleaseVertexRequest* request,
                                              grpc::Status admitted) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  if (!admitted.ok()) {
-    reactor->Finish(admitted);
-    return reactor;
-  }
-  auto session = core.sessions().Resolve(request->session_id(), request->epoch());
-  if (!session.ok()) {
-    reactor->Finish(ToGrpc(session.status()));
-    return reactor;
-  }
+  const auto session = Admit(core, reactor, admitted, request->session_id(), request->epoch());
+  if (!session) return reactor;
   core.sessions().Touch(session->session_id);
   auto scope = std::make_shared<RpcCore::CallScope>(core);  // a drain waits for the call
   ReportDeparture(core, *session, request->vertex_id(), [reactor, scope](const Status& departed) {
@@ -78,16 +93,9 @@ grpc::ServerUnaryReactor* StartReportArrival(RpcCore& core, grpc::CallbackServer
                                              v1::ReportArrivalReply* reply,
                                              grpc::Status admitted) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  if (!admitted.ok()) {
-    reactor->Finish(admitted);
-    return reactor;
-  }
-  auto session = core.sessions().Resolve(request->session_id(), request->epoch());
-  if (!session.ok()) {
-    reactor->Finish(ToGrpc(session.status()));
-    return reactor;
-  }
-  auto scope = std::make_shared<RpcCore::CallScope>(core);
+  const auto session = Admit(core, reactor, admitted, request->session_id(), request->epoch());
+  if (!session) return reactor;
+  auto scope = std::make_shared<RpcCore::CallScope>(core);  // a drain waits for the call
   ReportArrival(core, *session, request->vertex_id(),
                 [reactor, reply, scope](const Result<bool>& arrived) {
                   if (!arrived.ok()) return reactor->Finish(ToGrpc(arrived.status()));
