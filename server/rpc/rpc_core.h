@@ -45,9 +45,9 @@ struct RpcLimits {
   std::int32_t max_audit_rows = 100000;
   // Threads running the blocking part of Fleet calls (CallWorkers): each
   // waits for a ledger commit at most, so a few serve any number of cars.
-  // They also bound a group commit: with 8, a thousand cars' arrivals and
-  // reservations queued for them (grant p50 350 ms against 130 ms with 64,
-  // bench/README.md swarm).
+  // Reservations, arrivals and departures hold none while their commit is
+  // made (the ledger's asynchronous forms), so these no longer bound a
+  // group commit; hellos, stream ends and exceptions still wait on them.
   int call_workers = 32;
 };
 
