@@ -142,11 +142,23 @@ TEST_F(WaitingCallsTest, AGrantRacingTheDeadlineIsAnsweredOnceAndNeverLost) {
     outs.push_back(std::make_unique<Outcome>());
     Outcome& out = *outs.back();
     const RequestId request = 10000 + i;
-    waits_.Add(WaiterFor(request, steady_clock::now() + std::chrono::microseconds(200), out));
+    // The grant lands from 200 µs before to 200 µs after the deadline,
+    // both timed from one moment taken once the writer thread is running:
+    // starting a thread (slow under TSan) is no part of the race, so on a
+    // slow machine both sides are late alike and either can still win.
+    std::atomic<bool> ready = false;
+    std::atomic<std::int64_t> start_ns = 0;
     std::thread writer([&] {
-      std::this_thread::sleep_for(std::chrono::microseconds((i * 7) % 1000));
+      ready = true;
+      while (start_ns.load() == 0) std::this_thread::yield();
+      const steady_clock::time_point start{std::chrono::nanoseconds(start_ns.load())};
+      std::this_thread::sleep_until(start + std::chrono::microseconds((i * 7) % 400));
       board_.Post(request, GrantOf(request));
     });
+    while (!ready) std::this_thread::yield();
+    const steady_clock::time_point start = steady_clock::now();
+    waits_.Add(WaiterFor(request, start + std::chrono::microseconds(200), out));
+    start_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(start.time_since_epoch()).count();
     ASSERT_TRUE(out.AwaitEnd());
     writer.join();
     bool given_up = false;
