@@ -45,7 +45,6 @@ int WalCheckpointer::OnCommit(void* self, sqlite3* db, const char* schema, int p
     // SQLite would, where no commit can append meanwhile. BUSY while the
     // thread is at it; the next commit tries again.
     (void)sqlite3_wal_checkpoint_v2(db, schema, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
-    ++c->inline_checkpoints_;
     return SQLITE_OK;
   }
   bool wake = false;
@@ -71,7 +70,6 @@ void WalCheckpointer::Loop() {
     int copied = 0;
     const int rc = sqlite3_wal_checkpoint_v2(db_.raw(), nullptr, SQLITE_CHECKPOINT_PASSIVE,
                                              &wal_frames, &copied);
-    ++checkpoints_;
     // Each pass copies only frames not copied yet, so going again at once
     // is no spin: it is the work of the frames appended during this one.
     behind = rc == SQLITE_OK && copied < wal_frames;

@@ -11,7 +11,6 @@
 #ifndef VALET_SERVER_STORE_WAL_CHECKPOINTER_H_
 #define VALET_SERVER_STORE_WAL_CHECKPOINTER_H_
 
-#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -36,10 +35,6 @@ class WalCheckpointer {
   WalCheckpointer(const WalCheckpointer&) = delete;
   WalCheckpointer& operator=(const WalCheckpointer&) = delete;
 
-  // Checkpoints run by the thread, and by the writer itself (below).
-  std::int64_t checkpoints() const { return checkpoints_.load(); }
-  std::int64_t inline_checkpoints() const { return inline_checkpoints_.load(); }
-
   // The WAL can start over only once a checkpoint has copied all of it, so
   // under commits without a pause the thread never gets there: at this
   // many times `wal_pages` the writer's commit checkpoints, as SQLite's own would.
@@ -58,8 +53,6 @@ class WalCheckpointer {
   CondVar cv_;
   bool due_ VALET_GUARDED_BY(mu_) = false;
   bool stopping_ VALET_GUARDED_BY(mu_) = false;
-  std::atomic<std::int64_t> checkpoints_{0};
-  std::atomic<std::int64_t> inline_checkpoints_{0};
   std::thread thread_;
 };
 
