@@ -41,12 +41,12 @@ void BM_AuditChainHash(benchmark::State& state) {
   AuditRecord row;
   row.seq = 12345;
   row.at_ms = 1700000000000;
-  row.kind = "grant";
+  row.kind = AuditKind::kGrant;
   row.car_id = "car-17";
   row.vertex_id = 42;
   row.grant_id = 99;
   row.request_id = 101;
-  row.detail = "path=1,2,3,4,5,6,7,8,9,10";
+  row.path = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
   std::string prev = GenesisHash();
   for (auto _ : state) {
     prev = ChainHash(prev, row);

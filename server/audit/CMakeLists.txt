@@ -3,6 +3,7 @@
 # (which the stores implement) and shares no code with the ledger's rules.
 add_library(valet_audit STATIC
   audit_chain.cc
+  audit_detail.cc
   audit_replay.cc)
 target_include_directories(valet_audit PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(valet_audit PUBLIC valet_domain valet_common PRIVATE OpenSSL::Crypto)

@@ -52,12 +52,17 @@ std::string CanonicalContent(const AuditRecord& row) {
   std::string out = "valet-audit-v1;";
   AppendField(out, std::to_string(row.seq));
   AppendField(out, std::to_string(row.at_ms));
-  AppendField(out, row.kind);
+  AppendField(out, AuditKindName(row.kind));
   AppendOptional(out, row.car_id);
   AppendOptional(out, row.vertex_id);
   AppendOptional(out, row.grant_id);
   AppendOptional(out, row.request_id);
   AppendField(out, row.detail);
+  // A field only rows with a path have: a row written before the path
+  // column (migration 0006) keeps the content, and so the hash, it had.
+  // Fields are length-prefixed, so the extra one cannot be confused with
+  // the end of a row without it.
+  if (!row.path.empty()) AppendField(out, FormatPath(row.path));
   return out;
 }
 

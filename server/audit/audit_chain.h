@@ -17,6 +17,7 @@ namespace valet {
 const std::string& GenesisHash();
 
 // Length-prefixed fields, so no two different rows share a content string.
+// The path is a trailing field present only when the row has one.
 std::string CanonicalContent(const AuditRecord& row);
 
 // Hex SHA-256 of prev_hash followed by CanonicalContent(row).

@@ -4,25 +4,10 @@
 #include <limits>
 
 #include "server/audit/audit_chain.h"
+#include "server/audit/audit_detail.h"
 
 namespace valet {
 namespace {
-
-// The vertex list after `key` ("path=", "in_doubt=") in a row's detail.
-std::optional<std::vector<VertexId>> ListIn(const std::string& detail, std::string_view key) {
-  std::size_t at = detail.find(key);
-  // A key only counts at the start of a word ("path=" is not in "xpath=").
-  while (at != std::string::npos && at > 0 && detail[at - 1] != ' ') at = detail.find(key, at + 1);
-  if (at == std::string::npos) return std::nullopt;
-  const std::size_t from = at + key.size();
-  const std::size_t end = detail.find(' ', from);
-  return ParsePath(std::string_view(detail).substr(
-      from, end == std::string::npos ? std::string::npos : end - from));
-}
-
-std::optional<std::vector<VertexId>> PathIn(const std::string& detail) {
-  return ListIn(detail, "path=");
-}
 
 bool Share(const std::vector<VertexId>& a, const std::vector<VertexId>& b) {
   for (std::size_t i = 1; i < a.size(); ++i) {
@@ -40,7 +25,8 @@ std::string Describe(const HoldRecord& h) {
 }  // namespace
 
 void AuditReplay::Violation(const AuditRecord& row, std::string what) {
-  violations_.push_back({row.seq, "audit row " + std::to_string(row.seq) + " (" + row.kind +
+  violations_.push_back({row.seq, "audit row " + std::to_string(row.seq) + " (" +
+                                      std::string(AuditKindName(row.kind)) +
                                       "): " + std::move(what)});
 }
 
@@ -167,9 +153,9 @@ void AuditReplay::Feed(const AuditRecord& row) {
     if (!vertex) Violation(row, "row names no vertex");
     return vertex.has_value();
   };
-  if (row.kind == "request") {
+  if (row.kind == AuditKind::kRequest) {
     // Invariant 9 (rules.h R3): one booking per target.
-    auto path = PathIn(row.detail);
+    auto path = PathOf(row);
     if (path && !path->empty()) {
       if (auto by = BookedBy(path->back(), car)) {
         Violation(row, "target " + std::to_string(path->back()) + " requested by " + car +
@@ -177,24 +163,24 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
   }
-  if (row.kind == "enter") {
+  if (row.kind == AuditKind::kEnter) {
     if (need_vertex()) Take(row, *vertex, car, HoldKind::kOccupied, std::nullopt);
-  } else if (row.kind == "pause" || row.kind == "resume") {
-    const bool paused = row.kind == "pause";
+  } else if (row.kind == AuditKind::kPause || row.kind == AuditKind::kResume) {
+    const bool paused = row.kind == AuditKind::kPause;
     if (row.car_id) {
       if (paused) paused_.insert(car); else paused_.erase(car);
     } else {
       everyone_paused_ = paused;  // the row does not name the connected cars it paused
       if (!paused) paused_.clear();
     }
-  } else if (row.kind == "request") {
-    auto path = PathIn(row.detail);
+  } else if (row.kind == AuditKind::kRequest) {
+    auto path = PathOf(row);
     if (!path || !row.request_id) {
       Violation(row, "request without path or request id");
       return;
     }
     requested_[*row.request_id] = *path;
-  } else if (row.kind == "wait") {
+  } else if (row.kind == AuditKind::kWait) {
     if (!row.request_id || requested_.count(*row.request_id) == 0) {
       Violation(row, "wait for an unknown request");
       return;
@@ -206,13 +192,13 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
     waiting_[*row.request_id] = Waiting{car, requested_[*row.request_id]};
-  } else if (row.kind == "deny" || row.kind == "withdraw") {
+  } else if (row.kind == AuditKind::kDeny || row.kind == AuditKind::kWithdraw) {
     if (row.request_id) {
       requested_.erase(*row.request_id);
       waiting_.erase(*row.request_id);
     }
-  } else if (row.kind == "grant") {
-    auto path = PathIn(row.detail);
+  } else if (row.kind == AuditKind::kGrant) {
+    auto path = PathOf(row);
     if (!path || path->size() < 2 || !row.grant_id) {
       Violation(row, "grant without a path of 2 or more vertices, or without grant id");
       return;
@@ -240,11 +226,11 @@ void AuditReplay::Feed(const AuditRecord& row) {
                          " where " + car + " does not stand");
     }
     FeedGrant(row, *path);
-  } else if (row.kind == "handoff") {
+  } else if (row.kind == AuditKind::kHandoff) {
     FeedHandoff(row);
-  } else if (row.kind == "cut") {
+  } else if (row.kind == AuditKind::kCut) {
     FeedCut(row);
-  } else if (row.kind == "arrive") {
+  } else if (row.kind == AuditKind::kArrive) {
     if (!need_vertex()) return;
     if (auto g = grants_.find(car); g != grants_.end() && g->second.active) {
       // F3: a car may not drive past a vertex it still waits to be handed.
@@ -267,7 +253,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
     it->second.kind = HoldKind::kOccupied;
     it->second.since_seq = row.seq;
     if (row.detail.find("grant_done=1") != std::string::npos) EndGrant(car);
-  } else if (row.kind == "keep") {
+  } else if (row.kind == AuditKind::kKeep) {
     // R6: the car's occupied hold becomes a reservation of its active grant.
     if (!need_vertex()) return;
     auto it = holds_.find(*vertex);
@@ -283,30 +269,30 @@ void AuditReplay::Feed(const AuditRecord& row) {
     it->second.kind = HoldKind::kReserved;
     it->second.grant_id = g->second.id;
     it->second.since_seq = row.seq;
-  } else if (row.kind == "release") {
+  } else if (row.kind == AuditKind::kRelease) {
     if (need_vertex()) Drop(row, *vertex, car);
     if (row.detail.find("grant_revoked=1") != std::string::npos) EndGrant(car);
-  } else if (row.kind == "force_release") {
+  } else if (row.kind == AuditKind::kForceRelease) {
     if (need_vertex()) Drop(row, *vertex, std::nullopt);
     if (auto g = grants_.find(car); g != grants_.end() && vertex && g->second.active &&
                                     g->second.path.back() == *vertex) {
       EndGrant(car);
     }
-  } else if (row.kind == "block") {
+  } else if (row.kind == AuditKind::kBlock) {
     if (need_vertex()) {
       Take(row, *vertex, std::string(kOperatorHolder), HoldKind::kBlocked, std::nullopt);
     }
-  } else if (row.kind == "unblock") {
+  } else if (row.kind == AuditKind::kUnblock) {
     if (need_vertex()) Drop(row, *vertex, std::string(kOperatorHolder));
-  } else if (row.kind == "quarantine" || row.kind == "in_doubt") {
-    if (row.kind == "in_doubt") EndGrant(car);
+  } else if (row.kind == AuditKind::kQuarantine || row.kind == AuditKind::kInDoubt) {
+    if (row.kind == AuditKind::kInDoubt) EndGrant(car);
     for (auto& [v, h] : holds_) {
       if (h.holder == car) {
         h.kind = HoldKind::kQuarantined;
         h.since_seq = row.seq;
       }
     }
-  } else if (row.kind == "occupy") {
+  } else if (row.kind == AuditKind::kOccupy) {
     // The ledger follows an off-path car (rules C1, C2): a free vertex, or
     // one the car already holds, becomes occupied by it. Its grant ended (C3).
     EndGrant(car);
@@ -322,7 +308,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       it->second.grant_id = std::nullopt;
       it->second.since_seq = row.seq;
     }
-  } else if (row.kind == "resync") {
+  } else if (row.kind == AuditKind::kResync) {
     if (!row.grant_id) EndGrant(car);
     if (!need_vertex()) return;
     // What the resync left in doubt stays quarantined (rules.h, P1).
@@ -356,8 +342,8 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
   }
-  if (row.kind == "stop") {
-    if (auto cut = PathIn(row.detail); cut && !cut->empty()) {
+  if (row.kind == AuditKind::kStop) {
+    if (auto cut = PathOf(row); cut && !cut->empty()) {
       grant_target_[car] = cut->back();
       if (auto g = grants_.find(car); g != grants_.end()) {
         // Its claims beyond the stop go with the path (rules.h F2).
@@ -370,7 +356,7 @@ void AuditReplay::Feed(const AuditRecord& row) {
       }
     }
   }
-  if (row.kind == "leave") EndGrant(car);
+  if (row.kind == AuditKind::kLeave) EndGrant(car);
   // Every other kind (stop, leave, deadlock, server events) changes no hold;
   // the releases they cause have rows of their own.
 }
@@ -415,7 +401,7 @@ void AuditReplay::FeedGrant(const AuditRecord& row, const std::vector<VertexId>&
   const std::string car = row.car_id.value_or("");
   const GrantId id = *row.grant_id;
   std::set<VertexId> claims;
-  if (row.detail.find(" claims=") != std::string::npos) {
+  if (KeyAt(row.detail, "claims=") != std::string::npos) {
     pipelining_ = true;
     if (auto listed = ListIn(row.detail, "claims=")) claims.insert(listed->begin(), listed->end());
   }
@@ -491,7 +477,7 @@ void AuditReplay::FeedHandoff(const AuditRecord& row) {
 
 void AuditReplay::FeedCut(const AuditRecord& row) {
   const std::string car = row.car_id.value_or("");
-  auto kept = PathIn(row.detail);
+  auto kept = PathOf(row);
   auto g = grants_.find(car);
   if (!kept || kept->empty() || g == grants_.end() || !row.grant_id ||
       g->second.id != *row.grant_id) {

@@ -20,7 +20,7 @@ namespace valet {
 struct AuditQuery {
   std::optional<std::string> car_id;
   std::optional<VertexId> vertex_id;
-  std::optional<std::string> kind;
+  std::optional<AuditKind> kind;
   std::optional<std::int64_t> since_ms;  // inclusive
   std::optional<std::int64_t> until_ms;  // exclusive
   AuditSeq after_seq = 0;                // rows with seq > after_seq

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "server/domain/audit_kind.h"
 #include "server/domain/ids.h"
 
 namespace valet {
@@ -68,12 +69,16 @@ struct RequestRecord {
 struct AuditRecord {
   AuditSeq seq = 0;
   std::int64_t at_ms = 0;
-  std::string kind;
+  AuditKind kind = AuditKind::kEnter;
   std::optional<std::string> car_id;
   std::optional<VertexId> vertex_id;
   std::optional<GrantId> grant_id;
   std::optional<RequestId> request_id;
   std::string detail;
+  // The path the row is about (migration 0006): a request's or a grant's
+  // whole path, the part a cut or a stop leaves. Empty for other rows, and
+  // for rows written before it, whose detail says "path=" instead.
+  std::vector<VertexId> path;
   std::string prev_hash;
   std::string hash;
   bool operator==(const AuditRecord&) const = default;

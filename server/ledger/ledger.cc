@@ -259,12 +259,13 @@ class Ledger::Writer {
   // what the ledger committed, so a listener hears exactly that.
   void AnnounceFollow(const AuditRecord& row) {
     const LedgerListener& l = options_.listener;
-    if (row.kind == "handoff" && l.on_handoff && row.car_id && row.vertex_id && row.grant_id) {
+    if (row.kind == AuditKind::kHandoff && l.on_handoff && row.car_id && row.vertex_id &&
+        row.grant_id) {
       l.on_handoff(HandOff{*row.grant_id, *row.car_id, *row.vertex_id, Word(row.detail, "from=")});
-    } else if (row.kind == "cut" && l.on_cut && row.car_id && row.vertex_id && row.grant_id) {
-      l.on_cut(Cut{*row.grant_id, *row.car_id, *row.vertex_id,
-                   ParsePath(Word(row.detail, "path=")).value_or(std::vector<VertexId>{}),
-                   row.request_id, Word(row.detail, "reason=")});
+    } else if (row.kind == AuditKind::kCut && l.on_cut && row.car_id && row.vertex_id &&
+               row.grant_id) {
+      l.on_cut(Cut{*row.grant_id, *row.car_id, *row.vertex_id, row.path, row.request_id,
+                   Word(row.detail, "reason=")});
     }
   }
 
@@ -302,16 +303,23 @@ class Ledger::Writer {
     if (fresh.empty() && fresh_stalls.empty()) return std::nullopt;
     Txn txn(state_, options_.now_ms());
     for (const Stall& stall : fresh_stalls) {
-      txn.Audit({.kind = "stall", .car_id = stall.car_id, .vertex_id = stall.at,
-                 .grant_id = std::nullopt, .request_id = stall.request_id,
+      txn.Audit({.kind = AuditKind::kStall,
+                 .car_id = stall.car_id,
+                 .vertex_id = stall.at,
+                 .grant_id = std::nullopt,
+                 .request_id = stall.request_id,
                  .detail = "chain=" + stall.Describe()});
     }
     for (const auto& cycle : fresh) {
       std::string text;
       for (const std::string& car : cycle) text += car + " -> ";
       text += cycle.front();
-      txn.Audit({.kind = "deadlock", .car_id = cycle.front(), .vertex_id = std::nullopt,
-                 .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "cycle=" + text});
+      txn.Audit({.kind = AuditKind::kDeadlock,
+                 .car_id = cycle.front(),
+                 .vertex_id = std::nullopt,
+                 .grant_id = std::nullopt,
+                 .request_id = std::nullopt,
+                 .detail = "cycle=" + text});
     }
     std::vector<Change> changes;
     changes.push_back(txn.TakeChange());
@@ -698,9 +706,8 @@ Status Ledger::CloseGrants(std::string reason) {
   return CallStatus([&](Txn& txn, GrantedList&) { return rules::CloseGrants(txn, reason); });
 }
 
-Status Ledger::Record(std::string kind, std::optional<std::string> car_id,
-                      std::optional<VertexId> vertex, std::string detail,
-                      ManagerChange manager) {
+Status Ledger::Record(AuditKind kind, std::optional<std::string> car_id,
+                      std::optional<VertexId> vertex, std::string detail, ManagerChange manager) {
   return CallStatus([&](Txn& txn, GrantedList&) {
     VALET_RETURN_IF_ERROR(rules::Record(txn, kind, car_id, vertex, detail));
     if (!manager.empty()) txn.SaveManager(manager, txn.state().last_seq);

@@ -296,9 +296,8 @@ class Ledger {
 
   // Audits a server event that changes no hold (obstruction, shutdown, …),
   // in one transaction with the parking manager's rows that changed with it.
-  Status Record(std::string kind, std::optional<std::string> car_id,
-                std::optional<VertexId> vertex, std::string detail,
-                ManagerChange manager = {});
+  Status Record(AuditKind kind, std::optional<std::string> car_id, std::optional<VertexId> vertex,
+                std::string detail, ManagerChange manager = {});
   // The parking manager's rows alone, for a change no audit row of its own
   // records (a car that left the lot: the ledger's leave row did).
   Status SaveManager(ManagerChange manager);

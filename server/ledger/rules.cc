@@ -126,13 +126,16 @@ Grant GrantPath(Txn& txn, const std::string& car, Epoch epoch, const std::vector
     claimed += (claimed.empty() ? "" : ",") + V(path[i]);
     after += (after.empty() ? "" : ",") + claims.back().after;
   }
-  const AuditSeq seq = txn.Audit(
-      {.kind = "grant", .car_id = car, .vertex_id = path.back(), .grant_id = id,
-       .request_id = request,
-       .detail = "path=" + FormatPath(path) +
-                 (!txn.state().pipelining ? ""
-                  : claims.empty()        ? " claims=none"
-                                          : " claims=" + claimed + " after=" + after)});
+  const AuditSeq seq =
+      txn.Audit({.kind = AuditKind::kGrant,
+                 .car_id = car,
+                 .vertex_id = path.back(),
+                 .grant_id = id,
+                 .request_id = request,
+                 .detail = !txn.state().pipelining ? ""
+                           : claims.empty()        ? "claims=none"
+                                                   : "claims=" + claimed + " after=" + after},
+                path);
   txn.PutGrant(GrantRecord{id, car, epoch, path, GrantState::kActive, seq, request});
   for (std::size_t i = 1; i < path.size(); ++i) {
     // A vertex the car still occupies (it has not yet left it) stays as is;
@@ -145,8 +148,12 @@ Grant GrantPath(Txn& txn, const std::string& car, Epoch epoch, const std::vector
 
 void ReleaseHold(Txn& txn, VertexId vertex, const std::string& why) {
   const HoldRecord hold = *txn.state().FindHold(vertex);
-  txn.Audit({.kind = "release", .car_id = hold.holder, .vertex_id = vertex,
-             .grant_id = hold.grant_id, .request_id = std::nullopt, .detail = why});
+  txn.Audit({.kind = AuditKind::kRelease,
+             .car_id = hold.holder,
+             .vertex_id = vertex,
+             .grant_id = hold.grant_id,
+             .request_id = std::nullopt,
+             .detail = why});
   txn.EraseHold(vertex);
 }
 
@@ -164,10 +171,13 @@ bool KeepForGrant(Txn& txn, const HoldRecord& hold, const GrantRecord& grant) {
   HoldRecord kept = hold;
   kept.kind = HoldKind::kReserved;
   kept.grant_id = grant.grant_id;
-  kept.since_seq = txn.Audit({.kind = "keep", .car_id = hold.holder, .vertex_id = hold.vertex_id,
-                              .grant_id = grant.grant_id, .request_id = std::nullopt,
-                              .detail = "reason=grant " + std::to_string(grant.grant_id) +
-                                        " passes it again"});
+  kept.since_seq =
+      txn.Audit({.kind = AuditKind::kKeep,
+                 .car_id = hold.holder,
+                 .vertex_id = hold.vertex_id,
+                 .grant_id = grant.grant_id,
+                 .request_id = std::nullopt,
+                 .detail = "reason=grant " + std::to_string(grant.grant_id) + " passes it again"});
   txn.UpdateHold(std::move(kept));
   return true;
 }
@@ -181,8 +191,12 @@ void EndGrant(Txn& txn, const GrantRecord& grant, GrantState state) {
 void WithdrawAll(Txn& txn, const std::string& car, const std::string& why) {
   while (const RequestRecord* r = txn.state().WaitingOf(car)) {
     RequestRecord w = *r;
-    txn.Audit({.kind = "withdraw", .car_id = car, .vertex_id = std::nullopt,
-               .grant_id = std::nullopt, .request_id = w.request_id, .detail = why});
+    txn.Audit({.kind = AuditKind::kWithdraw,
+               .car_id = car,
+               .vertex_id = std::nullopt,
+               .grant_id = std::nullopt,
+               .request_id = w.request_id,
+               .detail = why});
     w.state = RequestState::kWithdrawn;
     txn.PutRequest(std::move(w));
   }
@@ -344,11 +358,14 @@ void CutBefore(Txn& txn, const GrantRecord& grant, VertexId before, const std::s
     }
   }
   const AuditSeq seq = txn.Audit(
-      {.kind = "cut", .car_id = grant.car_id, .vertex_id = before, .grant_id = grant.grant_id,
+      {.kind = AuditKind::kCut,
+       .car_id = grant.car_id,
+       .vertex_id = before,
+       .grant_id = grant.grant_id,
        .request_id = requeued,
-       .detail = "path=" + FormatPath(cut.path) +
-                 " requeue=" + (requeued ? FormatPath(rest) : std::string("none")) +
-                 " cause=" + (cause.empty() ? std::string("none") : cause) + " reason=" + why});
+       .detail = "requeue=" + (requeued ? FormatPath(rest) : std::string("none")) +
+                 " cause=" + (cause.empty() ? std::string("none") : cause) + " reason=" + why},
+      cut.path);
   for (std::size_t i = at; i < grant.path.size(); ++i) {
     const HoldRecord* h = s.FindHold(grant.path[i]);
     if (h != nullptr && h->holder == grant.car_id && h->kind == HoldKind::kReserved) {
@@ -376,8 +393,11 @@ void HandOver(Txn& txn, VertexId vertex, const GrantRecord& to) {
       break;
     }
   }
-  const AuditSeq seq = txn.Audit({.kind = "handoff", .car_id = to.car_id, .vertex_id = vertex,
-                                  .grant_id = to.grant_id, .request_id = std::nullopt,
+  const AuditSeq seq = txn.Audit({.kind = AuditKind::kHandoff,
+                                  .car_id = to.car_id,
+                                  .vertex_id = vertex,
+                                  .grant_id = to.grant_id,
+                                  .request_id = std::nullopt,
                                   .detail = "from=" + from + " to=" + to.car_id});
   txn.InsertHold(HoldRecord{vertex, to.car_id, HoldKind::kReserved, to.grant_id, seq});
 }
@@ -401,7 +421,9 @@ void CutOwnClaims(Txn& txn, const std::string& car_id, const std::string& cause)
 void Settle(Txn& txn) {
   const LedgerState& s = txn.state();
   if (!s.pipelining) return;
-  const std::string cause = txn.change().audit.empty() ? "" : txn.change().audit.back().kind;
+  const std::string cause = txn.change().audit.empty()
+                                ? std::string()
+                                : std::string(AuditKindName(txn.change().audit.back().kind));
   while (true) {
     const follow::Queues queues = follow::ClaimQueues(s);
     std::optional<std::tuple<GrantId, VertexId, std::string>> cut;
@@ -456,14 +478,6 @@ void Settle(Txn& txn) {
 
 }  // namespace
 
-bool IsHoldKind(std::string_view kind) {
-  static const std::set<std::string_view> kKinds = {
-      "enter", "resync", "request", "grant", "wait", "deny", "withdraw", "arrive", "release",
-      "stop", "quarantine", "in_doubt", "leave", "block", "unblock", "force_release", "deadlock",
-      "stall", "close_grants", "occupy", "handoff", "cut", "keep"};
-  return kKinds.count(kind) > 0;
-}
-
 Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, VertexId vertex,
                        std::optional<RobotId> robot, Granted& granted) {
   VALET_RETURN_IF_ERROR(CheckCarId("car id", car_id));
@@ -484,8 +498,11 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
                                         car_id + " before it left); an operator must confirm "
                                         "it is empty (Admin.ForceRelease) before a car enters there");
     }
-    const AuditSeq seq = txn.Audit({.kind = "enter", .car_id = car_id, .vertex_id = vertex,
-                                    .grant_id = std::nullopt, .request_id = std::nullopt,
+    const AuditSeq seq = txn.Audit({.kind = AuditKind::kEnter,
+                                    .car_id = car_id,
+                                    .vertex_id = vertex,
+                                    .grant_id = std::nullopt,
+                                    .request_id = std::nullopt,
                                     .detail = "epoch=" + std::to_string(epoch) + RobotText(robot)});
     txn.PutCar(CarRecord{car_id, epoch, false, true, robot, false});
     txn.InsertHold(HoldRecord{vertex, car_id, HoldKind::kOccupied, std::nullopt, seq});
@@ -531,13 +548,14 @@ Result<Session> Attach(const Lot& lot, Txn& txn, const std::string& car_id, Vert
     }
   }
   if (ended) EndGrant(txn, *ended, end_state);
-  const AuditSeq seq = txn.Audit({.kind = "resync", .car_id = car_id, .vertex_id = vertex,
-                                  .grant_id = ended ? std::nullopt
-                                                    : (grant ? std::optional(grant->grant_id)
-                                                             : std::nullopt),
-                                  .request_id = std::nullopt,
-                                  .detail = "epoch=" + std::to_string(epoch) + RobotText(robot) +
-                                            (doubt.empty() ? "" : " in_doubt=" + Join(doubt))});
+  const AuditSeq seq = txn.Audit(
+      {.kind = AuditKind::kResync,
+       .car_id = car_id,
+       .vertex_id = vertex,
+       .grant_id = ended ? std::nullopt : (grant ? std::optional(grant->grant_id) : std::nullopt),
+       .request_id = std::nullopt,
+       .detail = "epoch=" + std::to_string(epoch) + RobotText(robot) +
+                 (doubt.empty() ? "" : " in_doubt=" + Join(doubt))});
   for (VertexId v : keep) {
     const HoldRecord* h = txn.state().FindHold(v);
     if (h == nullptr) {
@@ -594,10 +612,13 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
 
   ReserveOutcome out;
   out.request_id = txn.NextRequestId();
-  const std::string path_text = "path=" + FormatPath(r.path);
-  const AuditSeq requested = txn.Audit(
-      {.kind = "request", .car_id = r.car_id, .vertex_id = r.path.back(), .grant_id = std::nullopt,
-       .request_id = out.request_id, .detail = path_text + (r.wait ? " wait=1" : " wait=0")});
+  const AuditSeq requested = txn.Audit({.kind = AuditKind::kRequest,
+                                        .car_id = r.car_id,
+                                        .vertex_id = r.path.back(),
+                                        .grant_id = std::nullopt,
+                                        .request_id = out.request_id,
+                                        .detail = r.wait ? "wait=1" : "wait=0"},
+                                       r.path);
   out.conflicts =
       ConflictsFor(s, WaitGraph(s), follow::ClaimQueues(s), r.car_id, r.path, out.request_id);
   if (out.conflicts.empty()) {
@@ -611,14 +632,22 @@ Result<ReserveOutcome> Reserve(const Lot& lot, Txn& txn, const ReserveRequest& r
   const std::string why = "blocked_by=" + DescribeConflicts(out.conflicts);
   if (r.wait) {
     out.kind = ReserveOutcome::Kind::kWaiting;
-    txn.Audit({.kind = "wait", .car_id = r.car_id, .vertex_id = r.path.back(),
-               .grant_id = std::nullopt, .request_id = out.request_id, .detail = why});
+    txn.Audit({.kind = AuditKind::kWait,
+               .car_id = r.car_id,
+               .vertex_id = r.path.back(),
+               .grant_id = std::nullopt,
+               .request_id = out.request_id,
+               .detail = why});
     txn.PutRequest(RequestRecord{out.request_id, r.car_id, r.path, RequestState::kWaiting,
                                  std::nullopt, requested});
   } else {
     out.kind = ReserveOutcome::Kind::kDenied;
-    txn.Audit({.kind = "deny", .car_id = r.car_id, .vertex_id = r.path.back(),
-               .grant_id = std::nullopt, .request_id = out.request_id, .detail = why});
+    txn.Audit({.kind = AuditKind::kDeny,
+               .car_id = r.car_id,
+               .vertex_id = r.path.back(),
+               .grant_id = std::nullopt,
+               .request_id = out.request_id,
+               .detail = why});
   }
   return out;
 }
@@ -640,8 +669,12 @@ Status Withdraw(Txn& txn, const std::string& car_id, Epoch epoch, RequestId requ
     return Status::Aborted("stale epoch " + std::to_string(epoch) + " for " + car_id);
   }
   RequestRecord w = it->second;
-  txn.Audit({.kind = "withdraw", .car_id = car_id, .vertex_id = std::nullopt,
-             .grant_id = std::nullopt, .request_id = request, .detail = "reason=" + reason});
+  txn.Audit({.kind = AuditKind::kWithdraw,
+             .car_id = car_id,
+             .vertex_id = std::nullopt,
+             .grant_id = std::nullopt,
+             .request_id = request,
+             .detail = "reason=" + reason});
   w.state = RequestState::kWithdrawn;
   txn.PutRequest(std::move(w));
   PromoteWaiting(txn, granted);
@@ -692,8 +725,11 @@ Status Arrive(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
     }
   }
   const bool done = grant != nullptr && grant->path.back() == vertex;
-  const AuditSeq seq = txn.Audit({.kind = "arrive", .car_id = car_id, .vertex_id = vertex,
-                                  .grant_id = h.grant_id, .request_id = std::nullopt,
+  const AuditSeq seq = txn.Audit({.kind = AuditKind::kArrive,
+                                  .car_id = car_id,
+                                  .vertex_id = vertex,
+                                  .grant_id = h.grant_id,
+                                  .request_id = std::nullopt,
                                   .detail = done ? "grant_done=1" : ""});
   h.kind = HoldKind::kOccupied;
   h.since_seq = seq;
@@ -755,8 +791,13 @@ Status StopAt(const Lot& lot, Txn& txn, const std::string& car_id, Epoch epoch, 
   GrantRecord cut = *grant;
   cut.path.resize(keep);
   const bool arrived = h->kind == HoldKind::kOccupied;
-  txn.Audit({.kind = "stop", .car_id = car_id, .vertex_id = vertex, .grant_id = grant->grant_id,
-             .request_id = std::nullopt, .detail = "path=" + FormatPath(cut.path) + " reason=" + reason});
+  txn.Audit({.kind = AuditKind::kStop,
+             .car_id = car_id,
+             .vertex_id = vertex,
+             .grant_id = grant->grant_id,
+             .request_id = std::nullopt,
+             .detail = "reason=" + reason},
+            cut.path);
   const GrantRecord whole = *grant;
   for (std::size_t i = keep; i < whole.path.size(); ++i) {
     const HoldRecord* ahead = s.FindHold(whole.path[i]);
@@ -786,8 +827,11 @@ Status Quarantine(Txn& txn, const std::string& car_id, Epoch epoch, const std::s
   CarRecord lost = *car;
   WithdrawAll(txn, car_id, "reason=lost");
   CutOwnClaims(txn, car_id, "quarantine");
-  const AuditSeq seq = txn.Audit({.kind = "quarantine", .car_id = car_id, .vertex_id = std::nullopt,
-                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+  const AuditSeq seq = txn.Audit({.kind = AuditKind::kQuarantine,
+                                  .car_id = car_id,
+                                  .vertex_id = std::nullopt,
+                                  .grant_id = std::nullopt,
+                                  .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
   QuarantineHolds(txn, car_id, seq);
   lost.lost = true;
@@ -837,8 +881,11 @@ Result<PoseOutcome> FollowPose(const Lot& lot, Txn& txn, const std::string& car_
     // C2: what it already occupies, or holds in doubt, stays as it is, with
     // no row (a repeated OFF_PATH report).
     if (h != nullptr && h->kind != HoldKind::kReserved) continue;
-    const AuditSeq seq = txn.Audit({.kind = "occupy", .car_id = car_id, .vertex_id = v,
-                                    .grant_id = std::nullopt, .request_id = std::nullopt,
+    const AuditSeq seq = txn.Audit({.kind = AuditKind::kOccupy,
+                                    .car_id = car_id,
+                                    .vertex_id = v,
+                                    .grant_id = std::nullopt,
+                                    .request_id = std::nullopt,
                                     .detail = "reason=" + reason});
     if (h == nullptr) {
       txn.InsertHold(HoldRecord{v, car_id, HoldKind::kOccupied, std::nullopt, seq});
@@ -865,8 +912,11 @@ Status MarkInDoubt(Txn& txn, const std::string& car_id, const std::string& reaso
   if (reason.empty()) return Status::InvalidArgument("putting a car in doubt needs a reason");
   CarRecord doubted = *car;
   WithdrawAll(txn, car_id, "reason=in_doubt");
-  const AuditSeq seq = txn.Audit({.kind = "in_doubt", .car_id = car_id, .vertex_id = std::nullopt,
-                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+  const AuditSeq seq = txn.Audit({.kind = AuditKind::kInDoubt,
+                                  .car_id = car_id,
+                                  .vertex_id = std::nullopt,
+                                  .grant_id = std::nullopt,
+                                  .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
   QuarantineHolds(txn, car_id, seq);
   if (const GrantRecord* g = s.ActiveGrantOf(car_id)) EndGrant(txn, *g, GrantState::kRevoked);
@@ -964,13 +1014,16 @@ Result<ResyncOutcome> ResyncCar(const Lot& lot, Txn& txn, const ResyncOrder& ord
   // The replay reads a resync row's "in_doubt=" list (rule P1): this one
   // leaves nothing in doubt, said before the reason so that no text of the
   // reason can be read as that list.
-  const AuditSeq seq = txn.Audit(
-      {.kind = "resync", .car_id = car_id, .vertex_id = order.vertex, .grant_id = std::nullopt,
-       .request_id = std::nullopt,
-       .detail = "epoch=" + std::to_string(car->epoch) + " by=" +
-                 (order.automatic ? "server" : "operator") + " " + where +
-                 (out.released.empty() ? "" : " released=" + Join(released)) +
-                 " in_doubt= reason=" + order.reason});
+  const AuditSeq seq =
+      txn.Audit({.kind = AuditKind::kResync,
+                 .car_id = car_id,
+                 .vertex_id = order.vertex,
+                 .grant_id = std::nullopt,
+                 .request_id = std::nullopt,
+                 .detail = "epoch=" + std::to_string(car->epoch) +
+                           " by=" + (order.automatic ? "server" : "operator") + " " + where +
+                           (out.released.empty() ? "" : " released=" + Join(released)) +
+                           " in_doubt= reason=" + order.reason});
   if (!stands) {
     txn.InsertHold(HoldRecord{order.vertex, car_id, HoldKind::kOccupied, std::nullopt, seq});
   } else {
@@ -990,8 +1043,12 @@ Status Leave(Txn& txn, const std::string& car_id, Epoch epoch, const std::string
   VALET_ASSIGN_OR_RETURN(auto car, CheckCar(s, car_id, epoch));
   CarRecord gone = *car;
   WithdrawAll(txn, car_id, "reason=leave");
-  txn.Audit({.kind = "leave", .car_id = car_id, .vertex_id = std::nullopt,
-             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  txn.Audit({.kind = AuditKind::kLeave,
+             .car_id = car_id,
+             .vertex_id = std::nullopt,
+             .grant_id = std::nullopt,
+             .request_id = std::nullopt,
+             .detail = "reason=" + reason});
   const std::set<VertexId> held = s.HoldsOf(car_id);
   for (VertexId v : held) {
     // Rule P2: a vertex in doubt stays so; the car leaving says nothing of
@@ -1016,8 +1073,11 @@ Status Block(const Lot& lot, Txn& txn, VertexId vertex, const std::string& reaso
                                       std::string(HoldKindName(h->kind)) + " by " + h->holder +
                                       "; wait until it is free or force-release it first");
   }
-  const AuditSeq seq = txn.Audit({.kind = "block", .car_id = std::nullopt, .vertex_id = vertex,
-                                  .grant_id = std::nullopt, .request_id = std::nullopt,
+  const AuditSeq seq = txn.Audit({.kind = AuditKind::kBlock,
+                                  .car_id = std::nullopt,
+                                  .vertex_id = vertex,
+                                  .grant_id = std::nullopt,
+                                  .request_id = std::nullopt,
                                   .detail = "reason=" + reason});
   txn.InsertHold(HoldRecord{vertex, std::string(kOperatorHolder), HoldKind::kBlocked,
                             std::nullopt, seq});
@@ -1031,8 +1091,12 @@ Status Unblock(const Lot& lot, Txn& txn, VertexId vertex, const std::string& rea
   if (h == nullptr || h->kind != HoldKind::kBlocked) {
     return Status::FailedPrecondition("vertex " + V(vertex) + " is not blocked");
   }
-  txn.Audit({.kind = "unblock", .car_id = std::nullopt, .vertex_id = vertex,
-             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  txn.Audit({.kind = AuditKind::kUnblock,
+             .car_id = std::nullopt,
+             .vertex_id = vertex,
+             .grant_id = std::nullopt,
+             .request_id = std::nullopt,
+             .detail = "reason=" + reason});
   txn.EraseHold(vertex);
   PromoteWaiting(txn, granted);
   return Status::Ok();
@@ -1075,9 +1139,11 @@ Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string
   const GrantRecord* grant = s.ActiveGrantOf(hold.holder);
   const std::optional<GrantRecord> ended =
       grant != nullptr && grant->path.back() == vertex ? std::optional(*grant) : std::nullopt;
-  txn.Audit({.kind = "force_release",
+  txn.Audit({.kind = AuditKind::kForceRelease,
              .car_id = hold.holder == kOperatorHolder ? std::nullopt : std::optional(hold.holder),
-             .vertex_id = vertex, .grant_id = hold.grant_id, .request_id = std::nullopt,
+             .vertex_id = vertex,
+             .grant_id = hold.grant_id,
+             .request_id = std::nullopt,
              .detail = "was=" + std::string(HoldKindName(hold.kind)) + " reason=" + reason});
   txn.EraseHold(vertex);
   if (ended) EndGrant(txn, *ended, GrantState::kRevoked);
@@ -1085,16 +1151,10 @@ Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string
   return Status::Ok();
 }
 
-Status Record(Txn& txn, const std::string& kind, const std::optional<std::string>& car_id,
+Status Record(Txn& txn, AuditKind kind, const std::optional<std::string>& car_id,
               std::optional<VertexId> vertex, const std::string& detail) {
-  const bool word = !kind.empty() && kind.size() <= 32 &&
-                    std::all_of(kind.begin(), kind.end(),
-                                [](char c) { return (c >= 'a' && c <= 'z') || c == '_'; });
-  if (!word) {
-    return Status::InvalidArgument("event kind '" + kind + "' must be 1-32 of a-z and '_'");
-  }
-  if (IsHoldKind(kind)) {
-    return Status::InvalidArgument("event kind '" + kind +
+  if (IsLedgerKind(kind)) {
+    return Status::InvalidArgument("event kind '" + std::string(AuditKindName(kind)) +
                                    "' is reserved for the ledger's own changes");
   }
   txn.Audit({.kind = kind, .car_id = car_id, .vertex_id = vertex, .grant_id = std::nullopt,
@@ -1105,8 +1165,11 @@ Status Record(Txn& txn, const std::string& kind, const std::optional<std::string
 Status Pause(Txn& txn, const std::vector<std::string>& cars,
              const std::optional<std::string>& car_id, const std::string& reason, bool paused,
              Granted& granted) {
-  txn.Audit({.kind = paused ? "pause" : "resume", .car_id = car_id, .vertex_id = std::nullopt,
-             .grant_id = std::nullopt, .request_id = std::nullopt,
+  txn.Audit({.kind = paused ? AuditKind::kPause : AuditKind::kResume,
+             .car_id = car_id,
+             .vertex_id = std::nullopt,
+             .grant_id = std::nullopt,
+             .request_id = std::nullopt,
              .detail = "reason=" + reason + " cars=" + std::to_string(cars.size())});
   for (const std::string& car : cars) {
     if (paused) {
@@ -1122,8 +1185,12 @@ Status Pause(Txn& txn, const std::vector<std::string>& cars,
 Status CloseGrants(Txn& txn, const std::string& reason) {
   if (reason.empty()) return Status::InvalidArgument("closing the lot to new grants needs a reason");
   if (txn.state().grants_closed) return Status::Ok();
-  txn.Audit({.kind = "close_grants", .car_id = std::nullopt, .vertex_id = std::nullopt,
-             .grant_id = std::nullopt, .request_id = std::nullopt, .detail = "reason=" + reason});
+  txn.Audit({.kind = AuditKind::kCloseGrants,
+             .car_id = std::nullopt,
+             .vertex_id = std::nullopt,
+             .grant_id = std::nullopt,
+             .request_id = std::nullopt,
+             .detail = "reason=" + reason});
   txn.CloseGrants(reason);
   return Status::Ok();
 }

@@ -292,7 +292,8 @@ Status ForceRelease(const Lot& lot, Txn& txn, VertexId vertex, const std::string
                     Granted& granted);
 // No grant is made from now on, neither new nor to waiting requests.
 Status CloseGrants(Txn& txn, const std::string& reason);
-Status Record(Txn& txn, const std::string& kind, const std::optional<std::string>& car_id,
+// An event (audit_kind.h); a ledger kind is refused.
+Status Record(Txn& txn, AuditKind kind, const std::optional<std::string>& car_id,
               std::optional<VertexId> vertex, const std::string& detail);
 
 // Grants, in FIFO order, every waiting request that no longer conflicts.
@@ -310,9 +311,6 @@ std::map<RequestId, std::vector<Conflict>> WaitingFor(const LedgerState& state);
 // blockers ends in a car with no plan to move, an operator block or a lost
 // car's quarantine. Chains that loop are deadlocks (FindDeadlocks).
 std::vector<Stall> FindStalls(const LedgerState& state);
-
-// Audit kinds that change holds; Record() refuses them.
-bool IsHoldKind(std::string_view kind);
 
 }  // namespace valet::rules
 

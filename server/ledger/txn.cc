@@ -7,16 +7,17 @@
 
 namespace valet {
 
-AuditSeq Txn::Audit(AuditFields f) {
+AuditSeq Txn::Audit(AuditFields f, std::vector<VertexId> path) {
   AuditRecord row;
   row.seq = state_.last_seq + 1;
   row.at_ms = now_ms_;
-  row.kind = std::move(f.kind);
+  row.kind = f.kind;
   row.car_id = std::move(f.car_id);
   row.vertex_id = f.vertex_id;
   row.grant_id = f.grant_id;
   row.request_id = f.request_id;
   row.detail = std::move(f.detail);
+  row.path = std::move(path);
   row.prev_hash = state_.last_hash;
   row.hash = ChainHash(row.prev_hash, row);
   state_.last_seq = row.seq;

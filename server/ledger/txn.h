@@ -18,7 +18,7 @@
 namespace valet {
 
 struct AuditFields {
-  std::string kind;
+  AuditKind kind = AuditKind::kEnter;
   std::optional<std::string> car_id;
   std::optional<VertexId> vertex_id;
   std::optional<GrantId> grant_id;
@@ -33,7 +33,8 @@ class Txn {
   const LedgerState& state() const { return state_; }
 
   // Appends an audit row chained to the previous one; returns its seq.
-  AuditSeq Audit(AuditFields fields);
+  // `path`: the row's AuditRecord::path, for the rows that have one.
+  AuditSeq Audit(AuditFields fields, std::vector<VertexId> path = {});
 
   void InsertHold(HoldRecord hold);
   void UpdateHold(HoldRecord hold);

@@ -75,7 +75,7 @@ class FleetPort {
   // pick-up queue), written in the same transaction. A row that cannot be
   // written (the database failed) is the port's to log: it does not change
   // the decision already carried out.
-  virtual void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+  virtual void Audit(AuditKind kind, const std::optional<std::string>& car_id,
                      std::optional<VertexId> vertex, const std::string& detail,
                      const ManagerChange& state) = 0;
   // A change of the durable state that no row of the manager's records (a

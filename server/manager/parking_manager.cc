@@ -41,7 +41,7 @@ void ParkingManager::SetPhase(const std::string& /*car_id*/, Car& car, Phase pha
   if (phase != Phase::kToPickup && phase != Phase::kHandedOver) car.pickup.reset();
 }
 
-void ParkingManager::Audit(const std::string& kind, const std::optional<std::string>& car_id,
+void ParkingManager::Audit(AuditKind kind, const std::optional<std::string>& car_id,
                            std::optional<VertexId> vertex, const std::string& detail) {
   port_.Audit(kind, car_id, vertex, detail, TakeStateChange());
 }
@@ -111,7 +111,7 @@ void ParkingManager::Adopt(const std::string& car_id, Car& car, VertexId vertex,
   switch (v == nullptr ? Role::kNone : v->role) {
     case Role::kDropoff:
       if (options_.auto_dropoff) {
-        Audit("dropoff", car_id, vertex, "by=car battery=" + Fraction(car.battery));
+        Audit(AuditKind::kDropoff, car_id, vertex, "by=car battery=" + Fraction(car.battery));
         (void)Decide(car_id, car, view);  // a failure is audited; the operator may retry
       }
       return;
@@ -157,21 +157,21 @@ void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
   switch (car.phase) {
     case Phase::kToCharging:
       SetPhase(car_id, car, Phase::kCharging, 0);
-      Audit("mission_done", car_id, at, done);
+      Audit(AuditKind::kMissionDone, car_id, at, done);
       StartCharging(car_id, car);
       return;
     case Phase::kToParking:
       if (car.resume_target) return Resume(car_id, car);
       SetPhase(car_id, car, Phase::kParked, 0);
-      Audit("mission_done", car_id, at, done);
+      Audit(AuditKind::kMissionDone, car_id, at, done);
       return;
     case Phase::kToPickup: {
       const PickupId pickup = car.pickup ? car.pickup->id : 0;
       const auto request = car.pickup;
       SetPhase(car_id, car, Phase::kHandedOver, at);
       car.pickup = request;
-      Audit("mission_done", car_id, at, done);
-      Audit("handover", car_id, at, "pickup=" + std::to_string(pickup));
+      Audit(AuditKind::kMissionDone, car_id, at, done);
+      Audit(AuditKind::kHandover, car_id, at, "pickup=" + std::to_string(pickup));
       // The session registry marks the car handed over before the command
       // goes out, so its stream closing next is the user driving off.
       port_.Tell(car_id, CarCommand::kHandOver,
@@ -179,7 +179,7 @@ void ParkingManager::ArrivedAtTarget(const std::string& car_id, Car& car) {
       return;
     }
     default:
-      Audit("mission_done", car_id, at, done);
+      Audit(AuditKind::kMissionDone, car_id, at, done);
       return;
   }
 }
@@ -188,7 +188,7 @@ void ParkingManager::StartCharging(const std::string& car_id, Car& car) {
   const double charged = lot_.policy().battery_charged;
   SetPhase(car_id, car, Phase::kCharging, 0);
   if (car.battery >= charged) return Charged(car_id, car);
-  Audit("charge_start", car_id, car.vertex,
+  Audit(AuditKind::kChargeStart, car_id, car.vertex,
         "battery=" + Fraction(car.battery) + " until=" + Fraction(charged));
   port_.Tell(car_id, CarCommand::kCharge,
              "charge until battery_charged " + Fraction(charged));
@@ -210,7 +210,7 @@ void ParkingManager::OnBattery(const std::string& car_id, double battery) {
 // Charged: to pick-up if a user is waiting, else to parking, else it rests
 // at the charger, ready.
 void ParkingManager::Charged(const std::string& car_id, Car& car) {
-  Audit("charged", car_id, car.vertex, "battery=" + Fraction(car.battery));
+  Audit(AuditKind::kCharged, car_id, car.vertex, "battery=" + Fraction(car.battery));
   SetPhase(car_id, car, Phase::kCharged, 0);
   if (shutdown_) return;
   const LotView view = port_.View();
@@ -275,7 +275,7 @@ void ParkingManager::DrivenAway(const std::string& car_id, Car& car, const std::
   const VertexId at = car.target;
   if (Status left = port_.Leave(car_id, car.epoch, "driven away by its user: " + how);
       !left.ok()) {
-    Audit("leave_failed", car_id, at, "why=" + left.message());
+    Audit(AuditKind::kLeaveFailed, car_id, at, "why=" + left.message());
   }
   cars_.erase(car_id);
   RetrySoon();  // its pick-up vertex is free
@@ -296,7 +296,8 @@ void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId targ
     pickups_.Requeue(*car.pickup);  // the user still waits; another car serves them
   }
   SetPhase(car_id, car, Phase::kIdle, 0);
-  Audit("mission_cancelled", car_id, was_target == 0 ? std::nullopt : std::optional(was_target),
+  Audit(AuditKind::kMissionCancelled, car_id,
+        was_target == 0 ? std::nullopt : std::optional(was_target),
         "mission=" + std::string(PhaseName(was)) + " reason=operator SendCar to " +
             std::to_string(target));
   Reconcile();
@@ -318,9 +319,10 @@ void ParkingManager::OnResynced(const std::string& car_id, VertexId vertex,
     const VertexId was_target = car.target;
     if (car.pickup && car.phase == Phase::kToPickup) pickups_.Requeue(*car.pickup);
     SetPhase(car_id, car, Phase::kIdle, 0);
-    Audit("mission_cancelled", car_id, was_target == 0 ? std::nullopt : std::optional(was_target),
-          "mission=" + std::string(PhaseName(was)) + " reason=resync on " +
-              std::to_string(vertex) + " (" + why + ")");
+    Audit(AuditKind::kMissionCancelled, car_id,
+          was_target == 0 ? std::nullopt : std::optional(was_target),
+          "mission=" + std::string(PhaseName(was)) + " reason=resync on " + std::to_string(vertex) +
+              " (" + why + ")");
   }
   // Parked or charging before: the place it is found on says what it is now.
   SetPhase(car_id, car, Phase::kIdle, 0);
@@ -363,7 +365,7 @@ Result<DropOffOutcome> ParkingManager::DropOff(const std::string& car_id) {
   }
   car.vertex = seen->vertex;
   car.retry.reset();  // the operator asks now: a failure is theirs to see, audited afresh
-  Audit("dropoff", car_id, seen->vertex, "by=operator battery=" + Fraction(car.battery));
+  Audit(AuditKind::kDropoff, car_id, seen->vertex, "by=operator battery=" + Fraction(car.battery));
   return Decide(car_id, car, view);
 }
 
@@ -378,7 +380,7 @@ Result<DropOffOutcome> ParkingManager::Decide(const std::string& car_id, Car& ca
   if (!charger && !spot) {
     if (car.phase != Phase::kAwaitingSpace) {
       SetPhase(car_id, car, Phase::kAwaitingSpace, 0);
-      Audit("dropoff_wait", car_id, car.vertex,
+      Audit(AuditKind::kDropoffWait, car_id, car.vertex,
             std::string("battery=") + Fraction(car.battery) +
                 (low ? " reason=no free charging station or parking spot"
                      : " reason=no free parking spot") +
@@ -414,7 +416,8 @@ Status ParkingManager::Send(const std::string& car_id, Car& car, Phase phase, Ve
     car.pickup = *serving;
     pickups_.Remove(serving->id);
   }
-  Audit("dispatch", car_id, target, "mission=" + std::string(PhaseName(phase)) + " reason=" + why);
+  Audit(AuditKind::kDispatch, car_id, target,
+        "mission=" + std::string(PhaseName(phase)) + " reason=" + why);
   return Status::Ok();
 }
 
@@ -441,14 +444,15 @@ Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::str
     }
   }
   const PickupRequest request = pickups_.Add(car_id, clock_());
-  Audit("pickup_request", car_id, std::nullopt,
+  Audit(AuditKind::kPickupRequest, car_id, std::nullopt,
         "pickup=" + std::to_string(request.id) + " car=" + Who(car_id));
   ServePickups(port_.View());
   if (const int position = pickups_.PositionOf(request.id); position > 0) {
-    Audit("pickup_queued", car_id, std::nullopt,
+    Audit(AuditKind::kPickupQueued, car_id, std::nullopt,
           "pickup=" + std::to_string(request.id) + " position=" + std::to_string(position) +
-              " reason=" + (car_id ? *car_id + " is not ready or no pick-up vertex is free"
-                                   : std::string("no ready car or no pick-up vertex is free")));
+              " reason=" +
+              (car_id ? *car_id + " is not ready or no pick-up vertex is free"
+                      : std::string("no ready car or no pick-up vertex is free")));
     return PickupOutcome{request.id, std::nullopt, 0, position};
   }
   for (const auto& [id, car] : cars_) {
@@ -560,9 +564,10 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     if (!MakeRoom(stall.blocker, car, clear, why, false, view)) {
       still.insert(key);
       if (unresolved_.count(key) == 0) {
-        Audit("make_room_failed", stall.blocker, stall.at,
-              "for=" + stall.car_id + " why=no free parking spot off the waiting path; the "
-              "operator must move a car");
+        Audit(AuditKind::kMakeRoomFailed, stall.blocker, stall.at,
+              "for=" + stall.car_id +
+                  " why=no free parking spot off the waiting path; the "
+                  "operator must move a car");
       }
     }
   }
@@ -600,9 +605,10 @@ void ParkingManager::ResolveBlockages(const LotView& view) {
     if (!moved) {
       still.insert(key);
       if (unresolved_.count(key) == 0) {
-        Audit("make_room_failed", cycle.front(), std::nullopt,
-              "cycle=" + ring + " why=no car of the cycle can be moved to a free parking spot; "
-              "the operator must move a car");
+        Audit(AuditKind::kMakeRoomFailed, cycle.front(), std::nullopt,
+              "cycle=" + ring +
+                  " why=no car of the cycle can be moved to a free parking spot; "
+                  "the operator must move a car");
       }
     }
   }
@@ -623,11 +629,11 @@ bool ParkingManager::MakeRoom(const std::string& car_id, Car& car,
   if (withdraw) {
     resume = seen->waiting.back();
     if (Status given_up = port_.Withdraw(car_id, "make_room: " + why); !given_up.ok()) {
-      Audit("make_room_failed", car_id, car.vertex, "why=" + given_up.message());
+      Audit(AuditKind::kMakeRoomFailed, car_id, car.vertex, "why=" + given_up.message());
       return false;
     }
   }
-  Audit("make_room", car_id, *spot,
+  Audit(AuditKind::kMakeRoom, car_id, *spot,
         "from=" + std::to_string(car.vertex) + " reason=" + why +
             (resume ? " then=" + std::to_string(*resume) : std::string()));
   if (!Send(car_id, car, Phase::kToParking, *spot, why).ok()) {
@@ -654,9 +660,9 @@ void ParkingManager::Resume(const std::string& car_id, Car& car) {
   // It was driven by an operator (no mission): its target is asked for it again.
   SetPhase(car_id, car, Phase::kIdle, 0);
   if (Status sent = port_.Dispatch(car_id, target, why); !sent.ok()) {
-    Audit("dispatch_failed", car_id, target, "mission=resume why=" + sent.message());
+    Audit(AuditKind::kDispatchFailed, car_id, target, "mission=resume why=" + sent.message());
   } else {
-    Audit("dispatch", car_id, target, "mission=resume reason=" + why);
+    Audit(AuditKind::kDispatch, car_id, target, "mission=resume reason=" + why);
   }
 }
 

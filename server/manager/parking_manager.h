@@ -244,7 +244,7 @@ class ParkingManager {
   void CheckShutdown();
   void FinishShutdown(const LotView& view, const std::vector<std::string>& not_at_rest);
 
-  void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+  void Audit(AuditKind kind, const std::optional<std::string>& car_id,
              std::optional<VertexId> vertex, const std::string& detail);
 
   const Lot& lot_;

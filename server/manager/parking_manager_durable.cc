@@ -112,7 +112,7 @@ void ParkingManager::Resume(const ManagerImage& image) {
   saved_last_pickup_ = image.last_pickup_id;
   pickups_.Restore(std::move(queue), image.last_pickup_id);
   if (image.missions.empty() && image.pickups.empty()) return;
-  Audit("manager_resumed", std::nullopt, std::nullopt,
+  Audit(AuditKind::kManagerResumed, std::nullopt, std::nullopt,
         "missions=" + std::to_string(resumed) + " pickups=" + std::to_string(image.pickups.size()) +
             " dropped=" + std::to_string(dropped));
 }

@@ -31,9 +31,8 @@ void ParkingManager::DispatchFailed(const std::string& car_id, Car& car, Phase p
   retry.not_before = clock_() + backoff;
   if (retry.cause == cause) return;  // audited already: same mission, same reason
   retry.cause = cause;
-  Audit("dispatch_failed", car_id, target,
-        "mission=" + mission + " why=" + why.message() +
-            " retry_in_ms=" + std::to_string(backoff));
+  Audit(AuditKind::kDispatchFailed, car_id, target,
+        "mission=" + mission + " why=" + why.message() + " retry_in_ms=" + std::to_string(backoff));
 }
 
 bool ParkingManager::MayRetry(const Car& car) const {

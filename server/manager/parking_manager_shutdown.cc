@@ -47,7 +47,7 @@ void ParkingManager::BeginShutdown(const std::string& cause, const std::string& 
                                    ShutdownOutcome* outcome) {
   const std::int64_t now = clock_();
   shutdown_ = ShutdownState{reason, now + options_.shutdown_deadline_ms};
-  Audit("shutdown_begin", std::nullopt, std::nullopt,
+  Audit(AuditKind::kShutdownBegin, std::nullopt, std::nullopt,
         "cause=" + cause + " reason=" + reason +
             " deadline_ms=" + std::to_string(options_.shutdown_deadline_ms));
   ShutdownOutcome out;
@@ -57,7 +57,7 @@ void ParkingManager::BeginShutdown(const std::string& cause, const std::string& 
   const std::deque<PickupRequest> cancelled = pickups_.requests();
   for (const PickupRequest& r : cancelled) {
     pickups_.Remove(r.id);
-    Audit("pickup_cancelled", r.car_id, std::nullopt,
+    Audit(AuditKind::kPickupCancelled, r.car_id, std::nullopt,
           "pickup=" + std::to_string(r.id) + " reason=lot shutdown");
   }
   const LotView view = port_.View();
@@ -120,7 +120,7 @@ void ParkingManager::FinishShutdown(const LotView& view,
     if (!car.ahead.empty() && car.halted) halted.push_back(id + "@" + std::to_string(car.vertex));
     if (car.ahead.empty()) at_rest.push_back(id + "@" + std::to_string(car.vertex));
   }
-  Audit("shutdown_done", std::nullopt, std::nullopt,
+  Audit(AuditKind::kShutdownDone, std::nullopt, std::nullopt,
         "reason=" + shutdown_->reason + " at_rest=" + Join(at_rest) + " halted=" + Join(halted) +
             " lost=" + Join(lost) + " not_at_rest=" + Join(not_at_rest) +
             (not_at_rest.empty() ? "" : " deadline_passed=1"));

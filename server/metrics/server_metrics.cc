@@ -26,10 +26,12 @@ constexpr std::array<const char*, 17> kCodeNames = {
     "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
 
 // The manager's audit kinds that start or end a mission, and the outcome each is.
-const std::map<std::string, std::string>& MissionOutcomes() {
-  static const std::map<std::string, std::string> kOutcomes = {
-      {"dispatch", "started"}, {"mission_done", "done"}, {"dispatch_failed", "failed"},
-      {"mission_cancelled", "cancelled"}};
+const std::map<AuditKind, std::string>& MissionOutcomes() {
+  static const std::map<AuditKind, std::string> kOutcomes = {
+      {AuditKind::kDispatch, "started"},
+      {AuditKind::kMissionDone, "done"},
+      {AuditKind::kDispatchFailed, "failed"},
+      {AuditKind::kMissionCancelled, "cancelled"}};
   return kOutcomes;
 }
 
@@ -53,8 +55,10 @@ ServerMetrics::ServerMetrics() {
                             "reservation requests the ledger decided (audit kind request)");
   grants_ = &r.AddCounter("valet_grants_total",
                           "paths granted whole, at once or to a waiting request (kind grant)");
-  const std::pair<const char*, const char*> outcomes[] = {
-      {"grant", "granted"}, {"wait", "waited"}, {"deny", "denied"}, {"withdraw", "withdrawn"}};
+  const std::pair<AuditKind, const char*> outcomes[] = {{AuditKind::kGrant, "granted"},
+                                                        {AuditKind::kWait, "waited"},
+                                                        {AuditKind::kDeny, "denied"},
+                                                        {AuditKind::kWithdraw, "withdrawn"}};
   for (const auto& [kind, outcome] : outcomes) {
     outcomes_[kind] = &r.AddCounter(
         "valet_reservation_outcomes_total",
@@ -94,21 +98,21 @@ ServerMetrics::ServerMetrics() {
 
 void ServerMetrics::CountAuditRow(const AuditRecord& row) {
   audit_rows_->Add();
-  const std::string& kind = row.kind;
-  if (kind == "request") {
+  const AuditKind kind = row.kind;
+  if (kind == AuditKind::kRequest) {
     requests_->Add();
     return;
   }
   if (auto it = outcomes_.find(kind); it != outcomes_.end()) {
     it->second->Add();
-    if (kind == "grant") grants_->Add();
+    if (kind == AuditKind::kGrant) grants_->Add();
     return;
   }
-  if (kind == "deadlock") {
+  if (kind == AuditKind::kDeadlock) {
     deadlocks_->Add();
-  } else if (kind == "quarantine") {
+  } else if (kind == AuditKind::kQuarantine) {
     lost_cars_->Add();
-  } else if (kind == "exception") {
+  } else if (kind == AuditKind::kException) {
     if (Field(row.detail, "state") != "start") return;
     exceptions_->Add();
     if (Field(row.detail, "kind") != "OBSTRUCTION") return;

@@ -41,7 +41,7 @@ class ServerMetrics {
   Counter* audit_rows_;
   Counter* grants_;
   Counter* requests_;
-  std::map<std::string, Counter*> outcomes_;     // audit kind → reservation outcome counter
+  std::map<AuditKind, Counter*> outcomes_;       // audit kind → reservation outcome counter
   std::array<Counter*, 17> refused_{};           // by gRPC code
   Histogram* grant_seconds_;
   Counter* deadlocks_;

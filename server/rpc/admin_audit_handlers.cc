@@ -29,17 +29,14 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
   if (request.has_kind() && request.kind().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "kind is empty; leave it unset for every kind"};
   }
+  std::optional<AuditKind> kind;
   if (request.has_kind()) {
-    // Every kind the log holds is a word of a-z and '_' (the ledger refuses
-    // any other), so another kind can match no row.
-    const std::string& kind = request.kind();
-    const bool word = kind.size() <= 32 && std::all_of(kind.begin(), kind.end(), [](char c) {
-                        return (c >= 'a' && c <= 'z') || c == '_';
-                      });
-    if (!word) {
+    kind = ParseAuditKind(request.kind());
+    if (!kind) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
-              "kind " + QuoteForMessage(kind) +
-                  " can match no row: kinds are 1-32 of a-z and '_' (grant, deny, release, ...)"};
+              "kind " + QuoteForMessage(request.kind()) +
+                  " can match no row: it is none of the audit kinds (" +
+                  std::string(AuditKindNames()) + ")"};
     }
   }
   // A filter that can match no row of this lot is a mistake to say, not an
@@ -63,7 +60,7 @@ grpc::Status HandleQueryAudit(RpcCore& core, grpc::ServerContext* context,
   AuditQuery query;
   if (request.has_car_id()) query.car_id = request.car_id();
   if (request.has_vertex_id()) query.vertex_id = request.vertex_id();
-  if (request.has_kind()) query.kind = request.kind();
+  query.kind = kind;
   if (request.has_since_ms()) query.since_ms = request.since_ms();
   if (request.has_until_ms()) query.until_ms = request.until_ms();
   query.after_seq = request.after_seq();

@@ -38,9 +38,9 @@ grpc::Status HandleTakeOverCar(RpcCore& core, const v1::TakeOverCarRequest& requ
   if (ended && ended->sink) ended->sink->Cancel();
   const std::string session = ended ? ended->session_id : std::string();
   const std::int32_t robot = ended ? ended->robot_id : -1;
-  Status audited = core.ledger().Record("takeover", car, std::nullopt,
-                                        "reason=" + request.reason() + " session=" +
-                                            (session.empty() ? "none" : session) +
+  Status audited = core.ledger().Record(AuditKind::kTakeover, car, std::nullopt,
+                                        "reason=" + request.reason() +
+                                            " session=" + (session.empty() ? "none" : session) +
                                             " robot=" + std::to_string(robot));
   if (!audited.ok()) return ToGrpc(audited);
   Status doubted = core.ledger().MarkInDoubt(car, "takeover");

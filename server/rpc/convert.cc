@@ -162,7 +162,7 @@ void ToProto(const Conflict& c, v1::Conflict* out) {
 void ToProto(const AuditRecord& row, v1::AuditEvent* out) {
   out->set_seq(row.seq);
   out->set_at_ms(row.at_ms);
-  out->set_kind(row.kind);
+  out->set_kind(std::string(AuditKindName(row.kind)));
   if (row.car_id) out->set_car_id(*row.car_id);
   if (row.vertex_id) out->set_vertex_id(*row.vertex_id);
   if (row.grant_id) out->set_grant_id(*row.grant_id);
@@ -170,6 +170,7 @@ void ToProto(const AuditRecord& row, v1::AuditEvent* out) {
   out->set_detail(row.detail);
   out->set_prev_hash(row.prev_hash);
   out->set_hash(row.hash);
+  for (VertexId v : row.path) out->add_path(v);
 }
 
 

@@ -121,7 +121,7 @@ Status ApplyException(RpcCore& core, const CarSession& s, const v1::ExceptionRep
                              " level=" + v1::ExceptionLevel_Name(e.level()) +
                              " kind=" + v1::ExceptionKind_Name(e.kind()) + where +
                              (e.detail().empty() ? "" : " detail=" + e.detail());
-  VALET_RETURN_IF_ERROR(core.ledger().Record("exception", s.car_id, vertex, detail));
+  VALET_RETURN_IF_ERROR(core.ledger().Record(AuditKind::kException, s.car_id, vertex, detail));
   const bool serious = e.level() == v1::CRITICAL || e.level() == v1::FATAL;
   core.sessions().Touch(s.session_id, [&](CarSession& cs) {
     if (e.has_pose()) cs.pose = Point{e.pose().x(), e.pose().y()};
@@ -189,7 +189,8 @@ Status FollowOffPathCar(RpcCore& core, const CarSession& s, const v1::ExceptionR
     const std::string detail = "vertex=" + std::to_string(c.vertex) + " holder=" + c.holder +
                                " why=\"" + s.car_id + "'s robot stands on a vertex " + c.holder +
                                " holds; both stopped\"";
-    VALET_RETURN_IF_ERROR(core.ledger().Record("off_path_conflict", s.car_id, c.vertex, detail));
+    VALET_RETURN_IF_ERROR(
+        core.ledger().Record(AuditKind::kOffPathConflict, s.car_id, c.vertex, detail));
     core.PublishCarEvent(s.car_id, "off_path_conflict", detail);
     v1::ServerCommand pause;
     pause.mutable_pause()->set_reason("off-path car " + s.car_id + " stands on vertex " +
@@ -287,11 +288,11 @@ Status CheckClaim(RpcCore& core, const v1::Hello& hello) {
   if (core.sessions().ShouldAuditRefusal(car, cause, kRefusalAuditEvery)) {
     const std::optional<VertexId> at =
         core.lot().Contains(hello.vertex_id()) ? std::optional(hello.vertex_id()) : std::nullopt;
-    Status audited = core.ledger().Record(
-        "duplicate_refused", car, at,
-        "robot=" + robot + " live_robot=" + std::to_string(live->robot_id) +
-            " live_vertex=" + std::to_string(live->vertex) +
-            " live_epoch=" + std::to_string(live->epoch));
+    Status audited =
+        core.ledger().Record(AuditKind::kDuplicateRefused, car, at,
+                             "robot=" + robot + " live_robot=" + std::to_string(live->robot_id) +
+                                 " live_vertex=" + std::to_string(live->vertex) +
+                                 " live_epoch=" + std::to_string(live->epoch));
     if (!audited.ok()) {
       spdlog::error("event=audit_failed car={} why=\"{}\"", car, audited.message());
     }

@@ -99,12 +99,12 @@ Status ManagerPort::Leave(const std::string& car_id, Epoch epoch, const std::str
   return core_.ledger().Leave(car_id, epoch, reason);
 }
 
-void ManagerPort::Audit(const std::string& kind, const std::optional<std::string>& car_id,
+void ManagerPort::Audit(AuditKind kind, const std::optional<std::string>& car_id,
                         std::optional<VertexId> vertex, const std::string& detail,
                         const ManagerChange& state) {
   if (Status s = core_.ledger().Record(kind, car_id, vertex, detail, state); !s.ok()) {
-    spdlog::error("event=audit_failed kind={} car={} why=\"{}\"", kind, car_id.value_or("-"),
-                  s.message());
+    spdlog::error("event=audit_failed kind={} car={} why=\"{}\"", AuditKindName(kind),
+                  car_id.value_or("-"), s.message());
   }
 }
 

@@ -15,11 +15,12 @@ LedgerListener Outlets::Listener() {
   l.on_audit = [this](const AuditRecord& row) {
     metrics_.CountAuditRow(row);
     // One structured line per committed change: the operator's tail -f.
-    spdlog::info("event={} seq={} car={} vertex={} grant={} request={} {}", row.kind, row.seq,
-                 row.car_id.value_or("-"),
+    spdlog::info("event={} seq={} car={} vertex={} grant={} request={}{}{} {}",
+                 AuditKindName(row.kind), row.seq, row.car_id.value_or("-"),
                  row.vertex_id ? std::to_string(*row.vertex_id) : std::string("-"),
                  row.grant_id ? std::to_string(*row.grant_id) : std::string("-"),
-                 row.request_id ? std::to_string(*row.request_id) : std::string("-"), row.detail);
+                 row.request_id ? std::to_string(*row.request_id) : std::string("-"),
+                 row.path.empty() ? "" : " path=", FormatPath(row.path), row.detail);
     v1::Event e;
     ToProto(row, e.mutable_audit());
     events_.Publish(e);

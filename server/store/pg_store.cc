@@ -21,8 +21,8 @@ std::optional<std::int64_t> Widen(const std::optional<std::int32_t>& v) {
 constexpr std::string_view kSelectHolds =
     "SELECT vertex_id, holder, kind, grant_id, since_seq FROM holds ORDER BY vertex_id";
 constexpr std::string_view kAuditColumns =
-    "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash "
-    "FROM audit ";
+    "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash, "
+    "path FROM audit ";
 
 Result<HoldRecord> ReadHold(const pg::Rows& r, int i) {
   HoldRecord h;
@@ -47,11 +47,15 @@ Result<std::vector<HoldRecord>> ReadHolds(pg::Connection& db) {
   return holds;
 }
 
-AuditRecord ReadAuditRow(const pg::Rows& r, int i) {
+Result<AuditRecord> ReadAuditRow(const pg::Rows& r, int i) {
   AuditRecord a;
   a.seq = r.Int(i, 0);
   a.at_ms = r.Int(i, 1);
-  a.kind = r.Text(i, 2);
+  const std::string kind = r.Text(i, 2);
+  auto parsed = ParseAuditKind(kind);
+  const std::string row = "audit row " + std::to_string(a.seq);
+  if (!parsed) return BadColumn("audit", "kind", kind).WithContext(row);
+  a.kind = *parsed;
   a.car_id = r.OptionalText(i, 3);
   if (auto v = r.OptionalInt(i, 4)) a.vertex_id = static_cast<VertexId>(*v);
   a.grant_id = r.OptionalInt(i, 5);
@@ -59,6 +63,11 @@ AuditRecord ReadAuditRow(const pg::Rows& r, int i) {
   a.detail = r.Text(i, 7);
   a.prev_hash = r.Text(i, 8);
   a.hash = r.Text(i, 9);
+  if (auto path = r.OptionalText(i, 10)) {
+    auto vertices = ParsePath(*path);
+    if (!vertices || vertices->empty()) return BadColumn("audit", "path", *path).WithContext(row);
+    a.path = std::move(*vertices);
+  }
   return a;
 }
 
@@ -91,11 +100,12 @@ constexpr Prepared kStatements[] = {
     {"insert_hold",
      "INSERT INTO holds(vertex_id, holder, kind, grant_id, since_seq) VALUES ($1, $2, $3, $4, $5)"},
     {"update_hold",
-     "UPDATE holds SET kind = $3, grant_id = $4, since_seq = $5 WHERE vertex_id = $1 AND holder = $2"},
+     "UPDATE holds SET kind = $3, grant_id = $4, since_seq = $5 WHERE vertex_id = $1 AND holder = "
+     "$2"},
     {"erase_hold", "DELETE FROM holds WHERE vertex_id = $1 AND holder = $2"},
     {"insert_audit",
      "INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, "
-     "prev_hash, hash) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10)"},
+     "prev_hash, hash, path) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"},
     {"put_mission",
      "INSERT INTO missions(car_id, phase, target, pickup_id, pickup_car, since_seq) "
      "VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (car_id) DO UPDATE SET "
@@ -248,7 +258,9 @@ Status PgStore::LoadImage(LedgerImage& image) {
   }
   VALET_ASSIGN_OR_RETURN(auto r,
                          db_.Query(std::string(kAuditColumns) + "ORDER BY seq DESC LIMIT 1"));
-  if (r.size() > 0) image.last_audit = ReadAuditRow(r, 0);
+  if (r.size() > 0) {
+    VALET_ASSIGN_OR_RETURN(image.last_audit, ReadAuditRow(r, 0));
+  }
   return Status::Ok();
 }
 
@@ -318,10 +330,11 @@ Status PgStore::ApplyOne(const Change& change) {
     }
   }
   for (const AuditRecord& a : change.audit) {
-    VALET_RETURN_IF_ERROR(Run("insert_audit",
-                              {P(a.seq), P(a.at_ms), P(a.kind), P(a.car_id), P(Widen(a.vertex_id)),
-                               P(a.grant_id), P(a.request_id), P(a.detail), P(a.prev_hash),
-                               P(a.hash)}));
+    VALET_RETURN_IF_ERROR(
+        Run("insert_audit",
+            {P(a.seq), P(a.at_ms), P(AuditKindName(a.kind)), P(a.car_id), P(Widen(a.vertex_id)),
+             P(a.grant_id), P(a.request_id), P(a.detail), P(a.prev_hash), P(a.hash),
+             a.path.empty() ? pg::Param() : P(FormatPath(a.path))}));
   }
   return ApplyManager(change.manager);
 }
@@ -372,13 +385,16 @@ Status PgAuditSource::ReadAudit(const AuditQuery& q,
   std::size_t left = q.limit;  // 0: no limit
   while (true) {
     const std::size_t page = left == 0 ? kPage : std::min(left, kPage);
-    const pg::Param params[] = {
-        P(after), P(q.car_id),
-        q.vertex_id ? P(std::int64_t{*q.vertex_id}) : std::nullopt,
-        P(q.kind), P(q.since_ms), P(q.until_ms), P(static_cast<std::int64_t>(page))};
+    const pg::Param params[] = {P(after),
+                                P(q.car_id),
+                                q.vertex_id ? P(std::int64_t{*q.vertex_id}) : std::nullopt,
+                                q.kind ? P(AuditKindName(*q.kind)) : std::nullopt,
+                                P(q.since_ms),
+                                P(q.until_ms),
+                                P(static_cast<std::int64_t>(page))};
     VALET_ASSIGN_OR_RETURN(auto rows, db_.Query(sql, params));
     for (int i = 0; i < rows.size(); ++i) {
-      const AuditRecord row = ReadAuditRow(rows, i);
+      VALET_ASSIGN_OR_RETURN(const AuditRecord row, ReadAuditRow(rows, i));
       after = row.seq;
       if (!sink(row)) return Status::Ok();
     }

@@ -28,12 +28,16 @@ Result<HoldRecord> ReadHoldRow(const sqlite::Statement& s) {
   return h;
 }
 
-// Columns: seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash.
-AuditRecord ReadAuditRow(const sqlite::Statement& s) {
+// Columns: kAuditColumns.
+Result<AuditRecord> ReadAuditRow(const sqlite::Statement& s) {
   AuditRecord a;
   a.seq = s.ColumnInt(0);
   a.at_ms = s.ColumnInt(1);
-  a.kind = s.ColumnText(2);
+  const std::string kind = s.ColumnText(2);
+  auto parsed = ParseAuditKind(kind);
+  const std::string row = "audit row " + std::to_string(a.seq);
+  if (!parsed) return BadColumn("audit", "kind", kind).WithContext(row);
+  a.kind = *parsed;
   if (!s.ColumnIsNull(3)) a.car_id = s.ColumnText(3);
   if (auto v = s.ColumnOptionalInt(4)) a.vertex_id = static_cast<VertexId>(*v);
   a.grant_id = s.ColumnOptionalInt(5);
@@ -41,8 +45,18 @@ AuditRecord ReadAuditRow(const sqlite::Statement& s) {
   a.detail = s.ColumnText(7);
   a.prev_hash = s.ColumnText(8);
   a.hash = s.ColumnText(9);
+  if (!s.ColumnIsNull(10)) {
+    const std::string path = s.ColumnText(10);
+    auto vertices = ParsePath(path);
+    if (!vertices || vertices->empty()) return BadColumn("audit", "path", path).WithContext(row);
+    a.path = std::move(*vertices);
+  }
   return a;
 }
+
+constexpr std::string_view kAuditColumns =
+    "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash, "
+    "path FROM audit ";
 
 constexpr std::string_view kSelectHolds =
     "SELECT vertex_id, holder, kind, grant_id, since_seq FROM holds ORDER BY vertex_id";
@@ -107,13 +121,15 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
        "car_id = excluded.car_id, path = excluded.path, state = excluded.state, "
        "grant_id = excluded.grant_id, requested_seq = excluded.requested_seq"},
       {&stmts->insert_hold,
-       "INSERT INTO holds(vertex_id, holder, kind, grant_id, since_seq) VALUES (?1, ?2, ?3, ?4, ?5)"},
+       "INSERT INTO holds(vertex_id, holder, kind, grant_id, since_seq) VALUES (?1, ?2, ?3, ?4, "
+       "?5)"},
       {&stmts->update_hold,
-       "UPDATE holds SET kind = ?3, grant_id = ?4, since_seq = ?5 WHERE vertex_id = ?1 AND holder = ?2"},
+       "UPDATE holds SET kind = ?3, grant_id = ?4, since_seq = ?5 WHERE vertex_id = ?1 AND holder "
+       "= ?2"},
       {&stmts->erase_hold, "DELETE FROM holds WHERE vertex_id = ?1 AND holder = ?2"},
       {&stmts->insert_audit,
        "INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, "
-       "prev_hash, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)"},
+       "prev_hash, hash, path) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)"},
       {&stmts->put_mission,
        "INSERT INTO missions(car_id, phase, target, pickup_id, pickup_car, since_seq) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (car_id) DO UPDATE SET "
@@ -230,11 +246,12 @@ Result<LedgerImage> SqliteStore::Load() {
   }
   VALET_RETURN_IF_ERROR(LoadManager(image.manager));
   {
-    VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare("SELECT seq, at_ms, kind, car_id, vertex_id, "
-                                               "grant_id, request_id, detail, prev_hash, hash "
-                                               "FROM audit ORDER BY seq DESC LIMIT 1"));
+    VALET_ASSIGN_OR_RETURN(auto s,
+                           db_.Prepare(std::string(kAuditColumns) + "ORDER BY seq DESC LIMIT 1"));
     VALET_ASSIGN_OR_RETURN(auto row, s.Step());
-    if (row) image.last_audit = ReadAuditRow(s);
+    if (row) {
+      VALET_ASSIGN_OR_RETURN(image.last_audit, ReadAuditRow(s));
+    }
   }
   return image;
 }
@@ -346,10 +363,20 @@ Status SqliteStore::ApplyOne(const Change& change) {
     }
   }
   for (const AuditRecord& a : change.audit) {
-    s.insert_audit.Bind(1, a.seq).Bind(2, a.at_ms).Bind(3, a.kind)
-        .Bind(5, OptionalInt(a.vertex_id)).Bind(6, a.grant_id).Bind(7, a.request_id)
-        .Bind(8, a.detail).Bind(9, a.prev_hash).Bind(10, a.hash);
+    s.insert_audit.Bind(1, a.seq)
+        .Bind(2, a.at_ms)
+        .Bind(3, AuditKindName(a.kind))
+        .Bind(5, OptionalInt(a.vertex_id))
+        .Bind(6, a.grant_id)
+        .Bind(7, a.request_id)
+        .Bind(8, a.detail)
+        .Bind(9, a.prev_hash)
+        .Bind(10, a.hash);
     if (a.car_id) s.insert_audit.Bind(4, std::string_view(*a.car_id)); else s.insert_audit.BindNull(4);
+    if (!a.path.empty())
+      s.insert_audit.Bind(11, FormatPath(a.path));
+    else
+      s.insert_audit.BindNull(11);
     VALET_RETURN_IF_ERROR(s.insert_audit.Run());
   }
   return ApplyManager(change.manager);
@@ -404,22 +431,25 @@ Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
   // Optional filters are written as "?N IS NULL OR column = ?N" so one
   // prepared statement serves every combination.
   VALET_ASSIGN_OR_RETURN(
-      auto s, db_.Prepare("SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, "
-                          "detail, prev_hash, hash "
-                          "FROM audit WHERE seq > ?1 "
+      auto s, db_.Prepare(std::string(kAuditColumns) +
+                          "WHERE seq > ?1 "
                           "AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
                           "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
                           "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq LIMIT ?7"));
   s.Bind(1, q.after_seq);
   if (q.car_id) s.Bind(2, std::string_view(*q.car_id)); else s.BindNull(2);
   if (q.vertex_id) s.Bind(3, std::int64_t{*q.vertex_id}); else s.BindNull(3);
-  if (q.kind) s.Bind(4, std::string_view(*q.kind)); else s.BindNull(4);
+  if (q.kind)
+    s.Bind(4, AuditKindName(*q.kind));
+  else
+    s.BindNull(4);
   s.Bind(5, q.since_ms).Bind(6, q.until_ms);
   s.Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
   while (true) {
     VALET_ASSIGN_OR_RETURN(auto row, s.Step());
     if (!row) return Status::Ok();
-    if (!sink(ReadAuditRow(s))) return Status::Ok();
+    VALET_ASSIGN_OR_RETURN(AuditRecord read, ReadAuditRow(s));
+    if (!sink(read)) return Status::Ok();
   }
 }
 

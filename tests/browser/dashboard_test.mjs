@@ -190,7 +190,8 @@ try {
   await page.waitForFunction((id) => {
     const rows = [...document.querySelectorAll('#audit-table tbody tr')];
     return rows.length > 0 && rows.every((r) => r.children[3].textContent === id) &&
-      rows.some((r) => r.children[2].textContent === 'grant');
+      rows.some((r) => r.children[2].textContent === 'grant' &&
+                       /^\d+(,\d+)+$/.test(r.children[7].textContent));  // its path column
   }, WAIT, sendCar);
   const rows = await page.$$eval('#audit-table tbody tr', (r) => r.length);
   console.log(`AUDIT ${rows} rows for ${sendCar}`);

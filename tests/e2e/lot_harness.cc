@@ -475,9 +475,10 @@ std::optional<int> LotHarness::WaitServerExit(std::chrono::milliseconds timeout)
 std::optional<AuditRecord> LotHarness::DbAudit(const std::string& kind) {
   auto source = OpenAuditSource(db_file_);
   if (!source.ok()) return std::nullopt;
+  const AuditKind wanted = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   std::optional<AuditRecord> last;
   (void)(*source)->ReadAudit({}, [&](const AuditRecord& r) {
-    if (r.kind == kind) last = r;
+    if (r.kind == wanted) last = r;
     return true;
   });
   return last;

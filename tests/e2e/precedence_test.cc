@@ -49,10 +49,11 @@ TEST_F(PrecedenceTest, Figure6CircularWaitTripleAllArriveWithWholePathGrants) {
   for (const auto& [car, target] : missions) {
     const auto grants = OfKind(rows, "grant", car);
     ASSERT_EQ(grants.size(), 1u) << car << ": one grant for the whole path" << Logs();
-    // "path=5,6,7,11,12": from where it stood to its target, in one grant.
-    const std::string& d = grants[0].detail();
-    EXPECT_EQ(d.rfind("path=" + std::to_string(start.at(car)) + ",", 0), 0u) << d;
-    EXPECT_NE(d.find("," + std::to_string(target)), std::string::npos) << d;
+    // From where it stood to its target, in one grant.
+    const auto& path = grants[0].path();
+    ASSERT_GE(path.size(), 2) << grants[0].DebugString();
+    EXPECT_EQ(path[0], start.at(car)) << grants[0].DebugString();
+    EXPECT_EQ(path[path.size() - 1], target) << grants[0].DebugString();
   }
 }
 

@@ -84,14 +84,9 @@ std::string Join(const std::set<int>& s) {
   return out;
 }
 
-bool PathHas(const std::string& detail, int vertex) {
-  // "path=12,11,15 ...": match a whole id.
-  const auto at = detail.find("path=");
-  if (at == std::string::npos) return false;
-  std::string path = detail.substr(at + 5, detail.find(' ', at) - at - 5);
-  std::stringstream in(path);
-  for (std::string id; std::getline(in, id, ',');) {
-    if (id == std::to_string(vertex)) return true;
+bool PathHas(const v1::AuditEvent& e, int vertex) {
+  for (int v : e.path()) {
+    if (v == vertex) return true;
   }
   return false;
 }
@@ -295,7 +290,7 @@ TEST_F(CarSigstopTest, FrozenPastHeartbeatKeepsItsHoldsIsFencedAndResyncsAfterSi
     if (e.kind() == "release" && e.car_id() == "car-a" && e.vertex_id() == 11 && a_left_11 == 0) {
       a_left_11 = e.seq();
     }
-    if (e.kind() == "grant" && e.car_id() == "car-b" && PathHas(e.detail(), 11) && b_grant_11 == 0) {
+    if (e.kind() == "grant" && e.car_id() == "car-b" && PathHas(e, 11) && b_grant_11 == 0) {
       b_grant_11 = e.seq();
     }
     if (e.kind() == "arrive" && e.car_id() == "car-b" && e.vertex_id() == 11 && b_entered_11 == 0) {

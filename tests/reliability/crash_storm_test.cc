@@ -224,10 +224,13 @@ void ExpectConsistent(const std::string& db, const std::set<std::int64_t>& ackno
   for (const auto& v : verdict->violations) ADD_FAILURE() << v.what;
   for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << d;
   std::set<std::int64_t> committed;
-  ASSERT_TRUE((*source)->ReadAudit({}, [&](const AuditRecord& r) {
-    if (r.kind == "grant") committed.insert(*r.grant_id);
-    return true;
-  }).ok());
+  ASSERT_TRUE((*source)
+                  ->ReadAudit({},
+                              [&](const AuditRecord& r) {
+                                if (r.kind == AuditKind::kGrant) committed.insert(*r.grant_id);
+                                return true;
+                              })
+                  .ok());
   for (std::int64_t g : acknowledged) {
     EXPECT_TRUE(committed.count(g)) << "grant " << g << " was acknowledged to a car and is lost";
   }

@@ -47,7 +47,7 @@ void ExpectAuditSound(const std::string& db) {
   for (const auto& v : verdict->violations) ADD_FAILURE() << "seq " << v.seq << ": " << v.what;
   std::set<std::string> causes;
   AuditQuery q;
-  q.kind = "dispatch_failed";
+  q.kind = AuditKind::kDispatchFailed;
   ASSERT_TRUE((*source)->ReadAudit(q, [&](const AuditRecord& r) {
     EXPECT_TRUE(causes.insert(r.car_id.value_or("-") + " " + r.detail).second)
         << "a second dispatch_failed for the same car and cause: " << r.detail;

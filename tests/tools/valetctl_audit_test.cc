@@ -56,7 +56,7 @@ TEST_F(AuditTest, Audit_ListsTheLogInEachFormat) {
   auto csv = Ctl({"audit", "--format", "csv"});
   ASSERT_CTL_OK(csv);
   const auto lines = Lines(csv.out);
-  EXPECT_EQ(lines.at(0), "seq,at,kind,car,vertex,grant,request,detail,prev_hash,hash");
+  EXPECT_EQ(lines.at(0), "seq,at,kind,car,vertex,grant,request,path,detail,prev_hash,hash");
   EXPECT_EQ(lines.size(), rows.size() + 1);
 
   auto table = Ctl({"audit"});
@@ -64,6 +64,7 @@ TEST_F(AuditTest, Audit_ListsTheLogInEachFormat) {
   const auto t = Lines(table.out);
   EXPECT_EQ(t.at(0).rfind("SEQ  AT ", 0), 0u) << t.at(0);
   EXPECT_NE(t.at(0).find("KIND"), std::string::npos);
+  EXPECT_NE(t.at(0).find("PATH"), std::string::npos);
   EXPECT_EQ(t.at(0).find("HASH"), std::string::npos) << "hashes are for machines";
   EXPECT_EQ(t.size(), rows.size() + 1);
 }
@@ -75,7 +76,8 @@ TEST_F(AuditTest, Audit_FiltersByCarVertexKindSeqLimitAndTime) {
 
   auto grants = JsonLines(Ctl({"audit", "--car", "car-1", "--kind", "grant", "--format", "json"}).out);
   ASSERT_EQ(grants.size(), 1u);
-  EXPECT_EQ(grants[0]["detail"], "path=5,6,10,13 claims=none");
+  EXPECT_EQ(grants[0]["detail"], "claims=none");
+  EXPECT_EQ(grants[0]["path"], nlohmann::json::parse("[5,6,10,13]"));
 
   auto v9 = JsonLines(Ctl({"audit", "--vertex", "9", "--format", "json"}).out);
   ASSERT_EQ(v9.size(), 2u);

@@ -162,8 +162,8 @@ TEST_F(CommandTest, BlockUnblockRelease_OverrideTheLedgerWithAReason) {
   ASSERT_CTL_OK(audit);
   const auto log = Lines(audit.out);
   ASSERT_EQ(log.size(), 3u) << audit.out;
-  EXPECT_NE(log[1].find(",block,,9,,,reason=oil spill,"), std::string::npos) << log[1];
-  EXPECT_NE(log[2].find(",unblock,,9,,,reason=unblock by "), std::string::npos) << log[2];
+  EXPECT_NE(log[1].find(",block,,9,,,,reason=oil spill,"), std::string::npos) << log[1];
+  EXPECT_NE(log[2].find(",unblock,,9,,,,reason=unblock by "), std::string::npos) << log[2];
 }
 
 TEST_F(CommandTest, Resync_PutsTheCarWhereItsLastPoseIsAndTellsIt) {

@@ -139,7 +139,7 @@ TEST(LotScene, RemainingPathStartsWhereTheCarIs) {
 AuditRecord Row(AuditSeq seq, std::string kind, GrantId grant, std::string detail) {
   AuditRecord row;
   row.seq = seq;
-  row.kind = std::move(kind);
+  row.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   row.car_id = "car-1";
   row.grant_id = grant;
   row.detail = std::move(detail);

@@ -37,7 +37,13 @@ Result<AuditQuery> QueryOf(const AuditArgs& a) {
   const std::int64_t now = NowMs();
   if (!a.car.empty()) q.car_id = a.car;
   q.vertex_id = a.vertex;
-  if (!a.kind.empty()) q.kind = a.kind;
+  if (!a.kind.empty()) {
+    q.kind = ParseAuditKind(a.kind);
+    if (!q.kind) {
+      return Status::InvalidArgument("--kind '" + a.kind + "' is none of the audit kinds (" +
+                                     std::string(AuditKindNames()) + ")");
+    }
+  }
   if (!a.since.empty()) {
     auto t = ParseTimePoint(a.since, now);
     if (!t.ok()) return t.status().WithContext("--since");
@@ -89,7 +95,7 @@ Outcome AuditOnline(Ctl& ctl, const AuditArgs& a, const AuditQuery& q) {
   v1::QueryAuditRequest request;
   if (q.car_id) request.set_car_id(*q.car_id);
   if (q.vertex_id) request.set_vertex_id(*q.vertex_id);
-  if (q.kind) request.set_kind(*q.kind);
+  if (q.kind) request.set_kind(std::string(AuditKindName(*q.kind)));
   if (q.since_ms) request.set_since_ms(*q.since_ms);
   if (q.until_ms) request.set_until_ms(*q.until_ms);
   request.set_after_seq(q.after_seq);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "server/audit/audit_detail.h"
 #include "tools/valetctl/proto_rows.h"
 
 namespace valet::ctl {
@@ -14,17 +15,6 @@ std::vector<std::pair<std::int32_t, std::int32_t>> EdgesOf(const std::vector<Sce
     for (std::int32_t n : v.neighbours) edges.insert({std::min(v.id, n), std::max(v.id, n)});
   }
   return {edges.begin(), edges.end()};
-}
-
-// "path=1,6,10 reason=x" → {1, 6, 10}
-std::optional<std::vector<VertexId>> PathIn(const std::string& detail) {
-  const auto at = detail.find("path=");
-  if (at == std::string::npos || (at > 0 && detail[at - 1] != ' ')) return std::nullopt;
-  const auto from = at + 5;
-  const auto end = detail.find(' ', from);
-  return ParsePath(std::string_view(detail).substr(from, end == std::string::npos
-                                                               ? std::string::npos
-                                                               : end - from));
 }
 
 }  // namespace
@@ -43,8 +33,8 @@ std::vector<std::int32_t> RemainingPath(const std::vector<std::int32_t>& path,
 }
 
 void GrantPaths::Feed(const AuditRecord& row) {
-  if (!row.grant_id || (row.kind != "grant" && row.kind != "stop")) return;
-  auto path = PathIn(row.detail);
+  if (!row.grant_id || (row.kind != AuditKind::kGrant && row.kind != AuditKind::kStop)) return;
+  auto path = PathOf(row);
   if (!path) return;
   Entry& e = grants_[*row.grant_id];
   e.car = row.car_id.value_or("");

@@ -133,8 +133,9 @@ Record StatsRecord(const v1::GetStatsReply& s) {
 }
 
 std::vector<Column> AuditColumns() {
-  return {{"seq"},   {"at"},     {"kind"},   {"car"},           {"vertex"},
-          {"grant"}, {"request"}, {"detail"}, {"prev_hash", false}, {"hash", false}};
+  return {{"seq"},        {"at"},      {"kind"}, {"car"},    {"vertex"},
+          {"grant"},      {"request"}, {"path"}, {"detail"}, {"prev_hash", false},
+          {"hash", false}};
 }
 
 Record AuditRecordRow(const v1::AuditEvent& e) {
@@ -145,10 +146,23 @@ Record AuditRecordRow(const v1::AuditEvent& e) {
           e.has_vertex_id() ? Cell::Int(e.vertex_id()) : Cell::Null(),
           Cell::IdOrNull(e.grant_id()),
           Cell::IdOrNull(e.request_id()),
+          e.path().empty() ? Cell::Null()
+                           : Cell::Ids(std::vector<std::int32_t>(e.path().begin(), e.path().end())),
           Cell::StrOrNull(e.detail()),
           Cell::Str(e.prev_hash()),
           Cell::Str(e.hash())};
 }
+
+namespace {
+// An event line has one free-text column: the path goes in front of the
+// detail, as the server's log line writes it.
+std::string DetailWithPath(const v1::AuditEvent& a) {
+  if (a.path().empty()) return a.detail();
+  std::string out = "path=";
+  for (int i = 0; i < a.path_size(); ++i) out += (i > 0 ? "," : "") + std::to_string(a.path(i));
+  return a.detail().empty() ? out : out + " " + a.detail();
+}
+}  // namespace
 
 std::vector<Column> EventColumns() {
   return {{"at"}, {"event"}, {"seq"}, {"kind"}, {"car"}, {"vertex"}, {"detail"}};
@@ -157,10 +171,13 @@ std::vector<Column> EventColumns() {
 Record EventRecord(const v1::Event& event, std::int64_t received_ms) {
   if (event.has_audit()) {
     const v1::AuditEvent& a = event.audit();
-    return {Cell::Time(a.at_ms()), Cell::Str("audit"), Cell::Int(a.seq()), Cell::Str(a.kind()),
+    return {Cell::Time(a.at_ms()),
+            Cell::Str("audit"),
+            Cell::Int(a.seq()),
+            Cell::Str(a.kind()),
             Cell::StrOrNull(a.car_id()),
             a.has_vertex_id() ? Cell::Int(a.vertex_id()) : Cell::Null(),
-            Cell::StrOrNull(a.detail())};
+            Cell::StrOrNull(DetailWithPath(a))};
   }
   if (event.has_deadlock()) {
     std::vector<std::string> cars(event.deadlock().cars().begin(), event.deadlock().cars().end());
@@ -187,7 +204,7 @@ v1::AuditEvent ToProto(const valet::AuditRecord& row) {
   v1::AuditEvent e;
   e.set_seq(row.seq);
   e.set_at_ms(row.at_ms);
-  e.set_kind(row.kind);
+  e.set_kind(std::string(AuditKindName(row.kind)));
   if (row.car_id) e.set_car_id(*row.car_id);
   if (row.vertex_id) e.set_vertex_id(*row.vertex_id);
   e.set_grant_id(row.grant_id.value_or(0));
@@ -195,14 +212,21 @@ v1::AuditEvent ToProto(const valet::AuditRecord& row) {
   e.set_detail(row.detail);
   e.set_prev_hash(row.prev_hash);
   e.set_hash(row.hash);
+  for (VertexId v : row.path) e.add_path(v);
   return e;
 }
 
-valet::AuditRecord FromProto(const v1::AuditEvent& e) {
+Result<valet::AuditRecord> FromProto(const v1::AuditEvent& e) {
   valet::AuditRecord row;
   row.seq = e.seq();
   row.at_ms = e.at_ms();
-  row.kind = e.kind();
+  auto kind = ParseAuditKind(e.kind());
+  if (!kind) {
+    return Status::InvalidArgument("audit row " + std::to_string(e.seq()) + " has kind '" +
+                                   e.kind() + "', which this valetctl does not know; " +
+                                   "use a valetctl as new as the server");
+  }
+  row.kind = *kind;
   if (!e.car_id().empty()) row.car_id = e.car_id();
   if (e.has_vertex_id()) row.vertex_id = e.vertex_id();
   if (e.grant_id() != 0) row.grant_id = e.grant_id();
@@ -210,6 +234,7 @@ valet::AuditRecord FromProto(const v1::AuditEvent& e) {
   row.detail = e.detail();
   row.prev_hash = e.prev_hash();
   row.hash = e.hash();
+  row.path.assign(e.path().begin(), e.path().end());
   return row;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/status.h"
 #include "server/domain/records.h"
 #include "tools/valetctl/output.h"
 #include "valet/v1/admin.pb.h"
@@ -45,7 +46,7 @@ Record EventRecord(const v1::Event& event, std::int64_t received_ms);
 // The offline path: a database row as the server would send it; and back,
 // to replay rows read from a server.
 v1::AuditEvent ToProto(const valet::AuditRecord& row);
-valet::AuditRecord FromProto(const v1::AuditEvent& event);
+Result<valet::AuditRecord> FromProto(const v1::AuditEvent& event);
 
 }  // namespace valet::ctl
 

@@ -94,7 +94,12 @@ Result<ServerScene> SceneOfServer(AdminClient& client, const std::optional<std::
     v1::AuditEvent e;
     int rows = 0;
     while (reader->Read(&e)) {
-      past.Feed(FromProto(e));
+      auto row = FromProto(e);
+      if (!row.ok()) {
+        *failed = Outcome::Refused(row.status().message());
+        return Status::Cancelled("");
+      }
+      past.Feed(*row);
       ++rows;
     }
     if (auto s = reader->Finish(); !s.ok()) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "server/audit/audit_source.h"
+#include "server/domain/audit_kind.h"
 
 namespace valet {
 namespace {
@@ -35,7 +36,7 @@ AuditRecord Row(AuditSeq seq, std::string kind, std::string detail) {
   AuditRecord row;
   row.seq = seq;
   row.at_ms = 10 + seq;
-  row.kind = std::move(kind);
+  row.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   row.car_id = "car-a";
   row.detail = std::move(detail);
   return row;
@@ -43,8 +44,10 @@ AuditRecord Row(AuditSeq seq, std::string kind, std::string detail) {
 
 // Three rows chained as the ledger chains them.
 std::vector<AuditRecord> ChainedRows() {
-  std::vector<AuditRecord> rows = {Row(1, "attach", ""), Row(2, "request", "path=1,6,5"),
-                                   Row(3, "grant", "path=1,6,5")};
+  std::vector<AuditRecord> rows = {Row(1, "enter", ""), Row(2, "request", "wait=1"),
+                                   Row(3, "grant", "")};
+  rows[1].path = {1, 6, 5};
+  rows[2].path = {1, 6, 5};
   rows[0].vertex_id = 1;
   rows[1].request_id = 1;
   rows[2].grant_id = 1;
@@ -69,8 +72,9 @@ TEST(AuditChain, AnHonestLogVerifies) { EXPECT_FALSE(Verify(ChainedRows())); }
 
 TEST(AuditChain, CanonicalContentTellsFieldsApart) {
   // Length-prefixed fields: moving text from one field to the next changes it.
-  const AuditRecord a = Row(1, "grant", "x");
-  const AuditRecord b = Row(1, "gran", "tx");
+  AuditRecord a = Row(1, "grant", "x");
+  a.path = {1, 6};
+  const AuditRecord b = Row(1, "grant", "x3:1,6;");  // a detail posing as a path
   EXPECT_NE(CanonicalContent(a), CanonicalContent(b));
   AuditRecord no_car = Row(1, "grant", "");
   no_car.car_id = std::nullopt;
@@ -79,9 +83,36 @@ TEST(AuditChain, CanonicalContentTellsFieldsApart) {
   EXPECT_NE(CanonicalContent(no_car), CanonicalContent(empty_car));
 }
 
+TEST(AuditChain, ARowWithoutAPathHashesAsBeforeThePathColumn) {
+  // Rows written before migration 0006 said their path in detail and have
+  // no path: their content, and so every stored hash, must not change.
+  // The expected text is the version-1 format written out by hand, and its
+  // hash was taken with sha256sum, not with this code.
+  AuditRecord old = Row(3, "grant", "path=1,6,5");
+  old.vertex_id = 5;
+  old.grant_id = 1;
+  EXPECT_EQ(CanonicalContent(old),
+            "valet-audit-v1;1:3;2:13;5:grant;5:car-a;1:5;1:1;-;10:path=1,6,5;");
+  EXPECT_EQ(ChainHash(GenesisHash(), old),
+            "33a696a76e9be363ddaf341ba0ee14c28b8c1d6e50705c5d77fe2ff1d1874d3c");
+  AuditRecord now = old;
+  now.detail = "";
+  now.path = {1, 6, 5};
+  EXPECT_EQ(CanonicalContent(now), "valet-audit-v1;1:3;2:13;5:grant;5:car-a;1:5;1:1;-;0:;5:1,6,5;");
+}
+
+TEST(AuditChain, AnAlteredPathIsNamed) {
+  auto rows = ChainedRows();
+  rows[2].path = {1, 6, 2};
+  auto broken = Verify(rows);
+  ASSERT_TRUE(broken);
+  EXPECT_EQ(broken->seq, 3);
+  EXPECT_EQ(broken->reason, "audit row 3: content does not match its hash (row was altered)");
+}
+
 TEST(AuditChain, AnAlteredRowIsNamed) {
   auto rows = ChainedRows();
-  rows[1].detail = "path=1,6,2";
+  rows[1].detail = "wait=0";
   auto broken = Verify(rows);
   ASSERT_TRUE(broken);
   EXPECT_EQ(broken->seq, 2);
@@ -100,7 +131,7 @@ TEST(AuditChain, AMissingRowIsNamed) {
 TEST(AuditChain, ARowRehashedWithoutItsPredecessorIsNamed) {
   // Rewriting a row and its own hash still breaks the link from the next row.
   auto rows = ChainedRows();
-  rows[1].detail = "path=1,6,2";
+  rows[1].detail = "wait=0";
   rows[1].hash = ChainHash(rows[1].prev_hash, rows[1]);
   auto broken = Verify(rows);
   ASSERT_TRUE(broken);

@@ -10,19 +10,30 @@
 namespace valet {
 namespace {
 
+// Rows are written as detail text "path=7,6,5 wait=0". A log in the path
+// column's form (migration 0006) moves the path out of the detail into the
+// column, as the ledger writes it today; the legacy form leaves it there.
+enum class Form { kLegacyDetail, kPathColumn };
+
 class Log {
  public:
+  explicit Log(Form form) : form_(form) {}
   Log& Row(std::string kind, std::string car, std::optional<VertexId> vertex,
            std::optional<GrantId> grant, std::optional<RequestId> request, std::string detail) {
     AuditRecord r;
     r.seq = static_cast<AuditSeq>(rows_.size()) + 1;
     r.at_ms = 1000 + r.seq;
-    r.kind = std::move(kind);
+    r.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
     if (!car.empty()) r.car_id = std::move(car);
     r.vertex_id = vertex;
     r.grant_id = grant;
     r.request_id = request;
     r.detail = std::move(detail);
+    if (form_ == Form::kPathColumn && r.detail.rfind("path=", 0) == 0) {
+      const std::size_t end = r.detail.find(' ');
+      r.path = ParsePath(r.detail.substr(5, end == std::string::npos ? end : end - 5)).value();
+      r.detail = end == std::string::npos ? "" : r.detail.substr(end + 1);
+    }
     rows_.push_back(std::move(r));
     return *this;
   }
@@ -35,14 +46,15 @@ class Log {
   }
 
  private:
+  Form form_;
   std::vector<AuditRecord> rows_;
 };
 
 // car-1 drives 7 -> 6 -> 5 on a pipelined grant and still occupies 7 and 6
 // behind it; car-2 then waits for 6; car-3's path shares vertex 2 with
 // car-2's and is free. `paused`: an operator paused car-1 before car-2 asked.
-Log OvertakeBehindTrailingHolds(bool paused) {
-  Log log;
+Log OvertakeBehindTrailingHolds(bool paused, Form form) {
+  Log log(form);
   log.Row("enter", "car-1", 7, std::nullopt, std::nullopt, "")
       .Row("request", "car-1", 5, std::nullopt, 1, "path=7,6,5 wait=0")
       .Row("grant", "car-1", 5, 1, 1, "path=7,6,5 claims=none")
@@ -60,8 +72,10 @@ Log OvertakeBehindTrailingHolds(bool paused) {
 
 // A trailing hold is being left (its robot has reached the next vertex), so
 // a waiter behind it is live and may not be overtaken (rules.h R4, F1).
-TEST(AuditReplay, AWaiterBehindATrailingHoldIsLiveAndMayNotBeOvertaken) {
-  const auto violations = OvertakeBehindTrailingHolds(/*paused=*/false).Violations();
+class AuditReplayForms : public ::testing::TestWithParam<Form> {};
+
+TEST_P(AuditReplayForms, AWaiterBehindATrailingHoldIsLiveAndMayNotBeOvertaken) {
+  const auto violations = OvertakeBehindTrailingHolds(/*paused=*/false, GetParam()).Violations();
   ASSERT_EQ(violations.size(), 1u);
   EXPECT_NE(violations[0].find("request 3 of car-3 granted before earlier conflicting request 2"),
             std::string::npos)
@@ -71,9 +85,16 @@ TEST(AuditReplay, AWaiterBehindATrailingHoldIsLiveAndMayNotBeOvertaken) {
 // A paused car leaves nothing (F6): the ledger counts the waiter behind it
 // as dead, and a dead request holds nobody back (R4). The crash test's
 // checker flagged this one in about one run in eight before the replay knew.
-TEST(AuditReplay, AWaiterBehindAPausedCarIsDeadAndMayBeOvertaken) {
-  EXPECT_EQ(OvertakeBehindTrailingHolds(/*paused=*/true).Violations(), std::vector<std::string>{});
+TEST_P(AuditReplayForms, AWaiterBehindAPausedCarIsDeadAndMayBeOvertaken) {
+  EXPECT_EQ(OvertakeBehindTrailingHolds(/*paused=*/true, GetParam()).Violations(),
+            std::vector<std::string>{});
 }
+
+INSTANTIATE_TEST_SUITE_P(AuditReplay, AuditReplayForms,
+                         ::testing::Values(Form::kLegacyDetail, Form::kPathColumn),
+                         [](const ::testing::TestParamInfo<Form>& form) {
+                           return form.param == Form::kLegacyDetail ? "LegacyDetail" : "PathColumn";
+                         });
 
 }  // namespace
 }  // namespace valet

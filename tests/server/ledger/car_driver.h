@@ -22,8 +22,8 @@ namespace valet::testing {
 
 class CarDriver {
  public:
-  CarDriver(Ledger& ledger, GrantBoard& board, std::string car, std::uint32_t seed)
-      : ledger_(ledger), board_(board), car_(std::move(car)), rng_(seed) {
+  CarDriver(Ledger& ledger, Announcements& heard, std::string car, std::uint32_t seed)
+      : ledger_(ledger), heard_(heard), car_(std::move(car)), rng_(seed) {
     for (const Vertex& v : ledger.lot().vertices()) {
       if (v.role != Role::kNone) targets_.push_back(v.id);
     }
@@ -106,14 +106,14 @@ class CarDriver {
       case ReserveOutcome::Kind::kWaiting:
         break;
     }
-    if (auto g = board_.WaitFor(out->request_id, std::chrono::milliseconds(Pick(30)))) {
+    if (auto g = heard_.WaitFor(out->request_id, std::chrono::milliseconds(Pick(30)))) {
       Take(*g, on_grant);
       return std::nullopt;
     }
     Status withdrawn = ledger_.Withdraw(car_, epoch_, out->request_id, "test timeout");
     if (withdrawn.code() == Code::kNotFound) {
       // Granted between the wait and the withdrawal; announced before this answer.
-      auto g = board_.WaitFor(out->request_id, std::chrono::seconds(30));
+      auto g = heard_.WaitFor(out->request_id, std::chrono::seconds(30));
       if (!g) return car_ + ": request neither waiting nor granted";
       Take(*g, on_grant);
       return std::nullopt;
@@ -230,7 +230,7 @@ class CarDriver {
         });
         if (!held) claims_.insert(path_[i]);
       }
-      auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0));
+      auto cut = heard_.CutOf(grant_id_, std::chrono::milliseconds(0));
       if (cut && cut->path.size() >= path_.size()) {
         cut_seen_ = {grant_id_, cut->path.size()};  // already in the path read back
       }
@@ -242,7 +242,7 @@ class CarDriver {
   // of the path waits again under the old request id.
   void ApplyCut() {
     if (grant_id_ == 0) return;
-    auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0));
+    auto cut = heard_.CutOf(grant_id_, std::chrono::milliseconds(0));
     // Each cut once; a grant cut again is cut shorter.
     if (!cut || (cut_seen_.first == grant_id_ && cut->path.size() >= cut_seen_.second)) return;
     cut_seen_ = {grant_id_, cut->path.size()};
@@ -253,14 +253,14 @@ class CarDriver {
 
   std::optional<std::string> AwaitRequeued(const std::function<void(const Grant&)>& on_grant) {
     const RequestId id = *pending_;
-    if (auto g = board_.WaitFor(id, std::chrono::milliseconds(Pick(30)), grant_id_)) {
+    if (auto g = heard_.WaitFor(id, std::chrono::milliseconds(Pick(30)), grant_id_)) {
       pending_.reset();
       Take(*g, on_grant);
       return std::nullopt;
     }
     Status withdrawn = ledger_.Withdraw(car_, epoch_, id, "test timeout");
     if (withdrawn.code() == Code::kNotFound) {
-      auto g = board_.WaitFor(id, std::chrono::seconds(30), grant_id_);
+      auto g = heard_.WaitFor(id, std::chrono::seconds(30), grant_id_);
       if (!g) return car_ + ": re-queued request " + std::to_string(id) + " neither waiting nor granted";
       pending_.reset();
       Take(*g, on_grant);
@@ -271,9 +271,7 @@ class CarDriver {
     return std::nullopt;
   }
 
-  bool Cleared(VertexId v) const {
-    return claims_.count(v) == 0 || board_.Handed(grant_id_, v);
-  }
+  bool Cleared(VertexId v) const { return claims_.count(v) == 0 || heard_.Handed(grant_id_, v); }
 
   void Take(const Grant& g, const std::function<void(const Grant&)>& on_grant) {
     history_ = "took grant " + std::to_string(g.grant_id);
@@ -303,7 +301,7 @@ class CarDriver {
     for (const RequestRecord& r : snap.waiting) {
       if (r.car_id == car_) out += " waits " + std::to_string(r.request_id) + " " + FormatPath(r.path);
     }
-    if (auto cut = board_.CutOf(grant_id_, std::chrono::milliseconds(0))) {
+    if (auto cut = heard_.CutOf(grant_id_, std::chrono::milliseconds(0))) {
       out += " | grant " + std::to_string(grant_id_) + " was cut to " + FormatPath(cut->path) +
              " (" + cut->reason + ")";
     }
@@ -326,7 +324,7 @@ class CarDriver {
   bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
 
   Ledger& ledger_;
-  GrantBoard& board_;
+  Announcements& heard_;
   std::string car_;
   std::mt19937 rng_;
   std::vector<VertexId> targets_;

@@ -35,9 +35,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", store.status().ToString().c_str());
     return 2;
   }
-  valet::testing::GrantBoard board;
+  valet::testing::Announcements heard;
   LedgerOptions options;
-  options.listener.on_granted = [&](RequestId id, const Grant& g) { board.Post(id, g); };
+  options.listener.on_granted = [&](RequestId id, const Grant& g) { heard.Post(id, g); };
   auto ledger = Ledger::Open(*lot, std::move(store).value(), std::move(options));
   if (!ledger.ok()) {
     std::fprintf(stderr, "%s\n", ledger.status().ToString().c_str());
@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<valet::testing::CarDriver>> cars;
   for (int i = 0; i < 4; ++i) {
     cars.push_back(std::make_unique<valet::testing::CarDriver>(
-        **ledger, board, "car-" + std::to_string(i), seed * 10 + i));
+        **ledger, heard, "car-" + std::to_string(i), seed * 10 + i));
     if (auto failure = cars.back()->Start(starts[i])) {
       Say("failure " + *failure);
       std::_Exit(1);

@@ -152,14 +152,19 @@ TEST(LedgerCrashTest, KillNineAtRandomMomentsLosesNoAcknowledgedGrant) {
     for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << d;
 
     std::set<GrantId> committed;
-    ASSERT_TRUE((*source)->ReadAudit(AuditQuery{.car_id = std::nullopt, .vertex_id = std::nullopt,
-                                                .kind = "grant", .since_ms = std::nullopt,
-                                                .until_ms = std::nullopt, .after_seq = 0,
-                                                .limit = 0},
-                                     [&](const AuditRecord& r) {
-                                       committed.insert(*r.grant_id);
-                                       return true;
-                                     }).ok());
+    ASSERT_TRUE((*source)
+                    ->ReadAudit(AuditQuery{.car_id = std::nullopt,
+                                           .vertex_id = std::nullopt,
+                                           .kind = AuditKind::kGrant,
+                                           .since_ms = std::nullopt,
+                                           .until_ms = std::nullopt,
+                                           .after_seq = 0,
+                                           .limit = 0},
+                                [&](const AuditRecord& r) {
+                                  committed.insert(*r.grant_id);
+                                  return true;
+                                })
+                    .ok());
     for (GrantId g : acknowledged) {
       ASSERT_TRUE(committed.count(g)) << "grant " << g << " was acknowledged but is lost";
     }

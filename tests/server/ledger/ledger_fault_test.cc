@@ -71,7 +71,8 @@ TEST_P(LedgerFaultTest, EveryFailureIsCleanAndNothingAcknowledgedIsLost) {
       results.push_back(l.Arrive("car-a", a->epoch, 14));
       results.push_back(l.Release("car-a", a->epoch, 10));
       results.push_back(l.Block(9, "fault test"));
-      results.push_back(l.Record("shutdown", std::nullopt, std::nullopt, "reason=fault test"));
+      results.push_back(
+          l.Record(AuditKind::kShutdown, std::nullopt, std::nullopt, "reason=fault test"));
       const std::int64_t injected = testing::FaultsInjected();
       testing::DisarmFault();
       for (const Status& s : results) {
@@ -92,7 +93,8 @@ TEST_P(LedgerFaultTest, EveryFailureIsCleanAndNothingAcknowledgedIsLost) {
         EXPECT_TRUE(any_storage_error) << "a fault was injected but every call said OK";
         if (GetParam().mode == FaultMode::kOnce) {
           // The ledger recovers once the disk does.
-          EXPECT_TRUE(l.Record("recovered", std::nullopt, std::nullopt, "").ok());
+          EXPECT_TRUE(
+              l.Record(AuditKind::kShutdown, std::nullopt, std::nullopt, "reason=recovered").ok());
         }
       }
       if (injected == 0) break;  // N is past the script's last write: done
@@ -111,10 +113,13 @@ TEST_P(LedgerFaultTest, EveryFailureIsCleanAndNothingAcknowledgedIsLost) {
     for (const auto& v : verdict->violations) ADD_FAILURE() << v.what;
     for (const auto& d : verdict->holds_mismatch) ADD_FAILURE() << d;
     std::set<GrantId> committed;
-    ASSERT_TRUE((*source)->ReadAudit({}, [&](const AuditRecord& r) {
-      if (r.kind == "grant") committed.insert(*r.grant_id);
-      return true;
-    }).ok());
+    ASSERT_TRUE((*source)
+                    ->ReadAudit({},
+                                [&](const AuditRecord& r) {
+                                  if (r.kind == AuditKind::kGrant) committed.insert(*r.grant_id);
+                                  return true;
+                                })
+                    .ok());
     for (GrantId g : acknowledged) EXPECT_TRUE(committed.count(g)) << "lost grant " << g;
     if (::testing::Test::HasFailure()) break;
   }

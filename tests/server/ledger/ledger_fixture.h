@@ -40,8 +40,12 @@ inline Lot WithPipelining(const Lot& lot, bool pipelining) {
   return std::move(built).value();
 }
 
-// Grants of waiting requests, announced by the ledger's writer thread.
-class GrantBoard {
+// What the ledger's listener announced on its writer thread: grants of
+// waiting requests, hand-overs, cuts and deadlocks, all kept, for a test to
+// wait on and read back. Not a GrantBoard (server/ledger/grant_board.h),
+// whose waiters take each grant once: a test reads a grant as often as it
+// likes and asks for the later one of a re-queued request.
+class Announcements {
  public:
   void Post(RequestId id, const Grant& g) {
     std::lock_guard lock(mu_);
@@ -172,10 +176,10 @@ class LedgerFixture {
     }
     LedgerOptions options;
     options.max_group = max_group_;
-    options.listener.on_granted = [this](RequestId id, const Grant& g) { board_.Post(id, g); };
-    options.listener.on_deadlock = [this](const auto& cycle) { board_.Deadlock(cycle); };
-    options.listener.on_handoff = [this](const HandOff& h) { board_.HandedOver(h); };
-    options.listener.on_cut = [this](const Cut& c) { board_.WasCut(c); };
+    options.listener.on_granted = [this](RequestId id, const Grant& g) { heard_.Post(id, g); };
+    options.listener.on_deadlock = [this](const auto& cycle) { heard_.Deadlock(cycle); };
+    options.listener.on_handoff = [this](const HandOff& h) { heard_.HandedOver(h); };
+    options.listener.on_cut = [this](const Cut& c) { heard_.WasCut(c); };
     auto opened = Ledger::Open(lot_, std::move(store).value(), std::move(options));
     ASSERT_TRUE(opened.ok()) << opened.status().ToString();
     ledger_ = std::move(opened).value();
@@ -199,14 +203,14 @@ class LedgerFixture {
   int full_scan_steps() const { return full_scan_steps_.load(); }
   Ledger& ledger() { return *ledger_; }
   const Lot& lot() const { return lot_; }
-  GrantBoard& board() { return board_; }
+  Announcements& heard() { return heard_; }
 
  private:
   TempDir dir_;
   Lot lot_;
   std::size_t max_group_;
   std::string spec_;
-  GrantBoard board_;
+  Announcements heard_;
   std::atomic<int> full_scan_steps_{0};
   std::unique_ptr<Ledger> ledger_;
 };

@@ -53,7 +53,7 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
 
   std::vector<std::unique_ptr<testing::CarDriver>> cars;
   for (int i = 0; i < kThreads * kCarsPerThread; ++i) {
-    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.board(),
+    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.heard(),
                                                         "car-" + std::to_string(i), 1000 + i));
     ASSERT_EQ(cars.back()->Start(starts[static_cast<std::size_t>(i)]), std::nullopt);
   }
@@ -120,10 +120,11 @@ TEST_P(LedgerStressTest, ConcurrentRandomOperationsKeepEveryInvariant) {
     EXPECT_EQ(actual[car->car()], car->ExpectedHolds()) << car->Describe();
   }
   const LedgerStats stats = fx.ledger().Stats();
-  std::cout << "[ stress ] " << GetParam().lot << (pg ? " (postgresql)" : " (sqlite)") << ": " << operations.load() << " car steps, "
-            << stats.tasks << " ledger tasks in " << stats.commits << " commits, "
-            << snap.last_seq << " audit rows, " << fx.board().handoffs().size()
-            << " hand-overs, " << fx.board().cuts().size() << " cuts\n";
+  std::cout << "[ stress ] " << GetParam().lot << (pg ? " (postgresql)" : " (sqlite)") << ": "
+            << operations.load() << " car steps, " << stats.tasks << " ledger tasks in "
+            << stats.commits << " commits, " << snap.last_seq << " audit rows, "
+            << fx.heard().handoffs().size() << " hand-overs, " << fx.heard().cuts().size()
+            << " cuts\n";
   fx.Close();
   fx.ExpectAuditConsistent();
 }

@@ -108,10 +108,10 @@ TEST_F(LedgerTest, Reserve_TargetOccupiedByAnotherCarIsNotGrantedUntilItLeaves) 
   EXPECT_EQ(KindsOf("car-a").size(), 1u);  // invariant 3: holds only where it stands
   ASSERT_TRUE(ledger().Arrive("car-b", b, 6).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 5).ok());
-  EXPECT_FALSE(board().WaitFor(waiting.request_id, milliseconds(50)));  // 6 still car-b's
+  EXPECT_FALSE(heard().WaitFor(waiting.request_id, milliseconds(50)));  // 6 still car-b's
   ASSERT_TRUE(ledger().Arrive("car-b", b, 7).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 6).ok());
-  auto granted = board().WaitFor(waiting.request_id, milliseconds(5000));
+  auto granted = heard().WaitFor(waiting.request_id, milliseconds(5000));
   ASSERT_TRUE(granted);
   EXPECT_EQ(granted->path, (std::vector<VertexId>{1, 6, 5}));
 }
@@ -137,13 +137,13 @@ TEST_F(LedgerTest, Reserve_AQueueThatWaitsForACarDoesNotHoldThatCarBack) {
   ASSERT_TRUE(ledger().Release("car-m", m, 8).ok());
   ASSERT_TRUE(ledger().Arrive("car-m", m, 4).ok());
   ASSERT_TRUE(ledger().Release("car-m", m, 7).ok());
-  ASSERT_TRUE(board().WaitFor(leaving.request_id, milliseconds(5000)));  // car-x first
-  EXPECT_FALSE(board().WaitFor(first.request_id, milliseconds(20)));
-  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+  ASSERT_TRUE(heard().WaitFor(leaving.request_id, milliseconds(5000)));  // car-x first
+  EXPECT_FALSE(heard().WaitFor(first.request_id, milliseconds(20)));
+  EXPECT_FALSE(heard().WaitFor(second.request_id, milliseconds(20)));
   for (VertexId v : {6, 7, 3}) ASSERT_TRUE(ledger().Arrive("car-x", x, v).ok());
   for (VertexId v : {5, 6, 7}) ASSERT_TRUE(ledger().Release("car-x", x, v).ok());
-  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));  // FIFO: car-a next
-  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+  ASSERT_TRUE(heard().WaitFor(first.request_id, milliseconds(5000)));  // FIFO: car-a next
+  EXPECT_FALSE(heard().WaitFor(second.request_id, milliseconds(20)));
 }
 
 TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
@@ -167,14 +167,14 @@ TEST_F(LedgerTest, Reserve_WaitersAreServedFifoAndOthersAreNotHeldUp) {
   EXPECT_EQ(Reserve("car-d", d, {12, 11, 16}).kind, Kind::kGranted);
   ASSERT_TRUE(ledger().Arrive("car-a", a, 7).ok());
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitFor(first.request_id, milliseconds(5000)));
-  EXPECT_FALSE(board().WaitFor(second.request_id, milliseconds(20)));
+  ASSERT_TRUE(heard().WaitFor(first.request_id, milliseconds(5000)));
+  EXPECT_FALSE(heard().WaitFor(second.request_id, milliseconds(20)));
   for (VertexId v : {6, 10}) ASSERT_TRUE(ledger().Arrive("car-b", b, v).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 2).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 6).ok());
   ASSERT_TRUE(ledger().Arrive("car-b", b, 14).ok());
   ASSERT_TRUE(ledger().Release("car-b", b, 10).ok());
-  ASSERT_TRUE(board().WaitFor(second.request_id, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitFor(second.request_id, milliseconds(5000)));
 }
 
 TEST_F(LedgerTest, Reserve_RejectsMalformedPathsAndChangesNothing) {
@@ -542,21 +542,27 @@ TEST_F(LedgerTest, DeadlockIsReportedOnceAndAudited) {
   const auto snapshot = ledger().Snapshot();
   ASSERT_EQ(snapshot.deadlocks.size(), 1u);
   EXPECT_EQ(snapshot.deadlocks[0], (std::vector<std::string>{"car-a", "car-b"}));
-  ASSERT_TRUE(board().WaitDeadlocks(1, std::chrono::seconds(10)));
-  ASSERT_EQ(board().deadlocks().size(), 1u);
-  ASSERT_TRUE(ledger().Record("obstruction", "car-a", 1, "level=warning").ok());
-  EXPECT_EQ(board().deadlocks().size(), 1u);  // not reported again while it lasts
+  ASSERT_TRUE(heard().WaitDeadlocks(1, std::chrono::seconds(10)));
+  ASSERT_EQ(heard().deadlocks().size(), 1u);
+  ASSERT_TRUE(ledger().Record(AuditKind::kException, "car-a", 1, "level=warning").ok());
+  EXPECT_EQ(heard().deadlocks().size(), 1u);  // not reported again while it lasts
   Close();
   auto source = SqliteAuditSource::Open(db_path());
   int rows = 0;
-  ASSERT_TRUE((*source)->ReadAudit({.car_id = std::nullopt, .vertex_id = std::nullopt,
-                                    .kind = "deadlock", .since_ms = std::nullopt,
-                                    .until_ms = std::nullopt, .after_seq = 0, .limit = 0},
-                                   [&](const AuditRecord& r) {
-                                     EXPECT_EQ(r.detail, "cycle=car-a -> car-b -> car-a");
-                                     ++rows;
-                                     return true;
-                                   }).ok());
+  ASSERT_TRUE((*source)
+                  ->ReadAudit({.car_id = std::nullopt,
+                               .vertex_id = std::nullopt,
+                               .kind = AuditKind::kDeadlock,
+                               .since_ms = std::nullopt,
+                               .until_ms = std::nullopt,
+                               .after_seq = 0,
+                               .limit = 0},
+                              [&](const AuditRecord& r) {
+                                EXPECT_EQ(r.detail, "cycle=car-a -> car-b -> car-a");
+                                ++rows;
+                                return true;
+                              })
+                  .ok());
   EXPECT_EQ(rows, 1);
 }
 
@@ -576,16 +582,27 @@ TEST_F(LedgerTest, CloseGrantsRefusesNewPathsAndFreezesWaitersButKeepsHolds) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   ASSERT_TRUE(ledger().Release("car-a", a, 1).ok());
   EXPECT_EQ(ledger().Snapshot().waiting.size(), 1u);
-  EXPECT_FALSE(board().WaitFor(waiting.request_id, milliseconds(20)));
+  EXPECT_FALSE(heard().WaitFor(waiting.request_id, milliseconds(20)));
   EXPECT_EQ(KindsOf("car-a"), (std::map<VertexId, HoldKind>{{6, HoldKind::kOccupied}}));
 }
 
 TEST_F(LedgerTest, Record_RefusesKindsThatBelongToTheLedger) {
-  EXPECT_EQ(ledger().Record("grant", std::nullopt, std::nullopt, "").code(),
-            Code::kInvalidArgument);
-  EXPECT_EQ(ledger().Record("Bad Kind", std::nullopt, std::nullopt, "").code(),
-            Code::kInvalidArgument);
-  EXPECT_TRUE(ledger().Record("shutdown", std::nullopt, std::nullopt, "reason=operator").ok());
+  // Every ledger kind is refused; every event kind is taken.
+  for (int k = 0; ParseAuditKind(AuditKindName(static_cast<AuditKind>(k))); ++k) {
+    const auto kind = static_cast<AuditKind>(k);
+    const Status recorded = ledger().Record(kind, std::nullopt, std::nullopt, "");
+    if (IsLedgerKind(kind)) {
+      EXPECT_EQ(recorded.code(), Code::kInvalidArgument) << AuditKindName(kind);
+      EXPECT_EQ(recorded.message(), "event kind '" + std::string(AuditKindName(kind)) +
+                                        "' is reserved for the ledger's own changes");
+    } else {
+      EXPECT_TRUE(recorded.ok()) << AuditKindName(kind) << ": " << recorded.ToString();
+    }
+    if (kind == AuditKind::kShutdownDone) break;  // the last kind
+  }
+  EXPECT_TRUE(IsLedgerKind(AuditKind::kGrant));
+  EXPECT_TRUE(IsLedgerKind(AuditKind::kPause));
+  EXPECT_FALSE(IsLedgerKind(AuditKind::kException));
 }
 
 TEST_F(LedgerTest, StateSurvivesARestart) {
@@ -605,7 +622,7 @@ TEST_F(LedgerTest, StateSurvivesARestart) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   ASSERT_TRUE(ledger().Arrive("car-a", a, 10).ok());
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  EXPECT_TRUE(board().WaitFor(waiting.request_id, milliseconds(5000)));
+  EXPECT_TRUE(heard().WaitFor(waiting.request_id, milliseconds(5000)));
 }
 
 // Rules C1-C3: the ledger follows an off-path car to where its robot is.

@@ -32,7 +32,7 @@ class LivenessRulesTest : public ::testing::Test, protected testing::LedgerFixtu
     EXPECT_TRUE(source.ok()) << source.status().ToString();
     int n = 0;
     Status read = (*source)->ReadAudit(AuditQuery{}, [&](const AuditRecord& row) {
-      n += row.kind == kind ? 1 : 0;
+      n += row.kind == ParseAuditKind(kind).value() ? 1 : 0;
       return true;
     });
     EXPECT_TRUE(read.ok()) << read.ToString();

@@ -84,17 +84,17 @@ TEST_F(PipelinedTest, Follow_GrantedBehindACarDrivingThroughClaimsWhatItHolds) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   Drive("car-a", a, 10, 1);
   ledger().Snapshot();
-  EXPECT_TRUE(board().handoffs().empty());
+  EXPECT_TRUE(heard().handoffs().empty());
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitHanded(out.grant.grant_id, 6, milliseconds(5000)));
-  EXPECT_EQ(board().handoffs().front().from, "car-a");
+  ASSERT_TRUE(heard().WaitHanded(out.grant.grant_id, 6, milliseconds(5000)));
+  EXPECT_EQ(heard().handoffs().front().from, "car-a");
   EXPECT_EQ(Holders().at(6), "car-b");
   ExpectFollowGraphSound();
   // The second car moves before the first reached its target.
   Drive("car-b", b, 6, 2);
   EXPECT_EQ(ledger().Arrive("car-b", b, 10).code(), Code::kPermissionDenied);
   Drive("car-a", a, 14, 10);
-  ASSERT_TRUE(board().WaitHanded(out.grant.grant_id, 10, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(out.grant.grant_id, 10, milliseconds(5000)));
   Drive("car-b", b, 10, 6);
   Drive("car-b", b, 13, 10);
   const LedgerSnapshot snap = ledger().Snapshot();
@@ -114,13 +114,13 @@ TEST_F(PipelinedTest, Follow_AQueueOfThreeIsServedInGrantOrder) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   Drive("car-a", a, 10, 1);
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
-  EXPECT_FALSE(board().Handed(gc.grant_id, 6));
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
+  EXPECT_FALSE(heard().Handed(gc.grant_id, 6));
   Drive("car-b", b, 6, 2);
   Drive("car-a", a, 14, 10);
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
   Drive("car-b", b, 10, 6);
-  ASSERT_TRUE(board().WaitHanded(gc.grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gc.grant_id, 6, milliseconds(5000)));
   Drive("car-c", c, 6, 5);
   Drive("car-c", c, 7, 6);
   Drive("car-c", c, 8, 7);
@@ -155,7 +155,7 @@ TEST_F(PipelinedTest, Cut_LeaderStopsFollowerStopsBeforeItAndWaitsInItsOldPlace)
   ASSERT_EQ(fb.kind, Kind::kGranted);
   // car-a stops at its next vertex: 6 will not be released any more.
   ASSERT_TRUE(ledger().StopAt("car-a", a, 6, "shutdown").ok());
-  const auto cut = board().CutOf(fb.grant.grant_id);
+  const auto cut = heard().CutOf(fb.grant.grant_id);
   ASSERT_TRUE(cut);
   EXPECT_EQ(cut->before, 6);
   EXPECT_EQ(cut->path, std::vector<VertexId>{2});
@@ -175,11 +175,11 @@ TEST_F(PipelinedTest, Cut_LeaderStopsFollowerStopsBeforeItAndWaitsInItsOldPlace)
   // under its old request id.
   Drive("car-a", a, 6, 1);
   ASSERT_EQ(Reserve("car-a", a, {6, 7, 8}).kind, Kind::kGranted);
-  auto again = board().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
+  auto again = heard().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
   ASSERT_TRUE(again);
   EXPECT_EQ(again->claims, (std::vector<Claim>{{6, "car-a"}}));
   Drive("car-a", a, 7, 6);
-  ASSERT_TRUE(board().WaitHanded(again->grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(again->grant_id, 6, milliseconds(5000)));
   Drive("car-b", b, 6, 2);
 }
 
@@ -194,7 +194,7 @@ TEST_F(PipelinedTest, Cut_APausedLeaderCutsItsFollowersUntilItResumes) {
   const ReserveOutcome fb = Reserve("car-b", b, {2, 6, 7, 3});
   ASSERT_EQ(fb.grant.claims, (std::vector<Claim>{{6, "car-a"}}));
   ASSERT_TRUE(ledger().Pause({"car-a"}, "car-a", "test: person on the lane", true).ok());
-  const auto cut = board().CutOf(fb.grant.grant_id);
+  const auto cut = heard().CutOf(fb.grant.grant_id);
   ASSERT_TRUE(cut) << DumpState();
   EXPECT_EQ(cut->before, 6);
   EXPECT_EQ(cut->requeued, fb.request_id);
@@ -205,13 +205,13 @@ TEST_F(PipelinedTest, Cut_APausedLeaderCutsItsFollowersUntilItResumes) {
   ExpectFollowGraphSound();
   // Resumed: car-b is granted again under its old request, behind car-a.
   ASSERT_TRUE(ledger().Pause({"car-a"}, "car-a", "test: lane clear", false).ok());
-  auto again = board().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
+  auto again = heard().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
   ASSERT_TRUE(again) << DumpState();
   EXPECT_EQ(again->claims, (std::vector<Claim>{{6, "car-a"}}));
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   Drive("car-a", a, 10, 1);
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitHanded(again->grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(again->grant_id, 6, milliseconds(5000)));
   Drive("car-b", b, 6, 2);
 }
 
@@ -225,18 +225,18 @@ TEST_F(PipelinedTest, Cut_ALostLeaderCutsItsFollowerAndItsOwnClaims) {
   ASSERT_TRUE(ledger().Quarantine("car-b", b, "stream lost").ok());
   // car-b is lost: its own claims go (nothing re-queued), and car-c, behind
   // it, now follows car-a directly.
-  auto own = board().CutOf(gb.grant_id);
+  auto own = heard().CutOf(gb.grant_id);
   ASSERT_TRUE(own);
   EXPECT_EQ(own->requeued, std::nullopt);
-  EXPECT_FALSE(board().CutOf(gc.grant_id, milliseconds(200)));
+  EXPECT_FALSE(heard().CutOf(gc.grant_id, milliseconds(200)));
   ASSERT_TRUE(ledger().Quarantine("car-a", a, "stream lost").ok());
-  auto cut = board().CutOf(gc.grant_id);
+  auto cut = heard().CutOf(gc.grant_id);
   ASSERT_TRUE(cut);
   EXPECT_EQ(cut->reason, "car-a is lost (vertex 6 is quarantined)");
   EXPECT_EQ(cut->path, std::vector<VertexId>{5});
   // An operator confirms car-a's robot is not on 6, 10, 14 and takes it out.
   for (VertexId v : {6, 10, 14}) ASSERT_TRUE(ledger().ForceRelease(v, "test").ok());
-  auto regranted = board().WaitFor(*cut->requeued, milliseconds(5000), gc.grant_id);
+  auto regranted = heard().WaitFor(*cut->requeued, milliseconds(5000), gc.grant_id);
   ASSERT_TRUE(regranted) << DumpState();
   EXPECT_TRUE(regranted->claims.empty());
   Drive("car-c", c, 6, 5);
@@ -253,7 +253,7 @@ TEST_F(PipelinedTest, Cut_AFollowerInDoubtLeavesItsQueue) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   Drive("car-a", a, 10, 1);
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitHanded(gc.grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gc.grant_id, 6, milliseconds(5000)));
 }
 
 TEST_F(PipelinedTest, Cut_ALeaderTakenOverByAnOperatorCutsItsFollower) {
@@ -262,13 +262,13 @@ TEST_F(PipelinedTest, Cut_ALeaderTakenOverByAnOperatorCutsItsFollower) {
   ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
   const ReserveOutcome fb = Reserve("car-b", b, {2, 6, 10, 13});
   ASSERT_TRUE(ledger().MarkInDoubt("car-a", "operator took it over").ok());
-  const auto cut = board().CutOf(fb.grant.grant_id);
+  const auto cut = heard().CutOf(fb.grant.grant_id);
   ASSERT_TRUE(cut);
   EXPECT_EQ(cut->reason, "car-a's position is in doubt (vertex 6 is quarantined)");
   EXPECT_EQ(cut->requeued, fb.request_id);
   // The operator confirms car-a's robot is only on 1: car-b is granted again.
   for (VertexId v : {6, 10, 14}) ASSERT_TRUE(ledger().ForceRelease(v, "test").ok());
-  auto again = board().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
+  auto again = heard().WaitFor(fb.request_id, milliseconds(5000), fb.grant.grant_id);
   ASSERT_TRUE(again) << DumpState();
   EXPECT_TRUE(again->claims.empty());
 }
@@ -279,9 +279,9 @@ TEST_F(PipelinedTest, Leave_OfTheLeaderHandsItsVerticesOver) {
   ASSERT_EQ(Reserve("car-a", a, {1, 6, 10, 14}).kind, Kind::kGranted);
   const Grant gb = Reserve("car-b", b, {2, 6, 10, 13}).grant;
   ASSERT_TRUE(ledger().Leave("car-a", a, "handed to its user").ok());
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
-  EXPECT_TRUE(board().cuts().empty());
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
+  EXPECT_TRUE(heard().cuts().empty());
   Drive("car-b", b, 6, 2);
   Drive("car-b", b, 10, 6);
   Drive("car-b", b, 13, 10);
@@ -296,12 +296,12 @@ TEST_F(PipelinedTest, Arrive_AtTheEndLeavesATrailingHoldThatIsStillFollowed) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 10).ok());
   ASSERT_TRUE(ledger().Arrive("car-a", a, 14).ok());  // done, 1 6 10 not yet left
   ledger().Snapshot();  // announcements of earlier commits are made by now
-  EXPECT_TRUE(board().cuts().empty());
+  EXPECT_TRUE(heard().cuts().empty());
   ExpectFollowGraphSound();
   for (VertexId v : {1, 6, 10}) ASSERT_TRUE(ledger().Release("car-a", a, v).ok());
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 10, milliseconds(5000)));
   ledger().Snapshot();
-  EXPECT_TRUE(board().cuts().empty());
+  EXPECT_TRUE(heard().cuts().empty());
 }
 
 // P1 with claims: a car resynced further along its grant than a vertex it
@@ -353,7 +353,7 @@ TEST_F(PipelinedTest, QueuesSurviveARestart) {
   ASSERT_TRUE(ledger().Arrive("car-a", a, 6).ok());
   Drive("car-a", a, 10, 1);
   ASSERT_TRUE(ledger().Release("car-a", a, 6).ok());
-  ASSERT_TRUE(board().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
+  ASSERT_TRUE(heard().WaitHanded(gb.grant_id, 6, milliseconds(5000)));
 }
 
 TEST_F(PipelinedTest, OffByPolicy_TheWholePathRuleDeniesTheSameRequest) {

@@ -66,13 +66,19 @@ class ResyncRulesTest : public ::testing::Test, protected testing::LedgerFixture
     std::vector<AuditRecord> rows;
     auto source = SqliteAuditSource::Open(db_path());
     EXPECT_TRUE(source.ok());
-    EXPECT_TRUE((*source)->ReadAudit({.car_id = std::nullopt, .vertex_id = std::nullopt,
-                                      .kind = kind, .since_ms = std::nullopt,
-                                      .until_ms = std::nullopt, .after_seq = 0, .limit = 0},
-                                     [&](const AuditRecord& r) {
-                                       rows.push_back(r);
-                                       return true;
-                                     }).ok());
+    EXPECT_TRUE((*source)
+                    ->ReadAudit({.car_id = std::nullopt,
+                                 .vertex_id = std::nullopt,
+                                 .kind = ParseAuditKind(kind).value(),
+                                 .since_ms = std::nullopt,
+                                 .until_ms = std::nullopt,
+                                 .after_seq = 0,
+                                 .limit = 0},
+                                [&](const AuditRecord& r) {
+                                  rows.push_back(r);
+                                  return true;
+                                })
+                    .ok());
     return rows;
   }
 };

@@ -139,7 +139,7 @@ TEST(LedgerViewReplay, EveryPublishedViewIsExactlyTheCommittedRecords) {
     if (v.role != Role::kNone) starts.push_back(v.id);
   }
   for (int i = 0; i < 8; ++i) {
-    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.board(),
+    cars.push_back(std::make_unique<testing::CarDriver>(fx.ledger(), fx.heard(),
                                                         "car-" + std::to_string(i), 500 + i));
     ASSERT_EQ(cars.back()->Start(starts[static_cast<std::size_t>(i)]), std::nullopt);
   }

@@ -81,11 +81,15 @@ class FakeFleet final : public FleetPort {
     for (const AuditRow& r : audit) out.push_back(r.kind);
     return out;
   }
+  // Kinds by name, as tests read best; a name that is no kind fails the
+  // test rather than counting nothing.
   long Count(const std::string& kind) const {
+    EXPECT_TRUE(ParseAuditKind(kind)) << "'" << kind << "' is no audit kind";
     return std::count_if(audit.begin(), audit.end(),
                          [&](const AuditRow& r) { return r.kind == kind; });
   }
   const AuditRow* Last(const std::string& kind) const {
+    EXPECT_TRUE(ParseAuditKind(kind)) << "'" << kind << "' is no audit kind";
     for (auto it = audit.rbegin(); it != audit.rend(); ++it) {
       if (it->kind == kind) return &*it;
     }
@@ -131,10 +135,11 @@ class FakeFleet final : public FleetPort {
     left.push_back(car_id);
     return Status::Ok();
   }
-  void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+  void Audit(AuditKind kind, const std::optional<std::string>& car_id,
              std::optional<VertexId> vertex, const std::string& detail,
              const ManagerChange& state) override {
-    audit.push_back({kind, car_id.value_or(""), vertex.value_or(0), detail, state});
+    audit.push_back(
+        {std::string(AuditKindName(kind)), car_id.value_or(""), vertex.value_or(0), detail, state});
     Apply(state);
   }
   void SaveState(const ManagerChange& state) override {

@@ -229,7 +229,7 @@ Status SimFleet::Leave(const std::string& car_id, Epoch epoch, const std::string
   return left;
 }
 
-void SimFleet::Audit(const std::string& kind, const std::optional<std::string>& car_id,
+void SimFleet::Audit(AuditKind kind, const std::optional<std::string>& car_id,
                      std::optional<VertexId> vertex, const std::string& detail,
                      const ManagerChange& state) {
   // As the server's port: the manager's durable state goes in the same

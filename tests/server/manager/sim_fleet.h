@@ -57,7 +57,7 @@ class SimFleet final : public FleetPort {
   Status Withdraw(const std::string& car_id, const std::string& reason) override;
   bool Tell(const std::string& car_id, CarCommand command, const std::string& reason) override;
   Status Leave(const std::string& car_id, Epoch epoch, const std::string& reason) override;
-  void Audit(const std::string& kind, const std::optional<std::string>& car_id,
+  void Audit(AuditKind kind, const std::optional<std::string>& car_id,
              std::optional<VertexId> vertex, const std::string& detail,
              const ManagerChange& state) override;
   void SaveState(const ManagerChange& state) override;

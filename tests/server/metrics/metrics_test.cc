@@ -21,7 +21,7 @@ using metrics::ServerMetrics;
 
 AuditRecord Row(std::string kind, std::string detail = "") {
   AuditRecord r;
-  r.kind = std::move(kind);
+  r.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   r.detail = std::move(detail);
   return r;
 }

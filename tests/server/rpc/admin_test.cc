@@ -397,7 +397,9 @@ TEST_F(AdminTest, QueryAudit_FiltersAndRefusesBadRanges) {
   q.set_kind("grant");
   auto grants = Audit(q);
   ASSERT_EQ(grants.size(), 1u);
-  EXPECT_EQ(grants[0].detail(), "path=1,6,10,14 claims=none");
+  EXPECT_EQ(grants[0].detail(), "claims=none");
+  EXPECT_EQ(std::vector<int>(grants[0].path().begin(), grants[0].path().end()),
+            (std::vector<int>{1, 6, 10, 14}));
   EXPECT_EQ(grants[0].grant_id(), r.grant().grant_id());
   q.Clear();
   q.set_vertex_id(2);

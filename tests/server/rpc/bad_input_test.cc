@@ -39,6 +39,7 @@ struct AuditRow {
   std::string kind;
   std::string car;
   std::string detail;
+  std::string path = {};  // the path column as stored ("1,6,10"); empty: NULL
 };
 
 struct Case {
@@ -255,12 +256,14 @@ class BadInputTest : public RpcTest {
     for (std::size_t i = 0; i < b.rows.size(); ++i) {
       ASSERT_EQ(a.rows[i], b.rows[i]) << "audit row " << i << " changed";
     }
-    const int kind = a.Column("kind"), car = a.Column("car_id"), detail = a.Column("detail");
+    const int kind = a.Column("kind"), car = a.Column("car_id"), detail = a.Column("detail"),
+              path = a.Column("path");
     for (std::size_t i = 0; i < appended.size(); ++i) {
       const auto& row = a.rows[b.rows.size() + i];
       EXPECT_EQ(TextOf(row[kind]), appended[i].kind) << "appended row " << i;
       EXPECT_EQ(TextOf(row[car]), appended[i].car) << "appended row " << i;
       EXPECT_EQ(TextOf(row[detail]), appended[i].detail) << "appended row " << i;
+      EXPECT_EQ(TextOf(row[path]), appended[i].path) << "appended row " << i;
     }
   }
 
@@ -342,8 +345,9 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
        "unknown target vertex 0"},
       {S, "target_vertex_id", "negative", reserve(target(-1)), StatusCode::INVALID_ARGUMENT,
        "unknown target vertex -1"},
-      {S, "target_vertex_id", "int32 max", reserve(target(std::numeric_limits<std::int32_t>::max())),
-       StatusCode::INVALID_ARGUMENT, "unknown target vertex 2147483647"},
+      {S, "target_vertex_id", "int32 max",
+       reserve(target(std::numeric_limits<std::int32_t>::max())), StatusCode::INVALID_ARGUMENT,
+       "unknown target vertex 2147483647"},
       {S, "target_vertex_id", "an intersection", reserve(target(10)), StatusCode::INVALID_ARGUMENT,
        "intersection"},
       {S, "target_vertex_id", "where the car stands", reserve(target(2)),
@@ -375,11 +379,14 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
        StatusCode::RESOURCE_EXHAUSTED, "larger than max"},
       // 6 is car-a's, but car-a drives through it: pipelined, only car-d's
       // 11 is in the way (rules.h F1).
-      {S, "path", "a vertex another car stands on (fail fast)",
-       reserve(ReservePathB({2, 6, 10, 11, 16})), StatusCode::FAILED_PRECONDITION,
+      {S,
+       "path",
+       "a vertex another car stands on (fail fast)",
+       reserve(ReservePathB({2, 6, 10, 11, 16})),
+       StatusCode::FAILED_PRECONDITION,
        "path 2,6,10,11,16 not granted: vertex 11 occupied by car-d; retry later, or set wait "
        "to queue for it",
-       {{"request", "car-b", "path=2,6,10,11,16 wait=0"},
+       {{"request", "car-b", "wait=0", "2,6,10,11,16"},
         {"deny", "car-b", "blocked_by=vertex 11 occupied by car-d"}}},
       // Target booking (rules.h R3): refused before the request is recorded.
       {S, "path", "a target another car's grant ends at", reserve(ReservePathB({2, 6, 5})),
@@ -443,7 +450,8 @@ std::vector<Case> BadInputTest::FleetUnaryCases() {
       {A, "vertex_id", "negative", arrive(As<RA>(*a_, -1)), StatusCode::INVALID_ARGUMENT,
        "unknown vertex -1"},
       {A, "vertex_id", "not granted (free)", arrive(As<RA>(*a_, 10)),
-       StatusCode::FAILED_PRECONDITION, "car-a has no reservation for vertex 10; it must not drive onto it"},
+       StatusCode::FAILED_PRECONDITION,
+       "car-a has no reservation for vertex 10; it must not drive onto it"},
       {A, "vertex_id", "not granted (car without a grant)", arrive(As<RA>(*b_, 14)),
        StatusCode::FAILED_PRECONDITION, "car-b has no reservation for vertex 14"},
       {A, "vertex_id", "another car's reserved vertex", arrive(As<RA>(*b_, 6)),
@@ -792,9 +800,11 @@ std::vector<Case> BadInputTest::AdminCases() {
 
       {"Admin.DropOff", "car_id", "empty", drop(""), IA,
        "car_id is empty: name the car left at drop-off"},
-      {"Admin.DropOff", "car_id", "not a valid id", drop("car a"), IA, "car_id 'car a' " + invalid_id},
+      {"Admin.DropOff", "car_id", "not a valid id", drop("car a"), IA,
+       "car_id 'car a' " + invalid_id},
       {"Admin.DropOff", "car_id", "64 KiB", drop(Huge('c')), IA, HugeNamed('c')},
-      {"Admin.DropOff", "car_id", "unknown", drop("ghost"), NF, "unknown car 'ghost'; see ListCars"},
+      {"Admin.DropOff", "car_id", "unknown", drop("ghost"), NF,
+       "unknown car 'ghost'; see ListCars"},
       {"Admin.DropOff", "car_id", "a lost car", drop("car-c"), FP,
        "car-c is not connected; it cannot be sent anywhere until it reopens Fleet.Drive"},
       {"Admin.DropOff", "car_id", "a car not on drop-off", drop("car-b"), FP,
@@ -820,7 +830,8 @@ std::vector<Case> BadInputTest::AdminCases() {
       {"Admin.Pause", "reason", "empty, every car", pause("", ""), IA, "reason is required"},
       {"Admin.Pause", "reason", "501 characters", pause("", long_reason), IA,
        "reason has 501 characters; at most 500"},
-      {"Admin.Pause", "car_id", "not a valid id", pause("#x", "x"), IA, "car_id '#x' " + invalid_id},
+      {"Admin.Pause", "car_id", "not a valid id", pause("#x", "x"), IA,
+       "car_id '#x' " + invalid_id},
       {"Admin.Pause", "car_id", "64 KiB", pause(Huge('c'), "x"), IA, HugeNamed('c')},
       {"Admin.Pause", "car_id", "unknown", pause("ghost", "x"), NF, "unknown car 'ghost'"},
       {"Admin.Pause", "car_id", "a lost car", pause("car-c", "x"), FP, "car-c is not connected"},
@@ -828,7 +839,8 @@ std::vector<Case> BadInputTest::AdminCases() {
       {"Admin.Resume", "reason", "empty", resume("car-a", ""), IA, "reason is required"},
       {"Admin.Resume", "reason", "501 characters", resume("", long_reason), IA,
        "reason has 501 characters; at most 500"},
-      {"Admin.Resume", "car_id", "not a valid id", resume("#x", "x"), IA, "car_id '#x' " + invalid_id},
+      {"Admin.Resume", "car_id", "not a valid id", resume("#x", "x"), IA,
+       "car_id '#x' " + invalid_id},
       {"Admin.Resume", "car_id", "64 KiB", resume(Huge('c'), "x"), IA, HugeNamed('c')},
       {"Admin.Resume", "car_id", "unknown", resume("ghost", "x"), NF, "unknown car 'ghost'"},
       {"Admin.Resume", "car_id", "a lost car", resume("car-c", "x"), FP, "car-c is not connected"},
@@ -836,8 +848,8 @@ std::vector<Case> BadInputTest::AdminCases() {
       {"Admin.BlockVertex", "vertex_id", "not in the lot", block(99, "x"), IA,
        "unknown vertex 99 in lot 'seed-16'"},
       {"Admin.BlockVertex", "vertex_id", "zero", block(0, "x"), IA, "unknown vertex 0"},
-      {"Admin.BlockVertex", "vertex_id", "int32 min", block(std::numeric_limits<std::int32_t>::min(), "x"),
-       IA, "unknown vertex -2147483648"},
+      {"Admin.BlockVertex", "vertex_id", "int32 min",
+       block(std::numeric_limits<std::int32_t>::min(), "x"), IA, "unknown vertex -2147483648"},
       {"Admin.BlockVertex", "vertex_id", "already blocked", block(15, "x"), FP,
        "vertex 15 is already blocked"},
       {"Admin.BlockVertex", "vertex_id", "a car stands there", block(1, "x"), FP,
@@ -875,12 +887,16 @@ std::vector<Case> BadInputTest::AdminCases() {
        "limit must be 0 (default 1000) to 100000, got 100001"},
       {"Admin.QueryAudit", "after_seq", "negative", audit([](auto& q) { q.set_after_seq(-1); }), IA,
        "after_seq must be >= 0 (0: from the first row), got -1"},
-      {"Admin.QueryAudit", "since_ms/until_ms", "an empty range",
-       audit([](auto& q) { q.set_since_ms(10); q.set_until_ms(10); }), IA,
-       "since_ms must be before until_ms (the range is [since_ms, until_ms))"},
-      {"Admin.QueryAudit", "since_ms/until_ms", "reversed",
-       audit([](auto& q) { q.set_since_ms(20); q.set_until_ms(10); }), IA,
-       "since_ms must be before until_ms"},
+      {"Admin.QueryAudit", "since_ms/until_ms", "an empty range", audit([](auto& q) {
+         q.set_since_ms(10);
+         q.set_until_ms(10);
+       }),
+       IA, "since_ms must be before until_ms (the range is [since_ms, until_ms))"},
+      {"Admin.QueryAudit", "since_ms/until_ms", "reversed", audit([](auto& q) {
+         q.set_since_ms(20);
+         q.set_until_ms(10);
+       }),
+       IA, "since_ms must be before until_ms"},
       {"Admin.QueryAudit", "since_ms", "negative", audit([](auto& q) { q.set_since_ms(-1); }), IA,
        "since_ms and until_ms are ms since the Unix epoch and must be >= 0"},
       {"Admin.QueryAudit", "until_ms", "negative", audit([](auto& q) { q.set_until_ms(-5); }), IA,
@@ -889,7 +905,11 @@ std::vector<Case> BadInputTest::AdminCases() {
        "kind is empty; leave it unset for every kind"},
       {"Admin.QueryAudit", "kind", "not a kind any row can have",
        audit([](auto& q) { q.set_kind("Grant"); }), IA,
-       "kind 'Grant' can match no row: kinds are 1-32 of a-z and '_'"},
+       "kind 'Grant' can match no row: it is none of the audit kinds (enter, resync, request, "
+       "grant,"},
+      {"Admin.QueryAudit", "kind", "a word that is no audit kind",
+       audit([](auto& q) { q.set_kind("granted"); }), IA,
+       "kind 'granted' can match no row: it is none of the audit kinds ("},
       {"Admin.QueryAudit", "kind", "64 KiB", audit([](auto& q) { q.set_kind(Huge('k')); }), IA,
        "kind " + HugeNamed('k') + " can match no row"},
       {"Admin.QueryAudit", "car_id", "set but empty", audit([](auto& q) { q.set_car_id(""); }), IA,
@@ -907,10 +927,12 @@ std::vector<Case> BadInputTest::AdminCases() {
       // car_id unset watches everything; a car not in the lot yet may be watched.
       {"Admin.WatchEvents", "car_id", "set but empty", watch(""), IA,
        "car_id is empty; leave it unset for every car"},
-      {"Admin.WatchEvents", "car_id", "not a valid id", watch("#x"), IA, "car_id '#x' " + invalid_id},
+      {"Admin.WatchEvents", "car_id", "not a valid id", watch("#x"), IA,
+       "car_id '#x' " + invalid_id},
       {"Admin.WatchEvents", "car_id", "64 KiB", watch(Huge('c')), IA, HugeNamed('c')},
-      {"Admin.WatchEvents", "(the call)", "a 65th stream at once", [this] { return SixtyFifthWatcher(); },
-       StatusCode::RESOURCE_EXHAUSTED, "at most 64 WatchEvents streams at once; close one first"},
+      {"Admin.WatchEvents", "(the call)", "a 65th stream at once",
+       [this] { return SixtyFifthWatcher(); }, StatusCode::RESOURCE_EXHAUSTED,
+       "at most 64 WatchEvents streams at once; close one first"},
   };
 }
 

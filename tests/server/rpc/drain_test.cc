@@ -122,11 +122,11 @@ TEST_F(DrainTest, SigtermWithMissionsInFlightAndDueExitsWithinTheBoundAndStartsN
   }).ok());
   bool released = false;
   for (const AuditRecord& r : rows) {
-    released = released || (r.kind == "release" && r.car_id == served.car_id() &&
+    released = released || (r.kind == AuditKind::kRelease && r.car_id == served.car_id() &&
                             r.vertex_id == spot);
-    EXPECT_NE(r.kind, "dispatch") << r.detail;
-    EXPECT_NE(r.kind, "dispatch_failed") << r.car_id.value_or("-") << " " << r.detail;
-    EXPECT_NE(r.kind, "charged") << r.car_id.value_or("-");
+    EXPECT_NE(r.kind, AuditKind::kDispatch) << r.detail;
+    EXPECT_NE(r.kind, AuditKind::kDispatchFailed) << r.car_id.value_or("-") << " " << r.detail;
+    EXPECT_NE(r.kind, AuditKind::kCharged) << r.car_id.value_or("-");
   }
   EXPECT_TRUE(released);
   // And over the whole run: at most one dispatch_failed per car and cause.

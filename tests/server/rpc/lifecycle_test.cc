@@ -210,7 +210,7 @@ TEST_F(LifecycleTest, Sigterm_WithOpenStreamsAndAWaitingCallExitsWithinTheDrainD
   ASSERT_TRUE(source.ok());
   int withdrawn = 0;
   AuditQuery q;
-  q.kind = "withdraw";
+  q.kind = AuditKind::kWithdraw;
   ASSERT_TRUE((*source)->ReadAudit(q, [&](const AuditRecord&) { return ++withdrawn, true; }).ok());
   EXPECT_EQ(withdrawn, 1);
 }

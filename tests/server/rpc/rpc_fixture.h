@@ -132,7 +132,7 @@ class RpcTest : public ::testing::Test {
     EXPECT_TRUE(source.ok()) << source.status().ToString();
     if (!source.ok()) return rows;
     AuditQuery q;
-    q.kind = kind;
+    q.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
     Status read = (*source)->ReadAudit(q, [&](const AuditRecord& r) {
       rows.push_back(r);
       return true;

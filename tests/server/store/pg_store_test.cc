@@ -3,7 +3,10 @@
 // database restarts, and the lease's fencing check inside every commit.
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "tests/support/store_backends.h"
 
@@ -17,7 +20,7 @@ AuditRecord Row(AuditSeq seq, std::string kind) {
   AuditRecord a;
   a.seq = seq;
   a.at_ms = 1000 + seq;
-  a.kind = std::move(kind);
+  a.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   a.prev_hash = "p";
   a.hash = "h";
   return a;
@@ -53,8 +56,18 @@ TEST(PgMigrations, BundledMirrorTheSqliteSteps) {
   auto sqlite = BundledMigrations();
   ASSERT_GE(pg.size(), sqlite.size());
   for (std::size_t i = 0; i < pg.size(); ++i) EXPECT_EQ(pg[i].version, static_cast<int>(i) + 1);
-  // The same step under the same number on both backends.
-  for (std::size_t i = 0; i < sqlite.size(); ++i) EXPECT_EQ(pg[i].name, sqlite[i].name);
+  // The same steps in the same order on both backends, named alike after
+  // their numbers; PostgreSQL has these steps of its own besides (SQLite has
+  // one server per file, so no lease).
+  const std::set<std::string> pg_only = {"lease"};
+  auto step = [](std::string_view name) { return std::string(name.substr(name.find('_') + 1)); };
+  std::vector<std::string> mirrored, of_sqlite;
+  for (const Migration& m : pg) {
+    if (pg_only.count(step(m.name)) == 0) mirrored.push_back(step(m.name));
+  }
+  for (const Migration& m : sqlite) of_sqlite.push_back(step(m.name));
+  EXPECT_EQ(mirrored, of_sqlite);
+  EXPECT_EQ(pg.size(), sqlite.size() + pg_only.size());
 }
 
 TEST_F(PgStoreTest, FreshDatabaseGetsEveryMigration) {

@@ -15,7 +15,7 @@ AuditRecord Row(AuditSeq seq, std::string kind) {
   AuditRecord a;
   a.seq = seq;
   a.at_ms = 1000 + seq;
-  a.kind = std::move(kind);
+  a.kind = ParseAuditKind(kind).value();  // throws (fails the test) on a typo
   a.prev_hash = "p";
   a.hash = "h";
   return a;
@@ -154,11 +154,64 @@ TYPED_TEST(StoreTest, AuditRowsCannotBeUpdatedOrDeleted) {
   auto source = this->OpenSource();
   ASSERT_TRUE(source.ok()) << source.status().ToString();
   int rows = 0;
-  ASSERT_TRUE((*source)->ReadAudit({}, [&](const AuditRecord& r) {
-    EXPECT_EQ(r.kind, "enter");
-    return ++rows, true;
-  }).ok());
+  ASSERT_TRUE((*source)
+                  ->ReadAudit({},
+                              [&](const AuditRecord& r) {
+                                EXPECT_EQ(r.kind, AuditKind::kEnter);
+                                return ++rows, true;
+                              })
+                  .ok());
   EXPECT_EQ(rows, 1);
+}
+
+TYPED_TEST(StoreTest, AuditRowsKeepTheirPathAndAnUnreadableRowIsNamed) {
+  Change c;
+  AuditRecord request = Row(2, "request");
+  request.path = {5, 6, 10};
+  request.detail = "wait=1";
+  c.audit.push_back(request);
+  c.audit.push_back(Row(3, "release"));  // no path: NULL
+  ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
+  auto source = this->OpenSource();
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  std::vector<AuditRecord> rows;
+  ASSERT_TRUE((*source)
+                  ->ReadAudit({},
+                              [&](const AuditRecord& r) {
+                                rows.push_back(r);
+                                return true;
+                              })
+                  .ok());
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1], request);
+  EXPECT_TRUE(rows[2].path.empty());
+  auto image = this->store_->Load();
+  ASSERT_TRUE(image.ok()) << image.status().ToString();
+  EXPECT_EQ(image->last_audit, rows[2]);
+
+  // A kind this valet does not know (a newer server's, or an edit) and a
+  // path that is no list of vertices are refused by name, not guessed at.
+  ASSERT_TRUE(this->backend_
+                  .RawExec("INSERT INTO audit(seq, at_ms, kind, prev_hash, hash) "
+                           "VALUES (4, 1, 'forged', 'p', 'h')")
+                  .ok());
+  Status read = (*source)->ReadAudit({}, [](const AuditRecord&) { return true; });
+  EXPECT_EQ(read.code(), Code::kDataLoss) << read.ToString();
+  EXPECT_EQ(read.message(), "audit row 4: table audit has an unreadable kind 'forged'");
+  auto loaded = this->store_->Load();
+  EXPECT_EQ(loaded.status().code(), Code::kDataLoss) << loaded.status().ToString();
+}
+
+TYPED_TEST(StoreTest, AnAuditPathThatIsNoListOfVerticesIsNamed) {
+  ASSERT_TRUE(this->backend_
+                  .RawExec("INSERT INTO audit(seq, at_ms, kind, prev_hash, hash, path) "
+                           "VALUES (2, 1, 'grant', 'p', 'h', '5,x')")
+                  .ok());
+  auto source = this->OpenSource();
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  Status read = (*source)->ReadAudit({}, [](const AuditRecord&) { return true; });
+  EXPECT_EQ(read.code(), Code::kDataLoss) << read.ToString();
+  EXPECT_EQ(read.message(), "audit row 2: table audit has an unreadable path '5,x'");
 }
 
 TYPED_TEST(StoreTest, AnotherProcessHoldingTheWriteLockGivesUnavailable) {
@@ -187,7 +240,7 @@ TYPED_TEST(StoreTest, AuditSourceFiltersByCarKindAndSeq) {
   std::vector<AuditSeq> seen;
   AuditQuery q;
   q.car_id = "car-1";
-  q.kind = "grant";
+  q.kind = AuditKind::kGrant;
   ASSERT_TRUE((*source)->ReadAudit(q, [&](const AuditRecord& r) {
     seen.push_back(r.seq);
     return true;

@@ -17,7 +17,7 @@ AuditRecord Row(AuditSeq seq) {
   AuditRecord a;
   a.seq = seq;
   a.at_ms = 1000 + seq;
-  a.kind = "note";
+  a.kind = AuditKind::kShutdown;
   a.car_id = "car-" + std::to_string(seq % 97);
   a.vertex_id = static_cast<VertexId>(seq % 31);
   a.detail = "a row of some length, like the ledger's, to fill pages";

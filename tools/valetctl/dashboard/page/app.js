@@ -267,7 +267,8 @@ async function searchAudit(after) {
     const tbody = $('audit-table').querySelector('tbody');
     const rows = r.rows.map((a) => el('tr', { 'data-seq': a.seq },
       el('td', {}, a.seq), el('td', {}, a.at), el('td', {}, a.kind), el('td', {}, text(a.car)),
-      el('td', {}, text(a.vertex)), el('td', {}, text(a.grant)), el('td', {}, text(a.request)), el('td', {}, a.detail)));
+      el('td', {}, text(a.vertex)), el('td', {}, text(a.grant)), el('td', {}, text(a.request)),
+      el('td', {}, text(a.path)), el('td', {}, a.detail)));
     if (after === null) tbody.replaceChildren(...rows); else tbody.append(...rows);
     auditNextAfter = r.next_after_seq;
     $('audit-more').disabled = auditNextAfter === null;
