@@ -64,6 +64,18 @@ void EndAfterOverrun(std::chrono::milliseconds timeout) {
   }).detach();
 }
 
+// Why the server ends, in the log (SIGUSR1: the lot's ordered shutdown has
+// finished), then the drain, bounded by EndAfterOverrun.
+void DrainOn(int signal, std::chrono::milliseconds drain_timeout, rpc::ValetServer& server) {
+  if (signal == SIGUSR1) {
+    spdlog::info("event=exit why=\"the lot's ordered shutdown is complete\"");
+  } else {
+    spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+  }
+  EndAfterOverrun(drain_timeout);
+  server.Drain();
+}
+
 // "127.0.0.1:0" with the port the server bound → "127.0.0.1:41234".
 std::string BoundAddress(const std::string& listen, int port) {
   const auto colon = listen.rfind(':');
@@ -230,13 +242,7 @@ int ServeWithLease(const ServerOptions& options, const Lot& lot, rpc::ServerConf
         lost = keeper.why();
       }
       if (signal != SIGUSR2) {
-        if (signal == SIGUSR1) {
-          spdlog::info("event=exit why=\"the lot's ordered shutdown is complete\"");
-        } else {
-          spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
-        }
-        EndAfterOverrun(options.drain_timeout);
-        (*server)->Drain();
+        DrainOn(signal, options.drain_timeout, **server);
         // A standby takes over at its next poll instead of a lease later.
         (void)(*lease)->Release(*epoch);
         return 0;
@@ -308,13 +314,7 @@ int Serve(const ServerOptions& options) {
   const sigset_t set = StopSignals();
   int signal = 0;
   sigwait(&set, &signal);
-  if (signal == SIGUSR1) {
-    spdlog::info("event=exit why=\"the lot's ordered shutdown is complete\"");
-  } else {
-    spdlog::info("event=signal signal={}", signal == SIGINT ? "SIGINT" : "SIGTERM");
-  }
-  EndAfterOverrun(options.drain_timeout);
-  (*server)->Drain();
+  DrainOn(signal, options.drain_timeout, **server);
   return 0;
 }
 
