@@ -1,6 +1,5 @@
 // Admin.QueryAudit (the log, from its own read connection, never the writer)
 // and Admin.WatchEvents (live fan-out from the ledger's listener).
-#include <algorithm>
 
 #include "common/caller_text.h"
 #include "server/rpc/admin_handlers.h"

@@ -68,13 +68,12 @@ TEST_F(AuditVerifyTest, ALogFromBeforeThePathColumnVerifiesAndGrowsOn) {
     }
     auto db = sqlite::Db::Open(db_path(), 1000);
     ASSERT_TRUE(db.ok());
-    std::vector<std::string> triggers;
+    std::string append_only;  // the trigger refusing UPDATE, put back afterwards
     {
-      auto t = db->Prepare(
-          "SELECT sql FROM sqlite_master WHERE type = 'trigger' AND tbl_name = 'audit'");
-      while (*t->Step()) triggers.push_back(t->ColumnText(0));
+      auto t = db->Prepare("SELECT sql FROM sqlite_master WHERE name = 'audit_is_append_only_update'");
+      ASSERT_TRUE(*t->Step());
+      append_only = t->ColumnText(0);
     }
-    ASSERT_FALSE(triggers.empty());
     ASSERT_TRUE(db->Exec("DROP TRIGGER audit_is_append_only_update").ok());
     std::string prev = GenesisHash();
     int legacy = 0;
@@ -97,11 +96,7 @@ TEST_F(AuditVerifyTest, ALogFromBeforeThePathColumnVerifiesAndGrowsOn) {
     }
     ASSERT_EQ(legacy, 2);  // the request and the grant
     ASSERT_TRUE(db->Exec("ALTER TABLE audit DROP COLUMN path").ok());
-    for (const std::string& sql : triggers) {
-      if (sql.find("audit_is_append_only_update") != std::string::npos) {
-        ASSERT_TRUE(db->Exec(sql).ok());
-      }
-    }
+    ASSERT_TRUE(db->Exec(append_only).ok());
     ASSERT_TRUE(db->Exec("PRAGMA user_version = 5").ok());
   }
   Reopen();  // migrates to the newest version

@@ -588,7 +588,7 @@ TEST_F(LedgerTest, CloseGrantsRefusesNewPathsAndFreezesWaitersButKeepsHolds) {
 
 TEST_F(LedgerTest, Record_RefusesKindsThatBelongToTheLedger) {
   // Every ledger kind is refused; every event kind is taken.
-  for (int k = 0; ParseAuditKind(AuditKindName(static_cast<AuditKind>(k))); ++k) {
+  for (int k = 0; k <= static_cast<int>(AuditKind::kShutdownDone); ++k) {  // the last kind
     const auto kind = static_cast<AuditKind>(k);
     const Status recorded = ledger().Record(kind, std::nullopt, std::nullopt, "");
     if (IsLedgerKind(kind)) {
@@ -598,7 +598,6 @@ TEST_F(LedgerTest, Record_RefusesKindsThatBelongToTheLedger) {
     } else {
       EXPECT_TRUE(recorded.ok()) << AuditKindName(kind) << ": " << recorded.ToString();
     }
-    if (kind == AuditKind::kShutdownDone) break;  // the last kind
   }
   EXPECT_TRUE(IsLedgerKind(AuditKind::kGrant));
   EXPECT_TRUE(IsLedgerKind(AuditKind::kPause));
