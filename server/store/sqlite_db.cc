@@ -169,4 +169,8 @@ int Statement::FullScanSteps() const {
   return stmt_ == nullptr ? 0 : sqlite3_stmt_status(stmt_, SQLITE_STMTSTATUS_FULLSCAN_STEP, 0);
 }
 
+int Statement::VmSteps() const {
+  return stmt_ == nullptr ? 0 : sqlite3_stmt_status(stmt_, SQLITE_STMTSTATUS_VM_STEP, 0);
+}
+
 }  // namespace valet::sqlite

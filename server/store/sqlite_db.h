@@ -86,6 +86,8 @@ class Statement {
   // runs (SQLITE_STMTSTATUS_FULLSCAN_STEP). A write that scans costs in
   // proportion to the table, which for the history tables grows forever.
   int FullScanSteps() const;
+  // Virtual-machine steps over all its runs (SQLITE_STMTSTATUS_VM_STEP).
+  int VmSteps() const;
 
  private:
   friend class Db;

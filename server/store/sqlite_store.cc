@@ -58,6 +58,10 @@ constexpr std::string_view kAuditColumns =
     "SELECT seq, at_ms, kind, car_id, vertex_id, grant_id, request_id, detail, prev_hash, hash, "
     "path FROM audit ";
 
+// The row's bucket in audit_by_car_bucket and audit_by_vertex_bucket, as
+// migrations/0007_audit_bucket_indexes.sql defines them: seq >> 8.
+constexpr int kBucketShift = 8;
+
 constexpr std::string_view kSelectHolds =
     "SELECT vertex_id, holder, kind, grant_id, since_seq FROM holds ORDER BY vertex_id";
 
@@ -428,29 +432,79 @@ Result<std::unique_ptr<SqliteAuditSource>> SqliteAuditSource::Open(const std::st
 
 Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
                                     const std::function<bool(const AuditRecord&)>& sink) {
-  // Optional filters are written as "?N IS NULL OR column = ?N" so one
-  // prepared statement serves every combination.
-  VALET_ASSIGN_OR_RETURN(
-      auto s, db_.Prepare(std::string(kAuditColumns) +
-                          "WHERE seq > ?1 "
-                          "AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
-                          "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
-                          "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq LIMIT ?7"));
-  s.Bind(1, q.after_seq);
-  if (q.car_id) s.Bind(2, std::string_view(*q.car_id)); else s.BindNull(2);
-  if (q.vertex_id) s.Bind(3, std::int64_t{*q.vertex_id}); else s.BindNull(3);
-  if (q.kind)
-    s.Bind(4, AuditKindName(*q.kind));
-  else
-    s.BindNull(4);
-  s.Bind(5, q.since_ms).Bind(6, q.until_ms);
-  s.Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
-  while (true) {
-    VALET_ASSIGN_OR_RETURN(auto row, s.Step());
-    if (!row) return Status::Ok();
-    VALET_ASSIGN_OR_RETURN(AuditRecord read, ReadAuditRow(s));
-    if (!sink(read)) return Status::Ok();
+  // The one filter an index answers comes first; the others are written as
+  // "?N IS NULL OR column = ?N" so one statement serves every combination.
+  // SQLite plans a statement once, before any value is bound, so a term of
+  // that form can never use an index: written so alone, every query was a
+  // scan of the log from after_seq on.
+  const bool by_bucket = q.car_id.has_value() || q.vertex_id.has_value();
+  std::string sql = std::string(kAuditColumns) + "WHERE ";
+  if (q.car_id) {
+    sql += "seq >> 8 = ?7 AND car_id = ?2 AND ";  // audit_by_car_bucket
+  } else if (q.vertex_id) {
+    sql += "seq >> 8 = ?7 AND vertex_id = ?3 AND ";  // audit_by_vertex_bucket
+  } else if (q.kind) {
+    sql += "kind = ?4 AND ";  // audit_by_kind
   }
+  sql +=
+      "seq > ?1 AND (?2 IS NULL OR car_id = ?2) AND (?3 IS NULL OR vertex_id = ?3) "
+      "AND (?4 IS NULL OR kind = ?4) AND (?5 IS NULL OR at_ms >= ?5) "
+      "AND (?6 IS NULL OR at_ms < ?6) ORDER BY seq";
+  if (!by_bucket) sql += " LIMIT ?7";
+  VALET_ASSIGN_OR_RETURN(auto s, db_.Prepare(sql));
+  auto bind_filters = [&] {
+    s.Bind(1, q.after_seq);
+    if (q.car_id)
+      s.Bind(2, std::string_view(*q.car_id));
+    else
+      s.BindNull(2);
+    if (q.vertex_id)
+      s.Bind(3, std::int64_t{*q.vertex_id});
+    else
+      s.BindNull(3);
+    if (q.kind)
+      s.Bind(4, AuditKindName(*q.kind));
+    else
+      s.BindNull(4);
+    s.Bind(5, q.since_ms).Bind(6, q.until_ms);
+  };
+  // Calls the sink for each row `s` steps to; false once the sink or the
+  // limit says stop.
+  std::size_t sent = 0;
+  auto drain = [&]() -> Result<bool> {
+    while (true) {
+      VALET_ASSIGN_OR_RETURN(auto row, s.Step());
+      if (!row) return true;
+      VALET_ASSIGN_OR_RETURN(AuditRecord read, ReadAuditRow(s));
+      ++sent;
+      if (!sink(read) || (q.limit != 0 && sent >= q.limit)) return false;
+    }
+  };
+  struct CountSteps {
+    const sqlite::Statement& s;
+    std::int64_t& total;
+    ~CountSteps() { total += s.VmSteps(); }
+  } count{s, steps_};
+  if (!by_bucket) {
+    bind_filters();
+    s.Bind(7, q.limit == 0 ? std::int64_t{-1} : static_cast<std::int64_t>(q.limit));
+    return drain().status();
+  }
+  // One run of the statement per bucket of 256 seqs, in order, from the
+  // bucket after after_seq to the newest row's (migration 0007 says why).
+  VALET_ASSIGN_OR_RETURN(auto newest, db_.Prepare("SELECT MAX(seq) FROM audit"));
+  VALET_ASSIGN_OR_RETURN(auto has_row, newest.Step());
+  if (!has_row || newest.ColumnIsNull(0)) return Status::Ok();
+  const std::int64_t last_bucket = newest.ColumnInt(0) >> kBucketShift;
+  steps_ += newest.VmSteps();
+  for (std::int64_t bucket = (q.after_seq + 1) >> kBucketShift; bucket <= last_bucket; ++bucket) {
+    s.Reset();
+    bind_filters();
+    s.Bind(7, bucket);
+    VALET_ASSIGN_OR_RETURN(bool more, drain());
+    if (!more) break;
+  }
+  return Status::Ok();
 }
 
 Result<std::vector<HoldRecord>> SqliteAuditSource::ReadHolds() {

@@ -73,9 +73,15 @@ class SqliteAuditSource final : public AuditSource {
   // the snapshot taken at its first read; the writer is not held up.
   Status ReadConsistently(const std::function<Status()>& reads) override;
 
+  // SQLite's virtual-machine steps over every ReadAudit so far: about
+  // proportional to the rows and index entries visited. Tests hold a query
+  // by car on a long log to far fewer steps than the log has rows.
+  std::int64_t ReadSteps() const { return steps_; }
+
  private:
   explicit SqliteAuditSource(sqlite::Db db) : db_(std::move(db)) {}
   sqlite::Db db_;
+  std::int64_t steps_ = 0;
 };
 
 }  // namespace valet

@@ -53,7 +53,8 @@ TEST_F(AuditVerifyTest, ALogFromBeforeThePathColumnVerifiesAndGrowsOn) {
   Close();
   {
     // Turn the file into what version 5 wrote: "path=" in front of the
-    // detail, no path column, and the chain hashed over those rows.
+    // detail, no path column, the chain hashed over those rows, and its
+    // indexes.
     std::vector<AuditRecord> rows;
     {
       auto source = SqliteAuditSource::Open(db_path());
@@ -96,6 +97,11 @@ TEST_F(AuditVerifyTest, ALogFromBeforeThePathColumnVerifiesAndGrowsOn) {
     }
     ASSERT_EQ(legacy, 2);  // the request and the grant
     ASSERT_TRUE(db->Exec("ALTER TABLE audit DROP COLUMN path").ok());
+    // Version 5's by-car and by-vertex indexes, which version 7 replaces.
+    ASSERT_TRUE(db->Exec("DROP INDEX audit_by_car_bucket; DROP INDEX audit_by_vertex_bucket; "
+                         "CREATE INDEX audit_by_car ON audit(car_id, seq); "
+                         "CREATE INDEX audit_by_vertex ON audit(vertex_id, seq)")
+                    .ok());
     ASSERT_TRUE(db->Exec(append_only).ok());
     ASSERT_TRUE(db->Exec("PRAGMA user_version = 5").ok());
   }

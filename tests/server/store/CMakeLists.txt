@@ -1,7 +1,7 @@
 # store_test and store_pg_test run on a private PostgreSQL cluster
 # (tests/support/pg_cluster.h) next to SQLite files in temp dirs.
 valet_add_test(NAME store_test LABEL unit
-  SOURCES migrations_test.cc store_test.cc
+  SOURCES migrations_test.cc sqlite_audit_source_test.cc store_test.cc
   LIBS valet_store valet_pg_cluster)
 target_include_directories(store_test PRIVATE ${PROJECT_SOURCE_DIR})
 

@@ -33,7 +33,11 @@ TEST(Migrations, FreshDatabaseGetsEveryMigration) {
   const std::string path = dir.File("fresh.db");
   ASSERT_TRUE(SqliteStore::Open(path).ok());
   EXPECT_EQ(UserVersion(path), static_cast<int64_t>(BundledMigrations().size()));
-  EXPECT_TRUE(HasIndex(path, "audit_by_car"));
+  EXPECT_TRUE(HasIndex(path, "audit_by_car_bucket"));
+  EXPECT_TRUE(HasIndex(path, "audit_by_vertex_bucket"));
+  // Version 7 replaced these (migrations/0007_audit_bucket_indexes.sql).
+  EXPECT_FALSE(HasIndex(path, "audit_by_car"));
+  EXPECT_FALSE(HasIndex(path, "audit_by_vertex"));
 }
 
 TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
@@ -47,13 +51,20 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
     ASSERT_TRUE(Migrate(*v1, BundledMigrations().subspan(0, 1)).ok());
     ASSERT_TRUE(v1->Exec("INSERT INTO cars(car_id, epoch, lost, active) "
                          "VALUES ('car-7', 3, 0, 1)").ok());
+    // Rows in two buckets of 256 seqs, for the by-car index version 7 builds.
+    ASSERT_TRUE(v1->Exec("INSERT INTO audit(seq, at_ms, kind, car_id, vertex_id, prev_hash, hash) "
+                         "VALUES (1, 5, 'enter', 'car-7', 4, 'p', 'h'), "
+                         "(2, 6, 'enter', 'car-8', 5, 'p', 'h'), "
+                         "(300, 7, 'release', 'car-7', 4, 'p', 'h')")
+                    .ok());
   }
   ASSERT_EQ(UserVersion(path), 1);
-  EXPECT_FALSE(HasIndex(path, "audit_by_car"));
+  EXPECT_FALSE(HasIndex(path, "audit_by_car_bucket"));
   auto upgraded = SqliteStore::Open(path);
   ASSERT_TRUE(upgraded.ok()) << upgraded.status().ToString();
   EXPECT_EQ(UserVersion(path), static_cast<int64_t>(BundledMigrations().size()));
-  EXPECT_TRUE(HasIndex(path, "audit_by_car"));
+  EXPECT_TRUE(HasIndex(path, "audit_by_car_bucket"));
+  EXPECT_FALSE(HasIndex(path, "audit_by_car"));
   auto image = (*upgraded)->Load();
   ASSERT_TRUE(image.ok());
   ASSERT_EQ(image->cars.size(), 1u);
@@ -62,6 +73,25 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
   // Version 3: a car from before it has no robot on record and is not in doubt.
   EXPECT_EQ(image->cars[0].robot_id, std::nullopt);
   EXPECT_FALSE(image->cars[0].in_doubt);
+  // Version 7's indexes cover the rows written before it.
+  auto source = SqliteAuditSource::Open(path);
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  auto read = [&](const AuditQuery& q) {
+    std::vector<AuditSeq> seen;
+    EXPECT_TRUE((*source)
+                    ->ReadAudit(q,
+                                [&](const AuditRecord& r) {
+                                  seen.push_back(r.seq);
+                                  return true;
+                                })
+                    .ok());
+    return seen;
+  };
+  AuditQuery by_car, by_vertex;
+  by_car.car_id = "car-7";
+  by_vertex.vertex_id = 5;
+  EXPECT_EQ(read(by_car), (std::vector<AuditSeq>{1, 300}));
+  EXPECT_EQ(read(by_vertex), (std::vector<AuditSeq>{2}));
 }
 
 TEST(Migrations, RefusesADatabaseNewerThanTheCode) {

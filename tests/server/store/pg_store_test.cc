@@ -54,20 +54,26 @@ class PgStoreTest : public ::testing::Test {
 TEST(PgMigrations, BundledMirrorTheSqliteSteps) {
   auto pg = BundledPgMigrations();
   auto sqlite = BundledMigrations();
-  ASSERT_GE(pg.size(), sqlite.size());
   for (std::size_t i = 0; i < pg.size(); ++i) EXPECT_EQ(pg[i].version, static_cast<int>(i) + 1);
   // The same steps in the same order on both backends, named alike after
-  // their numbers; PostgreSQL has these steps of its own besides (SQLite has
-  // one server per file, so no lease).
+  // their numbers; each has steps of its own besides. PostgreSQL's lease:
+  // SQLite has one server per file. SQLite's bucketed audit indexes: its
+  // WAL writes a whole page for each page a commit dirties, where
+  // PostgreSQL's logs the entry (the whole page only at its first change
+  // after a checkpoint), so PostgreSQL keeps (car_id, seq) and (vertex_id,
+  // seq). Not measured on PostgreSQL.
   const std::set<std::string> pg_only = {"lease"};
+  const std::set<std::string> sqlite_only = {"audit_bucket_indexes"};
   auto step = [](std::string_view name) { return std::string(name.substr(name.find('_') + 1)); };
   std::vector<std::string> mirrored, of_sqlite;
   for (const Migration& m : pg) {
     if (pg_only.count(step(m.name)) == 0) mirrored.push_back(step(m.name));
   }
-  for (const Migration& m : sqlite) of_sqlite.push_back(step(m.name));
+  for (const Migration& m : sqlite) {
+    if (sqlite_only.count(step(m.name)) == 0) of_sqlite.push_back(step(m.name));
+  }
   EXPECT_EQ(mirrored, of_sqlite);
-  EXPECT_EQ(pg.size(), sqlite.size() + pg_only.size());
+  EXPECT_EQ(pg.size() - pg_only.size(), sqlite.size() - sqlite_only.size());
 }
 
 TEST_F(PgStoreTest, FreshDatabaseGetsEveryMigration) {

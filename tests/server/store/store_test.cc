@@ -2,6 +2,8 @@
 // (SQLite and PostgreSQL): the same records in, the same answers out.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "tests/support/store_backends.h"
 
 namespace valet {
@@ -255,6 +257,66 @@ TYPED_TEST(StoreTest, AuditSourceFiltersByCarKindAndSeq) {
     return true;
   }).ok());
   EXPECT_EQ(seen, (std::vector<AuditSeq>{5}));
+}
+
+// The SQLite store answers a query by car or by vertex one bucket of 256
+// seqs at a time (migrations/0007_audit_bucket_indexes.sql). Every filter,
+// alone and together, with starts and limits that fall inside a bucket and
+// on its edges, must give the rows a plain filter over the log gives.
+TYPED_TEST(StoreTest, AuditQueriesAnswerAsAFilterOverTheWholeLogAcrossBuckets) {
+  const std::vector<std::string> kinds = {"grant", "release", "arrive", "block"};
+  std::vector<AuditRecord> log;
+  Change c;
+  std::mt19937 rng(15);
+  for (AuditSeq seq = 2; seq <= 1300; ++seq) {
+    AuditRecord r = Row(seq, kinds[rng() % kinds.size()]);
+    if (rng() % 5 != 0) r.car_id = "car-" + std::to_string(1 + rng() % 3);
+    if (rng() % 3 != 0) r.vertex_id = static_cast<VertexId>(1 + rng() % 4);
+    c.audit.push_back(r);
+  }
+  ASSERT_TRUE(this->store_->Commit({&c, 1}).ok());
+  auto source = this->OpenSource();
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  log.push_back(Row(1, "enter"));  // SetUp's
+  log.insert(log.end(), c.audit.begin(), c.audit.end());
+  const std::vector<AuditSeq> starts = {0, 1, 100, 254, 255, 256, 257, 511, 767, 1023, 1299, 1300};
+  for (int trial = 0; trial < 300; ++trial) {
+    AuditQuery q;
+    if (rng() % 2) q.car_id = "car-" + std::to_string(1 + rng() % 4);  // car-4 has no rows
+    if (rng() % 2) q.vertex_id = static_cast<VertexId>(1 + rng() % 5);
+    if (rng() % 3 == 0) q.kind = ParseAuditKind(kinds[rng() % kinds.size()]).value();
+    if (rng() % 4 == 0) q.since_ms = 1000 + static_cast<std::int64_t>(rng() % 1300);
+    if (rng() % 4 == 0) q.until_ms = 1000 + static_cast<std::int64_t>(rng() % 1300);
+    q.after_seq = starts[rng() % starts.size()];
+    if (rng() % 2) q.limit = 1 + rng() % 40;
+    std::vector<AuditSeq> want, got;
+    for (const AuditRecord& r : log) {
+      if (q.limit != 0 && want.size() == q.limit) break;
+      if (r.seq <= q.after_seq) continue;
+      if (q.car_id && r.car_id != q.car_id) continue;
+      if (q.vertex_id && r.vertex_id != q.vertex_id) continue;
+      if (q.kind && r.kind != *q.kind) continue;
+      if (q.since_ms && r.at_ms < *q.since_ms) continue;
+      if (q.until_ms && r.at_ms >= *q.until_ms) continue;
+      want.push_back(r.seq);
+    }
+    ASSERT_TRUE((*source)
+                    ->ReadAudit(q,
+                                [&](const AuditRecord& r) {
+                                  got.push_back(r.seq);
+                                  return true;
+                                })
+                    .ok());
+    ASSERT_EQ(got, want) << "trial " << trial << ": car " << q.car_id.value_or("-") << " vertex "
+                         << (q.vertex_id ? std::to_string(*q.vertex_id) : "-") << " after "
+                         << q.after_seq << " limit " << q.limit;
+  }
+  // A sink that says stop is not called again, across a bucket's edge too.
+  AuditQuery by_car;
+  by_car.car_id = "car-1";
+  int calls = 0;
+  ASSERT_TRUE((*source)->ReadAudit(by_car, [&](const AuditRecord&) { return ++calls < 3; }).ok());
+  EXPECT_EQ(calls, 3);
 }
 
 TYPED_TEST(StoreTest, ReadConsistently_SeesOneCommittedStateWhileTheWriterCommits) {
