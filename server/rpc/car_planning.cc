@@ -4,15 +4,17 @@
 
 namespace valet::rpc {
 
+bool StandsOnRather(const HoldRecord& h, const HoldRecord* latest, VertexId hint) {
+  if (h.kind != HoldKind::kOccupied) return false;
+  return latest == nullptr || h.since_seq > latest->since_seq ||
+         (h.since_seq == latest->since_seq && h.vertex_id == hint);
+}
+
 Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
                                 VertexId hint) {
   const HoldRecord* latest = nullptr;
   for (const HoldRecord& h : snapshot.holds) {
-    if (h.holder != car || h.kind != HoldKind::kOccupied) continue;
-    if (latest == nullptr || h.since_seq > latest->since_seq ||
-        (h.since_seq == latest->since_seq && h.vertex_id == hint)) {
-      latest = &h;
-    }
+    if (h.holder == car && StandsOnRather(h, latest, hint)) latest = &h;
   }
   if (latest == nullptr) {
     return Status::FailedPrecondition(car + " occupies no vertex; it must reopen Fleet.Drive "

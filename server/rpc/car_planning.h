@@ -21,6 +21,11 @@ namespace valet::rpc {
 Result<VertexId> StandingVertex(const LedgerSnapshot& snapshot, const std::string& car,
                                 VertexId hint);
 
+// One step of StandingVertex over a car's holds in the snapshot's order:
+// whether `h` says better than `latest` (null: none yet) where it stands.
+// For callers that group every car's holds in one pass.
+bool StandsOnRather(const HoldRecord& h, const HoldRecord* latest, VertexId hint);
+
 // Shortest path from where `car` stands to `target`, around vertices that
 // other cars stand on (occupied or quarantined) or that are blocked — they
 // will not move soon. The target itself is never avoided: an occupied target

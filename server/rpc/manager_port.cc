@@ -3,22 +3,40 @@
 #include <spdlog/spdlog.h>
 
 #include <map>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
 
 #include "server/rpc/car_planning.h"
 #include "server/rpc/dispatch.h"
 
 namespace valet::rpc {
 
+// One pass over each of the snapshot's lists, grouped by car, then one
+// lookup per car: the manager asks for the view on most of its events, and
+// when it went through every list for every car, a thousand cars attaching
+// at once took seconds of the manager's thread (perf: 29 % of the server's
+// CPU in the connection storm of valet-bench swarm).
 LotView ManagerPort::View() {
   const LedgerSnapshot snap = core_.ledger().Snapshot();
   LotView view;
   std::map<VertexId, const HoldRecord*> holds;
+  std::unordered_map<std::string_view, std::vector<const HoldRecord*>> holds_of;
   for (const HoldRecord& h : snap.holds) {
     view.held.insert(h.vertex_id);
     holds[h.vertex_id] = &h;
+    holds_of[h.holder].push_back(&h);
   }
-  for (const GrantRecord& g : snap.active_grants) view.booked.insert(g.path.back());
-  for (const RequestRecord& r : snap.waiting) view.booked.insert(r.path.back());
+  std::unordered_map<std::string_view, std::vector<const GrantRecord*>> grants_of;
+  for (const GrantRecord& g : snap.active_grants) {
+    view.booked.insert(g.path.back());
+    grants_of[g.car_id].push_back(&g);
+  }
+  std::unordered_map<std::string_view, const RequestRecord*> waiting_of;
+  for (const RequestRecord& r : snap.waiting) {
+    view.booked.insert(r.path.back());
+    waiting_of[r.car_id] = &r;  // the last one, should a car have two
+  }
   for (const Stall& s : snap.stalls) {
     view.stalls.push_back(StallView{s.car_id, s.path, s.blocker, s.at});
   }
@@ -30,22 +48,28 @@ LotView ManagerPort::View() {
     car.epoch = c.epoch;
     const auto session = core_.sessions().FindCar(c.car_id);
     const VertexId hint = session ? session->vertex : 0;
-    auto standing = StandingVertex(snap, c.car_id, hint);
-    car.vertex = standing.ok() ? *standing : hint;
+    const HoldRecord* standing = nullptr;  // as StandingVertex picks it
+    if (auto own = holds_of.find(c.car_id); own != holds_of.end()) {
+      for (const HoldRecord* h : own->second) {
+        if (StandsOnRather(*h, standing, hint)) standing = h;
+      }
+    }
+    car.vertex = standing != nullptr ? standing->vertex_id : hint;
     car.connected = !c.lost && session && session->sink && !session->lost;
     car.halted = session && (session->obstructed || session->paused || session->faulted);
-    for (const GrantRecord& g : snap.active_grants) {
-      if (g.car_id != c.car_id) continue;
-      for (VertexId v : g.path) {
-        auto h = holds.find(v);
-        if (h != holds.end() && h->second->holder == c.car_id &&
-            h->second->kind == HoldKind::kReserved) {
-          car.ahead.push_back(v);
+    if (auto own = grants_of.find(c.car_id); own != grants_of.end()) {
+      for (const GrantRecord* g : own->second) {
+        for (VertexId v : g->path) {
+          auto h = holds.find(v);
+          if (h != holds.end() && h->second->holder == c.car_id &&
+              h->second->kind == HoldKind::kReserved) {
+            car.ahead.push_back(v);
+          }
         }
       }
     }
-    for (const RequestRecord& r : snap.waiting) {
-      if (r.car_id == c.car_id) car.waiting = r.path;
+    if (auto own = waiting_of.find(c.car_id); own != waiting_of.end()) {
+      car.waiting = own->second->path;
     }
     view.cars[c.car_id] = std::move(car);
   }
