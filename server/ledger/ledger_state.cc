@@ -65,11 +65,15 @@ void LedgerState::PutGrant(GrantRecord grant) {
     auto mine = grants_of_car_.find(old->second.car_id);
     mine->second.erase(id);
     if (mine->second.empty()) grants_of_car_.erase(mine);
+    auto to = grants_to_.find(old->second.path.back());
+    to->second.erase(id);
+    if (to->second.empty()) grants_to_.erase(to);
     active_grants.erase(old);
   }
   if (grant.state == GrantState::kActive) {
     for (VertexId v : grant.path) grants_through_[v].insert(id);
     grants_of_car_[grant.car_id].insert(id);
+    grants_to_[grant.path.back()].insert(id);
     active_grants.emplace(id, std::move(grant));
   }
   RefreshClaims(id);
@@ -81,10 +85,14 @@ void LedgerState::PutRequest(RequestRecord request) {
     auto mine = requests_of_car_.find(old->second.car_id);
     mine->second.erase(id);
     if (mine->second.empty()) requests_of_car_.erase(mine);
+    auto to = requests_to_.find(old->second.path.back());
+    to->second.erase(id);
+    if (to->second.empty()) requests_to_.erase(to);
     waiting.erase(old);
   }
   if (request.state == RequestState::kWaiting) {
     requests_of_car_[request.car_id].insert(id);
+    requests_to_[request.path.back()].insert(id);
     waiting.emplace(id, std::move(request));
   }
 }
@@ -146,6 +154,18 @@ bool LedgerState::HoldsReserved(const std::string& car_id) const {
   return it != reserved_by_holder_.end() && it->second > 0;
 }
 
+const std::set<GrantId>& LedgerState::GrantsTo(VertexId target) const {
+  static const std::set<GrantId> kNone;
+  auto it = grants_to_.find(target);
+  return it == grants_to_.end() ? kNone : it->second;
+}
+
+const std::set<RequestId>& LedgerState::RequestsTo(VertexId target) const {
+  static const std::set<RequestId> kNone;
+  auto it = requests_to_.find(target);
+  return it == requests_to_.end() ? kNone : it->second;
+}
+
 std::string LedgerState::CheckIndexes() const {
   LedgerState fresh;
   for (const auto& [id, g] : active_grants) fresh.PutGrant(g);
@@ -162,6 +182,8 @@ std::string LedgerState::CheckIndexes() const {
   std::erase_if(reserved, [](const auto& entry) { return entry.second == 0; });
   differs(fresh.reserved_by_holder_ == reserved, "the reserved holds of each car");
   differs(fresh.grants_through_ == grants_through_, "the grants through each vertex");
+  differs(fresh.grants_to_ == grants_to_, "the grants to each target");
+  differs(fresh.requests_to_ == requests_to_, "the requests to each target");
   // Claims are recomputed from scratch, not from the index's own refreshes.
   std::map<GrantId, std::vector<VertexId>> claims;
   std::map<VertexId, std::vector<GrantId>> queues;

@@ -63,6 +63,10 @@ struct LedgerState {
   const std::set<VertexId>& HoldsOf(const std::string& holder) const;
   // The car holds a reserved vertex: it drives a grant (rules.h R2).
   bool HoldsReserved(const std::string& car_id) const;
+  // The active grants and the waiting requests whose path ends at `target`,
+  // ascending id: who has booked it (rules.h R3).
+  const std::set<GrantId>& GrantsTo(VertexId target) const;
+  const std::set<RequestId>& RequestsTo(VertexId target) const;
 
   // rules.h F2: what each active grant still waits to be handed (only
   // grants with claims), and each claimed vertex's queue of claiming
@@ -85,6 +89,8 @@ struct LedgerState {
   std::unordered_map<std::string, std::set<RequestId>> requests_of_car_;
   std::unordered_map<std::string, int> reserved_by_holder_;
   std::unordered_map<VertexId, std::set<GrantId>> grants_through_;  // active grants, by path vertex
+  std::unordered_map<VertexId, std::set<GrantId>> grants_to_;       // active grants, by target
+  std::unordered_map<VertexId, std::set<RequestId>> requests_to_;   // waiting requests, by target
   std::map<GrantId, std::vector<VertexId>> claims_;
   std::map<VertexId, std::vector<GrantId>> claim_queues_;
 };

@@ -238,15 +238,17 @@ Status CheckPath(const Lot& lot, const std::vector<VertexId>& path) {
 // Target booking (rules.h): nobody else's pending request or grant ends at
 // `target`, and no car stands there that has no plan to leave.
 Status CheckTarget(const LedgerState& s, const std::string& car, VertexId target) {
-  for (const auto& [id, g] : s.active_grants) {
-    if (g.car_id != car && g.path.back() == target) {
+  for (GrantId id : s.GrantsTo(target)) {
+    const GrantRecord& g = s.active_grants.at(id);
+    if (g.car_id != car) {
       return Status::FailedPrecondition("target " + V(target) + " is booked by " + g.car_id +
                                         " (grant " + std::to_string(id) + ", path " +
                                         FormatPath(g.path) + "); choose another target");
     }
   }
-  for (const auto& [id, w] : s.waiting) {
-    if (w.car_id != car && w.path.back() == target) {
+  for (RequestId id : s.RequestsTo(target)) {
+    const RequestRecord& w = s.waiting.at(id);
+    if (w.car_id != car) {
       return Status::FailedPrecondition("target " + V(target) + " is booked by " + w.car_id +
                                         " (waiting request " + std::to_string(id) +
                                         "); choose another target");
