@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "server/store/sqlite_store.h"
+#include "tests/server/store/audit_seqs.h"
 #include "tests/support/temp_dir.h"
 
 namespace valet {
@@ -76,22 +77,11 @@ TEST(Migrations, UpgradesAVersionOneDatabaseAndKeepsItsRows) {
   // Version 7's indexes cover the rows written before it.
   auto source = SqliteAuditSource::Open(path);
   ASSERT_TRUE(source.ok()) << source.status().ToString();
-  auto read = [&](const AuditQuery& q) {
-    std::vector<AuditSeq> seen;
-    EXPECT_TRUE((*source)
-                    ->ReadAudit(q,
-                                [&](const AuditRecord& r) {
-                                  seen.push_back(r.seq);
-                                  return true;
-                                })
-                    .ok());
-    return seen;
-  };
   AuditQuery by_car, by_vertex;
   by_car.car_id = "car-7";
   by_vertex.vertex_id = 5;
-  EXPECT_EQ(read(by_car), (std::vector<AuditSeq>{1, 300}));
-  EXPECT_EQ(read(by_vertex), (std::vector<AuditSeq>{2}));
+  EXPECT_EQ(testing::AuditSeqs(**source, by_car), (std::vector<AuditSeq>{1, 300}));
+  EXPECT_EQ(testing::AuditSeqs(**source, by_vertex), (std::vector<AuditSeq>{2}));
 }
 
 TEST(Migrations, RefusesADatabaseNewerThanTheCode) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "server/store/sqlite_store.h"
+#include "tests/server/store/audit_seqs.h"
 #include "tests/support/temp_dir.h"
 
 namespace valet {
@@ -39,17 +40,7 @@ class SqliteAuditSourceTest : public ::testing::Test {
     source_ = std::move(source).value();
   }
 
-  std::vector<AuditSeq> Read(const AuditQuery& q) {
-    std::vector<AuditSeq> seen;
-    EXPECT_TRUE(source_
-                    ->ReadAudit(q,
-                                [&](const AuditRecord& r) {
-                                  seen.push_back(r.seq);
-                                  return true;
-                                })
-                    .ok());
-    return seen;
-  }
+  std::vector<AuditSeq> Read(const AuditQuery& q) { return testing::AuditSeqs(*source_, q); }
 
   testing::TempDir dir_;
   std::string path_ = dir_.File("audit.db");

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "tests/server/store/audit_seqs.h"
 #include "tests/support/store_backends.h"
 
 namespace valet {
@@ -300,13 +301,7 @@ TYPED_TEST(StoreTest, AuditQueriesAnswerAsAFilterOverTheWholeLogAcrossBuckets) {
       if (q.until_ms && r.at_ms >= *q.until_ms) continue;
       want.push_back(r.seq);
     }
-    ASSERT_TRUE((*source)
-                    ->ReadAudit(q,
-                                [&](const AuditRecord& r) {
-                                  got.push_back(r.seq);
-                                  return true;
-                                })
-                    .ok());
+    got = testing::AuditSeqs(**source, q);
     ASSERT_EQ(got, want) << "trial " << trial << ": car " << q.car_id.value_or("-") << " vertex "
                          << (q.vertex_id ? std::to_string(*q.vertex_id) : "-") << " after "
                          << q.after_seq << " limit " << q.limit;
