@@ -1,5 +1,6 @@
 #include "server/store/sqlite_store.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace valet {
@@ -497,7 +498,9 @@ Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
   if (!has_row || newest.ColumnIsNull(0)) return Status::Ok();
   const std::int64_t last_bucket = newest.ColumnInt(0) >> kBucketShift;
   steps_ += newest.VmSteps();
-  for (std::int64_t bucket = (q.after_seq + 1) >> kBucketShift; bucket <= last_bucket; ++bucket) {
+  // Seqs start at 1: a negative after_seq must not mean buckets below 0 to seek.
+  const AuditSeq after = std::max<AuditSeq>(q.after_seq, 0);
+  for (std::int64_t bucket = (after + 1) >> kBucketShift; bucket <= last_bucket; ++bucket) {
     s.Reset();
     bind_filters();
     s.Bind(7, bucket);

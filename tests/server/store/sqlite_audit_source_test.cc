@@ -2,6 +2,8 @@
 // a long log visits the buckets and its own rows, not the log.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "server/store/sqlite_store.h"
 #include "tests/server/store/audit_seqs.h"
 #include "tests/support/temp_dir.h"
@@ -54,6 +56,16 @@ TEST_F(SqliteAuditSourceTest, AQueryByCarVisitsFarFewerStepsThanTheLogHasRows) {
   // A scan of the log takes several steps per row; one seek per bucket of
   // 256 takes a few dozen per bucket.
   EXPECT_LT(source_->ReadSteps(), kRows) << "the query scanned the log";
+}
+
+// The RPC edge refuses a negative after_seq; a local reader (valetctl --db)
+// passing one gets the whole log, not a seek for every bucket below zero.
+TEST_F(SqliteAuditSourceTest, ANegativeStartReadsFromTheFirstRow) {
+  AuditQuery q;
+  q.car_id = "car-2";
+  q.after_seq = std::numeric_limits<AuditSeq>::min() / 2;
+  EXPECT_EQ(Read(q), (std::vector<AuditSeq>{300, 9000, 19999}));
+  EXPECT_LT(source_->ReadSteps(), kRows);
 }
 
 TEST_F(SqliteAuditSourceTest, AQueryByVertexVisitsFarFewerStepsThanTheLogHasRows) {
