@@ -1,6 +1,7 @@
 #include "server/store/sqlite_store.h"
 
 #include <algorithm>
+#include <string>
 #include <utility>
 
 namespace valet {
@@ -439,11 +440,14 @@ Status SqliteAuditSource::ReadAudit(const AuditQuery& q,
   // that form can never use an index: written so alone, every query was a
   // scan of the log from after_seq on.
   const bool by_bucket = q.car_id.has_value() || q.vertex_id.has_value();
+  // The expression the two indexes are on, written exactly so: SQLite uses
+  // an index on an expression only for the same expression.
+  const std::string bucket_of = "seq >> " + std::to_string(kBucketShift);
   std::string sql = std::string(kAuditColumns) + "WHERE ";
   if (q.car_id) {
-    sql += "seq >> 8 = ?7 AND car_id = ?2 AND ";  // audit_by_car_bucket
+    sql += bucket_of + " = ?7 AND car_id = ?2 AND ";  // audit_by_car_bucket
   } else if (q.vertex_id) {
-    sql += "seq >> 8 = ?7 AND vertex_id = ?3 AND ";  // audit_by_vertex_bucket
+    sql += bucket_of + " = ?7 AND vertex_id = ?3 AND ";  // audit_by_vertex_bucket
   } else if (q.kind) {
     sql += "kind = ?4 AND ";  // audit_by_kind
   }
