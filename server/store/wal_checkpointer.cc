@@ -38,20 +38,35 @@ WalCheckpointer::~WalCheckpointer() {
 
 int WalCheckpointer::OnCommit(void* self, sqlite3* db, const char* schema, int pages) {
   auto* c = static_cast<WalCheckpointer*>(self);
-  if (pages < c->wal_pages_) return SQLITE_OK;
-  if (pages >= kInlineFactor * c->wal_pages_) {
+  const int inline_pages = kInlineFactor * c->wal_pages_;
+  if (pages >= inline_pages) {
     // The writer never paused long enough for the thread to copy all of the
     // WAL, which must happen before it can start over: copy it here, as
-    // SQLite would, where no commit can append meanwhile. BUSY while the
-    // thread is at it; the next commit tries again.
+    // SQLite would, where no commit can append meanwhile. Under load the
+    // thread's passes hold SQLite's checkpoint lock back to back, and a
+    // checkpoint that finds it taken is BUSY at once: commit after commit
+    // failed so, and the WAL grew without bound. So the thread stands aside
+    // until the WAL has started over, and the writer waits out a pass under
+    // way, as long as SQLite's own inline checkpoint would have taken.
+    {
+      MutexLock lock(c->mu_);
+      c->writer_turn_ = true;
+      while (c->in_pass_) c->pass_done_.Wait(c->mu_);
+    }
     (void)sqlite3_wal_checkpoint_v2(db, schema, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
     return SQLITE_OK;
   }
   bool wake = false;
   {
     MutexLock lock(c->mu_);
-    wake = !c->due_;
-    c->due_ = true;
+    if (c->writer_turn_) {
+      c->writer_turn_ = false;  // the WAL started over: the thread's turn again
+      wake = true;
+    }
+    if (pages >= c->wal_pages_) {
+      wake = wake || !c->due_;
+      c->due_ = true;
+    }
   }
   if (wake) c->cv_.NotifyOne();
   return SQLITE_OK;
@@ -62,9 +77,10 @@ void WalCheckpointer::Loop() {
   while (true) {
     {
       MutexLock lock(mu_);
-      while (!due_ && !behind && !stopping_) cv_.Wait(mu_);
+      while (!stopping_ && (writer_turn_ || (!due_ && !behind))) cv_.Wait(mu_);
       if (stopping_) return;
       due_ = false;
+      in_pass_ = true;
     }
     int wal_frames = 0;
     int copied = 0;
@@ -72,8 +88,13 @@ void WalCheckpointer::Loop() {
                                              &wal_frames, &copied);
     // Each pass copies only frames not copied yet, so going again at once
     // is no spin: it is the work of the frames appended during this one.
+    {
+      MutexLock lock(mu_);
+      in_pass_ = false;
+    }
+    pass_done_.NotifyOne();
     behind = rc == SQLITE_OK && copied < wal_frames;
-    // BUSY: the writer is checkpointing itself (OnCommit); the next commit asks again.
+    // BUSY: another connection is checkpointing; the next commit asks again.
     if (rc != SQLITE_OK && rc != SQLITE_BUSY) {
       spdlog::warn("event=wal_checkpoint_failed db={} why=\"{}\"", db_.path(),
                    sqlite3_errmsg(db_.raw()));

@@ -52,6 +52,12 @@ class WalCheckpointer {
   Mutex mu_;
   CondVar cv_;
   bool due_ VALET_GUARDED_BY(mu_) = false;
+  // From the commit that finds the WAL past the inline threshold to the
+  // first commit after it started over: the thread starts no pass (OnCommit
+  // says why).
+  bool writer_turn_ VALET_GUARDED_BY(mu_) = false;
+  bool in_pass_ VALET_GUARDED_BY(mu_) = false;  // the thread is in a checkpoint
+  CondVar pass_done_;                           // the writer waits on it for in_pass_ to clear
   bool stopping_ VALET_GUARDED_BY(mu_) = false;
   std::thread thread_;
 };

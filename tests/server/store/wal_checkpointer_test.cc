@@ -35,6 +35,7 @@ std::uintmax_t SizeOf(const std::string& file) {
 // Without a checkpoint the WAL of these commits grows past 30,000 pages;
 // SQLite's own automatic checkpoint is off for this connection, and the
 // writer, which never pauses here, checkpoints itself at 8,000 pages.
+// Run it beside a loaded machine's other work to see the race it guards.
 TEST(WalCheckpointer, KeepsTheWalBoundedWhileTheWriterCommits) {
   testing::TempDir dir;
   const std::string db = dir.File("wal.db");
@@ -51,9 +52,15 @@ TEST(WalCheckpointer, KeepsTheWalBoundedWhileTheWriterCommits) {
     ASSERT_TRUE((*store)->Commit({&c, 1}).ok()) << "commit " << seq;
     wal_most = std::max(wal_most, SizeOf(db + "-wal"));
   }
-  // Bounded: several thresholds (1,000 pages) of slack for a checkpointer
-  // thread that a loaded machine runs late.
-  EXPECT_LT(wal_most, std::uintmax_t{10000} * 4096) << "the WAL grew to " << wal_most << " bytes";
+  // Bounded: past the writer's threshold by the commit that crossed it,
+  // however late a loaded machine runs the checkpointer thread. (Under load
+  // the thread's back-to-back passes once kept the writer's checkpoint BUSY
+  // on every commit, and the WAL grew past 60 MB here.) A frame is a page
+  // and its 24-byte header, after the WAL's 32-byte header.
+  constexpr std::uintmax_t kFrame = 4096 + 24;
+  constexpr std::uintmax_t kMostFrames = WalCheckpointer::kInlineFactor * 1000 + 100;
+  EXPECT_LT(wal_most, 32 + kMostFrames * kFrame)
+      << "the WAL grew to " << wal_most << " bytes, " << (wal_most - 32) / kFrame << " frames";
   EXPECT_GT(SizeOf(db), db_before + 100 * 4096) << "no page reached the database file";
   store->reset();
   // Everything committed is there, after the last connection closed.
