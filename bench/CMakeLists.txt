@@ -62,11 +62,12 @@ valet_target_defaults(valet_bench_live)
 # `valet-bench swarm`: synthetic cars (support's DriveSwarm) against a real
 # valet-server child; the disk's commit floor comes from the ledger bench.
 add_library(valet_bench_swarm STATIC
+  swarm/health_probe.cc
   swarm/pair_lot.cc
   swarm/server_stats.cc
   swarm/swarm_bench.cc)
 target_link_libraries(valet_bench_swarm PUBLIC valet_bench_support valet_bench_ledger valet_swarm
-  valet_process valet_lot Threads::Threads)
+  valet_process valet_lot valet_grpc_std_protos gRPC::grpc++ Threads::Threads)
 valet_target_defaults(valet_bench_swarm)
 
 add_executable(valet-bench main.cc)

@@ -1,5 +1,6 @@
 #include "bench/swarm/server_stats.h"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -26,6 +27,12 @@ std::optional<ServerStats> ReadServerStats(pid_t pid) {
   while (std::getline(status, line)) {
     if (line.rfind("VmRSS:", 0) == 0) out.rss_kb = std::stoll(line.substr(6));
     if (line.rfind("Threads:", 0) == 0) out.threads = std::stoi(line.substr(8));
+  }
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator(dir + "/task", ec)) {
+    std::ifstream schedstat(task.path() / "schedstat");
+    std::int64_t on_cpu_ns = 0, waiting_ns = 0;
+    if (schedstat >> on_cpu_ns >> waiting_ns) out.runq_wait_ns += waiting_ns;
   }
   return out;
 }

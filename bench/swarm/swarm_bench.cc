@@ -17,6 +17,7 @@
 #include "bench/support/latency.h"
 #include "bench/support/scratch_dir.h"
 #include "bench/support/table.h"
+#include "bench/swarm/health_probe.h"
 #include "bench/swarm/pair_lot.h"
 #include "bench/swarm/server_stats.h"
 #include "support/process.h"
@@ -58,6 +59,8 @@ struct Cell {
   double rss_mib = 0;
   int max_threads = 0;
   LatencySummary grant;
+  LatencySummary health;       // HealthProbe's calls: the floor under a grant
+  double runq_wait_cores = 0;  // the server's threads, ready but waiting for a CPU
   double reports_per_s = 0;
   long errors = 0;
 };
@@ -115,6 +118,7 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
   const long reports_before = swarm->reports();
   const auto start = Clock::now();
   swarm->StartDriving();
+  HealthProbe probe(server->address(), milliseconds(10));
   const auto until = start + std::chrono::duration_cast<Clock::duration>(
                                  std::chrono::duration<double>(options.seconds));
   std::optional<ServerStats> last = before;
@@ -130,6 +134,7 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
                 << counts.granted << " grants, " << counts.errors << " errors\r" << std::flush;
     }
   }
+  const LatencySamples health = probe.Stop();
   const double wall_s = Seconds(Clock::now() - start);
   const auto after = ReadServerStats(pid);
   // The cars share this process's CPU with nothing else: say how busy it
@@ -159,6 +164,13 @@ Cell RunCell(const SwarmBenchOptions& options, ScratchDir& scratch, int cars) {
   cell.rss_mib = static_cast<double>(last->rss_kb) / 1024.0;
   cell.max_threads = std::max(max_threads, last->threads);
   cell.grant = grants.Summarize();
+  cell.health = health.Summarize();
+  cell.runq_wait_cores =
+      static_cast<double>(last->runq_wait_ns - before->runq_wait_ns) / 1e9 / wall_s;
+  if (probe.failures() > 0) {
+    std::cerr << "swarm: " << cars << " cars: " << probe.failures() << " health checks failed\n";
+    cell.errors += probe.failures();
+  }
   cell.reports_per_s = static_cast<double>(reports) / wall_s;
   swarm.reset();  // every call and stream ended before the server goes
   server->Stop(SIGTERM, milliseconds(15'000));
@@ -174,25 +186,33 @@ int RunSwarmBench(const SwarmBenchOptions& options, std::ostream& out) {
   std::cerr << "swarm: the disk's commit floor (2 s)\n";
   const FloorResult floor = MeasureSqliteFloor(scratch.Fresh("floor"), std::chrono::seconds(2));
   std::ostringstream text;
-  text << "SQLite commit on this disk (WAL, synchronous=FULL): p50 " << Fixed(floor.commit.p50_ms, 2)
-       << " ms, p99 " << Fixed(floor.commit.p99_ms, 2) << " ms (" << Int(floor.commits_per_s)
-       << " commits/s); the goal is grant p99 under 3x that, " << Fixed(3 * floor.commit.p99_ms, 2)
-       << " ms.\n"
-       << (options.in_step ? "The cars tick in step: every 100 ms all their calls arrive at once.\n\n"
-                           : "The cars' ticks are spread over each 100 ms (--in-step: all at once).\n\n");
+  text
+      << "SQLite commit on this disk (WAL, synchronous=FULL): p50 " << Fixed(floor.commit.p50_ms, 2)
+      << " ms, p99 " << Fixed(floor.commit.p99_ms, 2) << " ms (" << Int(floor.commits_per_s)
+      << " commits/s); the goal is grant p99 under 3x that, " << Fixed(3 * floor.commit.p99_ms, 2)
+      << " ms.\n"
+      << (options.in_step
+              ? "The cars tick in step: every 100 ms all their calls arrive at once.\n"
+              : "The cars' ticks are spread over each 100 ms (--in-step: all at once).\n")
+      << "health: a grpc.health.v1 Check every 10 ms on a channel of its own, which does no ledger "
+         "work: the round trip any call has under the same load. cpu wait: the time the server's "
+         "threads were ready to run but waited for a CPU, in cores (/proc schedstat).\n\n";
   Table table({"cars", "server cpu cores", "rss MiB", "threads", "grant p50 ms", "grant p99 ms",
-               "max ms", "reports/s", "errors"});
+               "max ms", "reports/s", "errors", "health p50 ms", "health p99 ms",
+               "cpu wait cores"});
   int rc = 0;
   for (int cars : options.cars) {
     try {
       const Cell c = RunCell(options, scratch, cars);
       table.Add({Int(c.cars), Fixed(c.cpu_cores, 2), Fixed(c.rss_mib, 0), Int(c.max_threads),
                  Fixed(c.grant.p50_ms, 2), Fixed(c.grant.p99_ms, 2), Fixed(c.grant.max_ms, 1),
-                 Int(c.reports_per_s), Int(static_cast<double>(c.errors))});
+                 Int(c.reports_per_s), Int(static_cast<double>(c.errors)),
+                 Fixed(c.health.p50_ms, 2), Fixed(c.health.p99_ms, 2),
+                 Fixed(c.runq_wait_cores, 2)});
       if (c.errors > 0) rc = 1;
     } catch (const std::exception& e) {
       std::cerr << "swarm: " << cars << " cars: " << e.what() << "\n";
-      table.Add({Int(cars), "-", "-", "-", "-", "-", "-", "-", "did not run"});
+      table.Add({Int(cars), "-", "-", "-", "-", "-", "-", "-", "did not run", "-", "-", "-"});
       rc = 1;
     }
   }
