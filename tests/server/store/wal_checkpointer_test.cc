@@ -35,7 +35,6 @@ std::uintmax_t SizeOf(const std::string& file) {
 // Without a checkpoint the WAL of these commits grows past 30,000 pages;
 // SQLite's own automatic checkpoint is off for this connection, and the
 // writer, which never pauses here, checkpoints itself at 8,000 pages.
-// Run it beside a loaded machine's other work to see the race it guards.
 TEST(WalCheckpointer, KeepsTheWalBoundedWhileTheWriterCommits) {
   testing::TempDir dir;
   const std::string db = dir.File("wal.db");
