@@ -18,6 +18,10 @@ constexpr double kAisleBandTop = 98.0;
 constexpr Point kEntrance{8.0, 4.0};
 constexpr Point kDropoff{3.0, 4.0};
 constexpr Point kPickup{13.0, 4.0};
+// With bays > 1: the frontage road and the bays hanging below it.
+constexpr double kFrontageY = 7.0;
+constexpr double kBayY = 2.0;
+constexpr double kBayHalfWidth = 3.0;  // D and U sit this far left and right of their E
 // A lane vertex and its two leaves take three "rows", so aisles of about
 // three times as many lane vertices as there are aisles space vertices evenly.
 constexpr double kVerticesPerAisleSquared = 9.0;
@@ -91,11 +95,32 @@ class LayoutBuilder {
 
 }  // namespace
 
-Lot GenerateLot(const GeneratorOptions& options) {
+Status CheckGeneratorOptions(const GeneratorOptions& options) {
+  if (options.bays < kMinBays || options.bays > kMaxBays) {
+    return Status::InvalidArgument("bays must be " + std::to_string(kMinBays) + ".." + std::to_string(kMaxBays) +
+                                   ", got " + std::to_string(options.bays));
+  }
   const int n = std::clamp(options.target_vertices, kMinGeneratedVertices, kMaxGeneratedVertices);
-  // Vertices: entrance, drop-off, pick-up; two spine junctions per aisle;
-  // three per lane vertex (itself and two leaves).
-  const int fixed = 3;
+  const int needed = kMinGeneratedVertices + 3 * (options.bays - 1);
+  if (n < needed) {
+    return Status::InvalidArgument(std::to_string(options.bays) + " bays need at least " + std::to_string(needed) +
+                                   " vertices, got " + std::to_string(n));
+  }
+  return Status::Ok();
+}
+
+Result<Lot> TryGenerateLot(const GeneratorOptions& options) {
+  VALET_RETURN_IF_ERROR(CheckGeneratorOptions(options));
+  return GenerateLot(options);
+}
+
+Lot GenerateLot(const GeneratorOptions& options) {
+  assert(CheckGeneratorOptions(options).ok());
+  const int n = std::clamp(options.target_vertices, kMinGeneratedVertices, kMaxGeneratedVertices);
+  const int bays = std::clamp(options.bays, kMinBays, kMaxBays);
+  // Vertices: entrance, drop-off, pick-up per bay; two spine junctions per
+  // aisle; three per lane vertex (itself and two leaves).
+  const int fixed = 3 * bays;
   int aisles = std::max(1, static_cast<int>(std::lround(std::sqrt(n / kVerticesPerAisleSquared))));
   auto lanes_needed = [&](int a) { return (n - fixed - 2 * a + 2) / 3; };  // ceil
   while (aisles > 1 && lanes_needed(aisles) < aisles) --aisles;
@@ -109,11 +134,24 @@ Lot GenerateLot(const GeneratorOptions& options) {
   const double lane_step = (kRightSpineX - kLeftSpineX) / (longest_aisle + 1);
 
   LayoutBuilder layout;
-  const std::size_t entrance = layout.Add(kEntrance);
-  layout.Join(entrance, layout.Add(kDropoff, Role::kDropoff));
-  layout.Join(entrance, layout.Add(kPickup, Role::kPickup));
+  std::vector<std::size_t> entrances;
+  if (bays == 1) {
+    const std::size_t entrance = layout.Add(kEntrance);
+    layout.Join(entrance, layout.Add(kDropoff, Role::kDropoff));
+    layout.Join(entrance, layout.Add(kPickup, Role::kPickup));
+    entrances.push_back(entrance);
+  } else {
+    for (int b = 0; b < bays; ++b) {
+      const double x = kLeftSpineX + (kRightSpineX - kLeftSpineX) * b / (bays - 1);
+      const std::size_t entrance = layout.Add({x, kFrontageY});
+      layout.Join(entrance, layout.Add({x - kBayHalfWidth, kBayY}, Role::kDropoff));
+      layout.Join(entrance, layout.Add({x + kBayHalfWidth, kBayY}, Role::kPickup));
+      if (!entrances.empty()) layout.Join(entrances.back(), entrance);
+      entrances.push_back(entrance);
+    }
+  }
   std::vector<std::size_t> leaves;
-  std::size_t below_left = entrance;
+  std::size_t below_left = entrances.front();
   std::size_t below_right = 0;
   for (int a = 0; a < aisles; ++a) {
     const double y = kAisleBandBottom + pitch * (a + 0.5);
@@ -135,6 +173,7 @@ Lot GenerateLot(const GeneratorOptions& options) {
     const std::size_t right = layout.Add({kRightSpineX, y});
     layout.Join(previous, right);
     if (a > 0) layout.Join(below_right, right);
+    if (a == 0 && bays > 1) layout.Join(entrances.back(), right);  // the frontage road's right end
     below_left = left;
     below_right = right;
   }
@@ -154,8 +193,9 @@ Lot GenerateLot(const GeneratorOptions& options) {
   const double spacing = std::min({leaf_offset, lane_step, kEntrance.x - kDropoff.x});
   policy.vertex_radius = std::floor(std::min(kMaxVertexRadius, kRadiusPerSpacing * spacing) * 1000.0) / 1000.0;
 
-  Result<Lot> lot = Lot::Build("gen-" + std::to_string(n) + "-seed-" + std::to_string(options.seed),
-                               layout.Finish(), policy);
+  std::string name = "gen-" + std::to_string(n) + "-seed-" + std::to_string(options.seed);
+  if (bays > 1) name += "-bays-" + std::to_string(bays);
+  Result<Lot> lot = Lot::Build(name, layout.Finish(), policy);
   assert(lot.ok() && "the generator built an invalid lot");
   return std::move(lot).value();
 }

@@ -1,10 +1,11 @@
-// valet-lotgen --vertices N --seed S --out lots/gen-N
+// valet-lotgen --vertices N --seed S [--bays B] --out lots/gen-N
 // writes lots/gen-N.graph and lots/gen-N.toml (the lot file names the graph
 // by its bare file name, so the pair can be moved together).
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <utility>
 
 #include <CLI/CLI.hpp>
 
@@ -31,10 +32,19 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::Range(valet::kMinGeneratedVertices, valet::kMaxGeneratedVertices));
   app.add_option("--seed", options.seed, "seed; the same seed gives the same files")->capture_default_str();
+  app.add_option("--bays", options.bays,
+                 "entrance lanes: B drop-off and B pick-up vertices on a frontage road along the lot's bottom edge")
+      ->capture_default_str()
+      ->check(CLI::Range(valet::kMinBays, valet::kMaxBays));
   app.add_option("--out", out, "output path without extension, e.g. lots/gen-200")->required();
   CLI11_PARSE(app, argc, argv);
 
-  const valet::Lot lot = valet::GenerateLot(options);
+  valet::Result<valet::Lot> generated = valet::TryGenerateLot(options);
+  if (!generated.ok()) {
+    std::cerr << "valet-lotgen: " << generated.status().message() << "\n";
+    return 2;
+  }
+  const valet::Lot lot = std::move(generated).value();
   const std::filesystem::path base(out);
   const std::filesystem::path graph = base.string() + ".graph";
   const std::filesystem::path toml = base.string() + ".toml";
