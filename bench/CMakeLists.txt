@@ -41,6 +41,17 @@ target_link_libraries(valet_bench_fleet PUBLIC valet_bench_support valet_ledger 
   valet_planner Threads::Threads)
 valet_target_defaults(valet_bench_fleet)
 
+# `valet-bench lotday`: a parking day in simulated time over the real ledger
+# and the real parking manager, with an in-process FleetPort.
+add_library(valet_bench_lotday STATIC
+  lotday/day_sim.cc
+  lotday/demand.cc
+  lotday/line_plot.cc
+  lotday/lotday_bench.cc)
+target_link_libraries(valet_bench_lotday PUBLIC valet_bench_support valet_ledger valet_store
+  valet_manager valet_planner Threads::Threads)
+valet_target_defaults(valet_bench_lotday)
+
 # The live benchmarks (soak, control) run real valet-sim, valet-server and
 # valet-car processes. They spawn them with support's ChildProcess and talk
 # to the simulator with its SimClient (support/).
@@ -76,8 +87,8 @@ target_compile_definitions(valet-bench PRIVATE
   VALET_SIM_BIN="$<TARGET_FILE:valet-sim>"
   VALET_CAR_BIN="$<TARGET_FILE:valet-car>"
   VALET_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet valet_bench_live
-  valet_bench_swarm CLI11::CLI11)
+target_link_libraries(valet-bench PRIVATE valet_bench_ledger valet_bench_fleet valet_bench_lotday
+  valet_bench_live valet_bench_swarm CLI11::CLI11)
 valet_target_defaults(valet-bench)
 # Not a build dependency: the gRPC cells spawn valet-server, soak and control
 # also valet-sim and valet-car (build them too, or pass --server/--sim/--car);

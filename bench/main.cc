@@ -9,6 +9,7 @@
 #include "bench/control/control_bench.h"
 #include "bench/fleet/fleet_bench.h"
 #include "bench/ledger/ledger_bench.h"
+#include "bench/lotday/lotday_bench.h"
 #include "bench/soak/soak_bench.h"
 #include "bench/support/bundled_lots.h"
 #include "bench/swarm/swarm_bench.h"
@@ -47,6 +48,28 @@ void AddFleet(CLI::App& app, valet::bench::FleetBenchOptions& o, std::string& lo
   cmd->add_option("--tow-s", o.script.tow_s, "deadlock rescue time, simulated seconds");
   cmd->add_option("--svg", o.svg, "where the plot goes");
   cmd->add_option("--dir", o.dir, "scratch databases for the Valet ledger");
+}
+
+void AddLotday(CLI::App& app, valet::bench::LotdayOptions& o, std::string& lots, std::string& scenarios,
+               std::string& policies) {
+  auto* cmd = app.add_subcommand(
+      "lotday", "a parking day in simulated time (real ledger, real manager): what customers wait, per pick-up policy");
+  cmd->add_option("--lots", lots, "comma-separated lot names or .toml paths (default gen-200-3bays)");
+  cmd->add_option("--cars", o.cars, "demand levels: day, expected drop-offs; rush, cars parked at the start")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--scenario", scenarios, "day, rush or day,rush (default both)");
+  cmd->add_option("--policy", policies, "pick-up policies side by side: baseline,nearest (default both)");
+  cmd->add_option("--hours", o.hours, "the day's length from 06:00")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o.seed, "the demand script's seed (the same script for every policy)");
+  cmd->add_option("--speed", o.speed, "sim units per second; 0: the lot's max_wheel_speed")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--charge-rate", o.charge_per_hour, "battery fraction per hour on a charger")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--any-share", o.any_share, "share of pick-up requests for any car")->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--rush-rate", o.rush_per_hour, "rush: pick-up requests per hour")->check(CLI::PositiveNumber);
+  cmd->add_option("--svg", o.svg, "where the plot goes (pick-up wait over the day, per policy)");
+  cmd->add_option("--dir", o.dir, "scratch databases for the ledger");
 }
 
 void AddSoak(CLI::App& app, valet::bench::SoakOptions& o) {
@@ -129,6 +152,12 @@ int main(int argc, char** argv) {
   std::string fleet_lots, fleet_strategies;
   AddFleet(app, fleet, fleet_lots, fleet_strategies);
 
+  valet::bench::LotdayOptions lotday;
+  lotday.svg = std::string(VALET_BENCH_BINARY_DIR) + "/out/lotday.svg";
+  lotday.dir = std::string(VALET_BENCH_BINARY_DIR) + "/tmp";
+  std::string lotday_lots, lotday_scenarios, lotday_policies;
+  AddLotday(app, lotday, lotday_lots, lotday_scenarios, lotday_policies);
+
   valet::bench::SoakOptions soak;
   soak.dir = std::string(VALET_BENCH_BINARY_DIR) + "/tmp";
   soak.server_binary = VALET_SERVER_BIN;
@@ -160,6 +189,12 @@ int main(int argc, char** argv) {
       if (!fleet_lots.empty()) fleet.lots = valet::bench::SplitList(fleet_lots);
       if (!fleet_strategies.empty()) fleet.strategies = valet::bench::SplitList(fleet_strategies);
       return valet::bench::RunFleetBench(fleet, std::cout);
+    }
+    if (app.got_subcommand("lotday")) {
+      if (!lotday_lots.empty()) lotday.lots = valet::bench::SplitList(lotday_lots);
+      if (!lotday_scenarios.empty()) lotday.scenarios = valet::bench::SplitList(lotday_scenarios);
+      if (!lotday_policies.empty()) lotday.policies = valet::bench::SplitList(lotday_policies);
+      return valet::bench::RunLotdayBench(lotday, std::cout);
     }
     if (app.got_subcommand("soak")) {
       soak.command_line = CommandLine(argc, argv);
