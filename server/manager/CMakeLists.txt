@@ -5,9 +5,11 @@ add_library(valet_manager STATIC
   manager_loop.cc
   parking_manager.cc
   parking_manager_durable.cc
+  parking_manager_pickups.cc
   parking_manager_retry.cc
   parking_manager_shutdown.cc
-  pickup_queue.cc)
+  pickup_queue.cc
+  pickup_routes.cc)
 target_include_directories(valet_manager PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(valet_manager PUBLIC valet_lot valet_domain valet_common Threads::Threads)
+target_link_libraries(valet_manager PUBLIC valet_lot valet_planner valet_domain valet_common Threads::Threads)
 valet_target_defaults(valet_manager)

@@ -34,6 +34,9 @@ ParkingManager::Car& ParkingManager::Track(const std::string& car_id) {
 
 void ParkingManager::SetPhase(const std::string& /*car_id*/, Car& car, Phase phase,
                               VertexId target) {
+  // A staged car keeps its request from the staging drive to the spot.
+  const bool arrived_staged = car.phase == Phase::kToParking && phase == Phase::kParked;
+  if (!arrived_staged) car.staged_for.reset();
   car.phase = phase;
   car.target = target;
   car.since = clock_();
@@ -303,6 +306,14 @@ void ParkingManager::OnOperatorDispatch(const std::string& car_id, VertexId targ
   Reconcile();
 }
 
+void ParkingManager::OnLotChanged() {
+  if (draining_) return;
+  const SaveOnReturn save(*this);
+  if (shutdown_) return CheckShutdown();
+  RetrySoon();  // what a failed dispatch waited for may be there now
+  Reconcile();
+}
+
 void ParkingManager::OnResynced(const std::string& car_id, VertexId vertex,
                                 const std::string& why) {
   if (draining_) return;
@@ -406,10 +417,14 @@ Result<DropOffOutcome> ParkingManager::Decide(const std::string& car_id, Car& ca
 
 Status ParkingManager::Send(const std::string& car_id, Car& car, Phase phase, VertexId target,
                             const std::string& why, const PickupRequest* serving) {
-  if (Status sent = port_.Dispatch(car_id, target, why); !sent.ok()) {
+  // What the periodic check finds, no event announced: the row says so,
+  // so a missing event shows in the audit and in sweep_dispatches.
+  const std::string reason = sweeping_ ? why + " (found by the periodic check)" : why;
+  if (Status sent = port_.Dispatch(car_id, target, reason); !sent.ok()) {
     DispatchFailed(car_id, car, phase, target, sent);
     return sent;
   }
+  if (sweeping_) ++sweep_dispatches_;
   car.retry.reset();
   SetPhase(car_id, car, phase, target);
   if (serving != nullptr) {
@@ -417,7 +432,7 @@ Status ParkingManager::Send(const std::string& car_id, Car& car, Phase phase, Ve
     pickups_.Remove(serving->id);
   }
   Audit(AuditKind::kDispatch, car_id, target,
-        "mission=" + std::string(PhaseName(phase)) + " reason=" + why);
+        "mission=" + std::string(PhaseName(phase)) + " reason=" + reason);
   return Status::Ok();
 }
 
@@ -477,26 +492,6 @@ void ParkingManager::Reconcile() {
   // Users at pick-up first: they wait in person.
   ServePickups(view);
   ServeAwaitingSpace(view);
-}
-
-bool ParkingManager::ServePickups(const LotView& view) {
-  bool served = false;
-  const std::deque<PickupRequest> queued = pickups_.requests();
-  for (const PickupRequest& request : queued) {
-    if (lot_.WithRole(Role::kPickup).empty()) break;
-    const std::optional<std::string> car_id = ReadyCarFor(request, view);
-    if (!car_id) continue;
-    Car& car = cars_.at(*car_id);
-    const std::optional<VertexId> pickup = FreeTarget(Role::kPickup, car.vertex, view);
-    if (!pickup) break;  // every pick-up vertex busy: nobody can be served
-    if (!Send(*car_id, car, Phase::kToPickup, *pickup,
-              "pick-up request " + std::to_string(request.id), &request)
-             .ok()) {
-      continue;
-    }
-    served = true;
-  }
-  return served;
 }
 
 void ParkingManager::ServeAwaitingSpace(const LotView& view) {
@@ -689,38 +684,6 @@ std::optional<VertexId> ParkingManager::FreeTarget(Role role, VertexId from,
     if (!best || d < best_distance) {  // ties: the lower id (WithRole is sorted)
       best = v;
       best_distance = d;
-    }
-  }
-  return best;
-}
-
-// The car to send for `request`: the one it names, if it stands ready; for
-// any car, a charged one resting at a charger first (that frees the
-// charger), then the one parked longest — never one another user asked for.
-std::optional<std::string> ParkingManager::ReadyCarFor(const PickupRequest& request,
-                                                       const LotView& view) const {
-  // A car whose last dispatch failed waits out its backoff: sending it again
-  // now would fail again, and "any car" looks for another one meanwhile.
-  auto at_rest = [&](const std::string& id, const Car& car) {
-    const CarView* seen = view.Find(id);
-    return car.connected && seen != nullptr && seen->connected && seen->ahead.empty() &&
-           MayRetry(car);
-  };
-  if (request.car_id) {
-    auto it = cars_.find(*request.car_id);
-    if (it == cars_.end() || !at_rest(it->first, it->second)) return std::nullopt;
-    const Phase p = it->second.phase;
-    const bool standing = Ready(p) || p == Phase::kAwaitingSpace || p == Phase::kIdle;
-    return standing ? std::optional(it->first) : std::nullopt;
-  }
-  std::optional<std::string> best;
-  std::tuple<int, std::int64_t> best_key{0, 0};
-  for (const auto& [id, car] : cars_) {
-    if (!Ready(car.phase) || !at_rest(id, car) || pickups_.Names(id)) continue;
-    const std::tuple<int, std::int64_t> key{car.phase == Phase::kCharged ? 0 : 1, car.ready_since};
-    if (!best || key < best_key) {
-      best = id;
-      best_key = key;
     }
   }
   return best;

@@ -36,10 +36,25 @@
 #include "server/manager/car_phase.h"
 #include "server/manager/fleet_port.h"
 #include "server/manager/pickup_queue.h"
+#include "server/manager/pickup_routes.h"
 
 namespace valet {
 
 using ManagerClock = std::function<std::int64_t()>;  // ms, monotonic
+
+// How the manager serves a queue of pick-ups (docs/operating.md, "How the
+// manager chooses").
+enum class PickupPolicy {
+  // The manager before issue 34, kept for valet-bench lotday to compare
+  // with: for "any car", a charged car resting at a charger first, then the
+  // one parked longest; nothing moves before a pick-up vertex is free.
+  kBaseline,
+  // The ready car that reaches a free pick-up vertex soonest (on the
+  // planner's path around the vertices others hold); while every pick-up
+  // vertex is busy, the cars of the next requests drive to staging spots
+  // next to them, so hand-overs follow each other back to back.
+  kNearest,
+};
 
 struct ManagerOptions {
   // true: a car that enters the lot on a drop-off vertex, or completes a
@@ -53,6 +68,12 @@ struct ManagerOptions {
   // attempts and one dispatch_failed row per cause.
   std::int64_t retry_min_ms = 1000;
   std::int64_t retry_max_ms = 60000;
+  PickupPolicy pickup_policy = PickupPolicy::kNearest;
+  // The safety net under the events (OnLotChanged and the car reports):
+  // while a pick-up is queued or a car awaits space, the manager looks
+  // again at least this often, for whatever no event announced. 0: never
+  // (the randomized test that proves the events alone suffice).
+  std::int64_t sweep_ms = 5000;
 };
 
 struct DropOffOutcome {
@@ -107,6 +128,12 @@ class ParkingManager {
   void OnResynced(const std::string& car_id, VertexId vertex, const std::string& why);
   // An operator sent the car somewhere (Admin.SendCar): its mission, if any, ends.
   void OnOperatorDispatch(const std::string& car_id, VertexId target);
+  // The ledger committed a change that can make a waiting decision succeed
+  // and that no car report carries (MayUnblockDecisions: an unblock, a
+  // force-release, a car leaving the lot, a withdrawn request, a resume):
+  // queued pick-ups, cars awaiting space and failed dispatches are looked
+  // at again at once.
+  void OnLotChanged();
 
   // ---- Operator requests.
   // The car stands on a drop-off vertex: decide where it goes.
@@ -142,6 +169,9 @@ class ParkingManager {
   std::optional<Phase> PhaseOf(const std::string& car_id) const;
   std::optional<VertexId> TargetOf(const std::string& car_id) const;
   const PickupQueue& pickups() const { return pickups_; }
+  // Dispatches the periodic check made that no event had made: each one is
+  // an event the list in OnLotChanged (or a car report) missed.
+  std::uint64_t sweep_dispatches() const { return sweep_dispatches_; }
 
  private:
   struct Car {
@@ -168,6 +198,11 @@ class ParkingManager {
     std::optional<VertexId> resume_target;
     Phase resume_phase = Phase::kIdle;
     VertexId operator_target = 0;  // the last Admin.SendCar target; 0 none
+    // Sent to (or standing at) a staging spot for this queued pick-up
+    // (PickupPolicy::kNearest). Not saved: after a restart the car is a
+    // parked car next to the pick-up vertex, which the nearest rule picks
+    // first anyway.
+    std::optional<PickupId> staged_for;
   };
   // Saves, when the outermost public call returns, what it changed in the
   // durable state that no audit row took along (parking_manager_durable.cc).
@@ -223,6 +258,20 @@ class ParkingManager {
   void Reconcile();
   bool ServePickups(const LotView& view);
   void ServeAwaitingSpace(const LotView& view);
+  // The pick-up policies (parking_manager_pickups.cc).
+  bool ServePickupsInOrder(const LotView& view);  // PickupPolicy::kBaseline
+  bool ServePickupsNearest(const LotView& view);  // PickupPolicy::kNearest
+  // While every pick-up vertex is busy: the cars of the next requests drive
+  // to free parking spots next to them.
+  void Stage(const LotView& view, PickupRoutes& routes);
+  // Standing and free to be sent for `request`.
+  bool Available(const std::string& car_id, const Car& car, const PickupRequest& request,
+                 const LotView& view) const;
+  // A vertex of `role` nobody holds, booked or heads for.
+  bool FreeVertex(VertexId v, const LotView& view) const;
+  // The periodic safety net (ManagerOptions::sweep_ms).
+  bool SomethingWaits() const;
+  void Sweep();
 
   // Stalls and deadlocks.
   void ResolveBlockages(const LotView& view);
@@ -264,7 +313,16 @@ class ParkingManager {
   std::map<PickupId, PickupRecord> saved_pickups_;
   PickupId saved_last_pickup_ = 0;
   int calls_ = 0;  // public calls under way (SaveOnReturn)
+  // The periodic check (Sweep): when it last looked, whether it runs now.
+  std::int64_t last_sweep_ = 0;
+  bool sweeping_ = false;
+  std::uint64_t sweep_dispatches_ = 0;
 };
+
+// Whether a committed ledger row of this kind can make a decision the
+// manager is waiting on succeed without any car report saying so: the
+// rows the RPC layer turns into OnLotChanged.
+bool MayUnblockDecisions(AuditKind kind);
 
 }  // namespace valet
 

@@ -136,6 +136,9 @@ void ParkingManager::Tick() {
   CheckObstructions();
   CheckShutdown();
   RetryDue();
+  if (options_.sweep_ms > 0 && SomethingWaits() && clock_() >= last_sweep_ + options_.sweep_ms) {
+    Sweep();
+  }
 }
 
 std::optional<std::int64_t> ParkingManager::NextDeadline() const {
@@ -151,6 +154,10 @@ std::optional<std::int64_t> ParkingManager::NextDeadline() const {
   for (const auto& [id, car] : cars_) {
     if (!car.connected || !car.obstructed_since) continue;
     const std::int64_t due = *car.obstructed_since + timeout_ms + 1;
+    next = next ? std::min(*next, due) : due;
+  }
+  if (options_.sweep_ms > 0 && SomethingWaits()) {
+    const std::int64_t due = last_sweep_ + options_.sweep_ms;
     next = next ? std::min(*next, due) : due;
   }
   return next;

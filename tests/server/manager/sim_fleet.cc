@@ -8,7 +8,8 @@
 
 namespace valet::manager_testing {
 
-SimFleet::SimFleet(const Lot& lot, const std::string& db_path) : lot_(lot), db_path_(db_path) {
+SimFleet::SimFleet(const Lot& lot, const std::string& db_path, ManagerOptions manager)
+    : lot_(lot), db_path_(db_path) {
   // NORMAL sync: a commit survives a process crash, which is all a test in
   // simulated time needs; FULL would make thousands of lot-days fsync-bound.
   SqliteOptions sqlite;
@@ -39,10 +40,16 @@ SimFleet::SimFleet(const Lot& lot, const std::string& db_path) : lot_(lot), db_p
     ++blockage_reports_;
     blockage_pending_ = true;
   };
+  // As the server's Outlets do: the rows no car report carries reach the
+  // manager as OnLotChanged.
+  options.listener.on_audit = [this](const AuditRecord& row) {
+    if (!MayUnblockDecisions(row.kind)) return;
+    std::lock_guard lock(mu_);
+    lot_change_pending_ = true;
+  };
   auto ledger = Ledger::Open(lot, std::move(store).value(), std::move(options));
   EXPECT_TRUE(ledger.ok()) << ledger.status().ToString();
   ledger_ = std::move(ledger).value();
-  ManagerOptions manager;
   manager.auto_dropoff = true;
   manager_ = std::make_unique<ParkingManager>(lot, *this, [this] { return now_ms_; }, manager);
 }
@@ -78,12 +85,16 @@ void SimFleet::DeliverReports() {
   // The server hands the ledger's stall and deadlock reports to the manager
   // on its own thread; here, after the operation that caused them.
   bool pending = false;
+  bool changed = false;
   {
     std::lock_guard lock(mu_);
     pending = blockage_pending_;
     blockage_pending_ = false;
+    changed = lot_change_pending_;
+    lot_change_pending_ = false;
   }
   if (pending) manager_->OnStall();
+  if (changed) manager_->OnLotChanged();
 }
 
 Status SimFleet::Enter(const std::string& car_id, VertexId vertex, double battery) {

@@ -29,8 +29,9 @@ class SimFleet final : public FleetPort {
     bool handed_over = false;
   };
 
-  // Opens a ledger over a fresh SQLite database at `db_path`.
-  SimFleet(const Lot& lot, const std::string& db_path);
+  // Opens a ledger over a fresh SQLite database at `db_path`; the manager
+  // runs with `manager` (auto_dropoff always on).
+  SimFleet(const Lot& lot, const std::string& db_path, ManagerOptions manager = {});
   ~SimFleet() override;
 
   Ledger& ledger() { return *ledger_; }
@@ -45,6 +46,10 @@ class SimFleet final : public FleetPort {
   // to its next vertex and leaves the one behind; chargers charge; cars
   // handed over drive off with their users; the manager ticks.
   void Step();
+  // Hands the manager the ledger's reports since the last call (stalls,
+  // deadlocks, rows that may unblock a decision), as the server's loop does;
+  // Step does it too. For a test that changed the ledger directly.
+  void DeliverReports();
   // Stalls and deadlocks announced since the last call.
   int TakeBlockageReports();
   std::uint64_t grants() const;
@@ -66,7 +71,6 @@ class SimFleet final : public FleetPort {
 
  private:
   void Drive(const GrantRecord& grant, const LedgerSnapshot& snap);
-  void DeliverReports();
 
   const Lot& lot_;
   std::string db_path_;
@@ -82,6 +86,7 @@ class SimFleet final : public FleetPort {
   std::uint64_t handoffs_ = 0;  // guarded by mu_
   std::uint64_t cuts_ = 0;      // guarded by mu_
   bool blockage_pending_ = false;  // guarded by mu_
+  bool lot_change_pending_ = false;  // guarded by mu_
 };
 
 }  // namespace valet::manager_testing
