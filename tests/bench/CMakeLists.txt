@@ -16,3 +16,12 @@ target_compile_definitions(bench_live_smoke_test PRIVATE
   VALET_BENCH_BIN="$<TARGET_FILE:valet-bench>"
   VALET_BENCH_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
 add_dependencies(bench_live_smoke_test valet-bench valet-server valet-sim valet-car)
+
+# valet-bench lotday: a small parking day and rush, both pick-up policies.
+valet_add_test(NAME bench_lotday_smoke_test LABEL integration TIMEOUT 60
+  SOURCES lotday_smoke_test.cc
+  LIBS valet_bench_processes)
+target_compile_definitions(bench_lotday_smoke_test PRIVATE
+  VALET_BENCH_BIN="$<TARGET_FILE:valet-bench>"
+  VALET_BENCH_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
+add_dependencies(bench_lotday_smoke_test valet-bench)
