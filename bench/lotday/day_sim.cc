@@ -270,7 +270,10 @@ void DaySim::AskPickup(const std::string& car_id, bool any) {
   Request& r = requests_[outcome->pickup_id];
   r.at_ms = now_ms_;
   for (const auto& [id, car] : cars_) {
-    if (car.in_lot && !car.gone) r.where[id] = car.at;
+    if (car.in_lot && !car.gone) {
+      r.where[id] = car.at;
+      r.charging[id] = car.charging;
+    }
   }
   // A request served at once had its hand-over row only later; nothing to do here.
 }
@@ -456,6 +459,7 @@ void DaySim::Audit(AuditKind kind, const std::optional<std::string>& car_id, std
       auto from = r->second.where.find(*car_id);
       s.unloaded_s = UnloadedS(from == r->second.where.end() ? *vertex : from->second, *vertex);
       s.battery = cars_[*car_id].battery;
+      s.was_charging = r->second.charging[*car_id];
       result_.pickups.push_back(s);
       requests_.erase(r);
     }

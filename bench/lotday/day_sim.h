@@ -55,6 +55,7 @@ struct PickupSample {
   double wait_s = 0;          // until the kHandover row
   double unloaded_s = 0;      // the car's shortest path to the pick-up vertex / speed, lot empty
   double battery = 0;         // at hand-over
+  bool was_charging = false;  // the car handed over was on a charger, charging, when asked for
 };
 
 struct DayResult {
@@ -127,6 +128,7 @@ class DaySim final : public FleetPort {
   struct Request {
     std::int64_t at_ms = 0;
     std::map<std::string, VertexId> where;  // every car's vertex at the time
+    std::map<std::string, bool> charging;   // and whether it was charging
   };
 
   void Schedule(std::int64_t at_ms, Ev kind, const std::string& car, VertexId vertex = 0, bool any = false);

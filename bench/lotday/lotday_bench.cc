@@ -81,7 +81,7 @@ double BaysLimit(const Lot& lot, const lotday::SimParams& p) {
 int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
   ScratchDir scratch(o.dir);
   Table table({"lot", "scenario", "cars", "policy", "drop-off wait s p50/p95/max", "pick-up wait s p50/p95/max",
-               "wait/drive p50/p95", "pick-ups", "missions/h", "chargers busy %", "charged at pick-up %",
+               "wait/drive p50/p95", "pick-ups", "missions/h", "chargers busy %", "charged at pick-up %", "asked while charging",
                "deadlocks", "stalls", "make_room", "hand-overs/h", "bays' limit/h", "unserved", "wall s"});
   std::vector<lotday::LineChart> charts;
   int status = 0;
@@ -145,11 +145,13 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
           }
           std::vector<double> waits, ratios;
           int charged = 0;
+          int while_charging = 0;
           lotday::LineSeries series{policy_name, {}};
           for (const auto& p : r.pickups) {
             waits.push_back(p.wait_s);
             if (p.unloaded_s > 0) ratios.push_back(p.wait_s / p.unloaded_s);
             if (p.battery >= lot.policy().battery_charged) ++charged;
+            if (p.was_charging) ++while_charging;
             series.points.emplace_back(day ? dp.day_start_h + p.requested_s / 3600.0 : p.requested_s / 60.0, p.wait_s);
           }
           chart.series.push_back(std::move(series));
@@ -159,6 +161,7 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
                      Int(static_cast<double>(r.pickups.size())), Fixed(static_cast<double>(r.missions_done) / hours, 0),
                      r.chargers > 0 ? Fixed(100.0 * r.charging_s / (r.chargers * std::max(r.end_s, 1.0)), 0) : "-",
                      r.pickups.empty() ? "-" : Fixed(100.0 * charged / static_cast<double>(r.pickups.size()), 0),
+                     Int(while_charging),
                      Int(static_cast<double>(r.deadlocks)), Int(static_cast<double>(r.stalls)),
                      Int(static_cast<double>(r.make_room)), Fixed(BusiestRate(r), 0), Fixed(BaysLimit(lot, sp), 0),
                      Int(unserved), Fixed(r.wall_s, 1)});
