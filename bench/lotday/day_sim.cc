@@ -36,7 +36,7 @@ DaySim::DaySim(const Lot& lot, const Demand& demand, const SimParams& params, co
   auto store = SqliteStore::Open(db_path, sqlite);
   if (!store.ok()) throw std::runtime_error("lotday: " + store.status().ToString());
   LedgerOptions options;
-  options.now_ms = [this] { return now_ms_; };
+  options.now_ms = [this] { return now_ms_.load(); };
   options.listener.on_granted = [this](RequestId, const Grant&) { moved_ = true; };
   options.listener.on_handoff = [this](const HandOff&) { moved_ = true; };
   options.listener.on_cut = [this](const Cut&) { moved_ = true; };
@@ -60,7 +60,7 @@ DaySim::DaySim(const Lot& lot, const Demand& demand, const SimParams& params, co
   ManagerOptions manager;
   manager.auto_dropoff = false;  // the model calls DropOff once the car has entered
   manager.pickup_policy = params_.policy;
-  manager_ = std::make_unique<ParkingManager>(lot, *this, [this] { return now_ms_; }, manager);
+  manager_ = std::make_unique<ParkingManager>(lot, *this, [this] { return now_ms_.load(); }, manager);
 
   dropoffs_ = lot.WithRole(Role::kDropoff);
   bays_.assign(dropoffs_.size(), std::string());
@@ -137,7 +137,7 @@ DayResult DaySim::Run() {
     const std::optional<std::int64_t> deadline = manager_->NextDeadline();
     const std::int64_t next_event = events_.empty() ? INT64_MAX : events_.top().at_ms;
     if (deadline) {
-      const std::int64_t due = std::max({*deadline, last_tick + 1, now_ms_});
+      const std::int64_t due = std::max({*deadline, last_tick + 1, now_ms_.load()});
       if (due <= next_event && due <= hard_end) {
         now_ms_ = due;
         last_tick = due;
@@ -149,7 +149,7 @@ DayResult DaySim::Run() {
     if (events_.empty() || next_event > hard_end) break;
     Event e = events_.top();
     events_.pop();
-    now_ms_ = std::max(now_ms_, e.at_ms);
+    now_ms_ = std::max(now_ms_.load(), e.at_ms);
     Handle(e);
     Deliver();
   }
@@ -175,6 +175,11 @@ bool DaySim::Drained() const {
 }
 
 void DaySim::Deliver() {
+  // The ledger's writer answers a call before it announces the call's rows
+  // to the listener; a call that fails without changing anything, queued
+  // behind them, returns once they have all been heard. Without it the
+  // flags below would depend on thread timing, and so would the day.
+  (void)ledger_->Withdraw("", 0, 0, "barrier");
   // The server hands the ledger's stall and deadlock reports to the manager
   // on its own thread; here, after the event that caused them.
   if (blockage_pending_.exchange(false)) manager_->OnStall();

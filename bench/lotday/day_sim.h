@@ -155,7 +155,7 @@ class DaySim final : public FleetPort {
   SimParams params_;
   std::unique_ptr<Ledger> ledger_;
   std::unique_ptr<ParkingManager> manager_;
-  std::int64_t now_ms_ = 0;
+  std::atomic<std::int64_t> now_ms_{0};  // read by the ledger's writer (its clock)
   std::uint64_t seq_ = 0;
   std::priority_queue<Event, std::vector<Event>, std::greater<>> events_;
   std::map<std::string, Car> cars_;
