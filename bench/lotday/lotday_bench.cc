@@ -34,19 +34,17 @@ std::string Spread(const std::vector<double>& v) {
          Fixed(Percentile(v, 1.0), 0);
 }
 
-// Hand-overs per hour where they came thickest: the busiest hour, or the
-// whole span from the first request to the last hand-over when it is shorter.
+// Hand-overs per hour where they came thickest: the most in any hour, or,
+// when they all fall within an hour, their pace from the first to the last
+// ((n - 1) intervals: a rate over the span from the first request would
+// leave out the last user's dwell and overstate it).
 double BusiestRate(const DayResult& r) {
   std::vector<double> at;
-  double first = std::numeric_limits<double>::infinity();
-  for (const auto& p : r.pickups) {
-    at.push_back(p.requested_s + p.wait_s);
-    first = std::min(first, p.requested_s);
-  }
-  if (at.empty()) return 0;
+  for (const auto& p : r.pickups) at.push_back(p.requested_s + p.wait_s);
+  if (at.size() < 2) return 0;
   std::sort(at.begin(), at.end());
-  const double span = at.back() - first;
-  if (span < 3600) return span > 0 ? static_cast<double>(at.size()) * 3600.0 / span : 0;
+  const double span = at.back() - at.front();
+  if (span < 3600) return span > 0 ? static_cast<double>(at.size() - 1) * 3600.0 / span : 0;
   std::size_t best = 0;
   for (std::size_t i = 0, j = 0; j < at.size(); ++j) {
     while (at[j] - at[i] > 3600) ++i;
@@ -98,6 +96,12 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
           throw std::runtime_error("unknown scenario '" + scenario + "' (day, rush)");
         }
         dp.cars = cars;
+        const int spots = static_cast<int>(lot.WithRole(Role::kParking).size());
+        if (dp.scenario == lotday::Scenario::kRush && cars > spots) {
+          std::cerr << "[lotday] " << lot_name << " rush: " << spots << " parking spots, so " << spots
+                    << " cars, not " << cars << "\n";
+          dp.cars = spots;
+        }
         dp.hours = o.hours;
         dp.seed = o.seed;
         dp.any_share = o.any_share;
@@ -105,7 +109,7 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
         const lotday::Demand demand = lotday::MakeDemand(dp);
         const bool day = dp.scenario == lotday::Scenario::kDay;
         lotday::LineChart chart;
-        chart.title = lot_name + ", " + scenario + ", " + std::to_string(cars) + " cars: pick-up wait";
+        chart.title = lot_name + ", " + scenario + ", " + std::to_string(dp.cars) + " cars: pick-up wait";
         chart.x_label = day ? "time of the request (hour of the day)" : "time of the request (minutes into the rush)";
         chart.y_label = "wait until hand-over (s)";
         for (const std::string& policy_name : o.policies) {
@@ -120,7 +124,7 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
           sp.speed = o.speed > 0 ? o.speed : lot.policy().max_wheel_speed;
           sp.charge_per_hour = o.charge_per_hour;
           sp.seed = o.seed;
-          std::cerr << "[lotday] " << lot_name << " " << scenario << " cars=" << cars << " " << policy_name
+          std::cerr << "[lotday] " << lot_name << " " << scenario << " cars=" << dp.cars << " " << policy_name
                     << " ..." << std::flush;
           DayResult r;
           try {
@@ -156,7 +160,7 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
           }
           chart.series.push_back(std::move(series));
           const double hours = std::max(r.end_s, 1.0) / 3600.0;
-          table.Add({lot_name, scenario, std::to_string(cars), policy_name, Spread(r.dropoff_waits_s), Spread(waits),
+          table.Add({lot_name, scenario, std::to_string(dp.cars), policy_name, Spread(r.dropoff_waits_s), Spread(waits),
                      ratios.empty() ? "-" : Fixed(Percentile(ratios, 0.5), 1) + " / " + Fixed(Percentile(ratios, 0.95), 1),
                      Int(static_cast<double>(r.pickups.size())), Fixed(static_cast<double>(r.missions_done) / hours, 0),
                      r.chargers > 0 ? Fixed(100.0 * r.charging_s / (r.chargers * std::max(r.end_s, 1.0)), 0) : "-",
