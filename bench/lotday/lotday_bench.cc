@@ -78,7 +78,8 @@ double BaysLimit(const Lot& lot, const lotday::SimParams& p) {
 
 int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
   ScratchDir scratch(o.dir);
-  Table table({"lot", "scenario", "cars", "policy", "drop-off wait s p50/p95/max", "pick-up wait s p50/p95/max",
+  Table table({"lot", "scenario", "cars", "policy", "drop-off wait s p50/p95/max", "entrance queue max",
+               "pick-up wait s p50/p95/max",
                "wait/drive p50/p95", "pick-ups", "missions/h", "chargers busy %", "charged at pick-up %", "asked while charging",
                "deadlocks", "stalls", "make_room", "hand-overs/h", "bays' limit/h", "unserved", "wall s"});
   std::vector<lotday::LineChart> charts;
@@ -160,7 +161,8 @@ int RunLotdayBench(const LotdayOptions& o, std::ostream& out) {
           }
           chart.series.push_back(std::move(series));
           const double hours = std::max(r.end_s, 1.0) / 3600.0;
-          table.Add({lot_name, scenario, std::to_string(dp.cars), policy_name, Spread(r.dropoff_waits_s), Spread(waits),
+          table.Add({lot_name, scenario, std::to_string(dp.cars), policy_name, Spread(r.dropoff_waits_s),
+                     demand.arrivals.empty() ? "-" : Int(r.entrance_queue_max), Spread(waits),
                      ratios.empty() ? "-" : Fixed(Percentile(ratios, 0.5), 1) + " / " + Fixed(Percentile(ratios, 0.95), 1),
                      Int(static_cast<double>(r.pickups.size())), Fixed(static_cast<double>(r.missions_done) / hours, 0),
                      r.chargers > 0 ? Fixed(100.0 * r.charging_s / (r.chargers * std::max(r.end_s, 1.0)), 0) : "-",
