@@ -40,6 +40,18 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
                  "server exits anyway, naming them")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}))
       ->capture_default_str();
+  app.add_option("--pickup-policy", o.pickup_policy,
+                 "nearest: the ready car that reaches a free pick-up vertex soonest, and cars "
+                 "staged beside busy pick-up vertices; baseline: the longest-parked car, no "
+                 "staging (the older rule, for comparison)")
+      ->check(CLI::IsMember({"nearest", "baseline"}))
+      ->capture_default_str();
+  std::int64_t check_ms = o.manager_check.count();
+  app.add_option("--manager-check-ms", check_ms,
+                 "while a pick-up is queued or a car awaits space, the manager looks again at "
+                 "least this often, for what no event announced (0: never)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}))
+      ->capture_default_str();
   app.add_option("--tls-cert", o.tls_cert,
                  "PEM certificate (chain) of the server; with --tls-key turns TLS on");
   app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
@@ -73,6 +85,7 @@ ParsedCommandLine ParseServerOptions(int argc, char** argv) {
   parsed.options.drain_timeout = std::chrono::milliseconds(drain_ms);
   parsed.options.lease = std::chrono::milliseconds(lease_ms);
   parsed.options.shutdown_deadline = std::chrono::milliseconds(shutdown_ms);
+  parsed.options.manager_check = std::chrono::milliseconds(check_ms);
   if (!parsed.exit_code && !o.check_lot) {
     rpc::SecurityConfig security;
     security.tls_cert = o.tls_cert;

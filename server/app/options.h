@@ -25,6 +25,12 @@ struct ServerOptions {
   std::string dropoff = "operator";
   // The lot's ordered shutdown waits this long for cars in motion to stop.
   std::chrono::milliseconds shutdown_deadline{30000};
+  // How the manager serves the pick-up queue (PickupPolicy): nearest (the
+  // nearest ready car, staging) or baseline (the older rule, for comparison).
+  std::string pickup_policy = "nearest";
+  // The manager's periodic check under its events (ManagerOptions::sweep_ms);
+  // 0: none.
+  std::chrono::milliseconds manager_check{5000};
   // Transport security (docs/operating.md, "Security"); empty = not given.
   // Without --tls-cert/--tls-key the server is plaintext and loopback only.
   std::string tls_cert;         // PEM: the server's certificate (chain)

@@ -287,6 +287,9 @@ int Serve(const ServerOptions& options) {
   config.drain_timeout = options.drain_timeout;
   config.manager.auto_dropoff = options.dropoff == "auto";
   config.manager.shutdown_deadline_ms = options.shutdown_deadline.count();
+  config.manager.pickup_policy =
+      options.pickup_policy == "baseline" ? PickupPolicy::kBaseline : PickupPolicy::kNearest;
+  config.manager.sweep_ms = options.manager_check.count();
   config.security.tls_cert = options.tls_cert;
   config.security.tls_key = options.tls_key;
   config.security.tls_ca = options.tls_ca;

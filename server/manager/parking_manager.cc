@@ -125,6 +125,12 @@ void ParkingManager::Adopt(const std::string& car_id, Car& car, VertexId vertex,
       StartCharging(car_id, car);
       return;
     case Role::kPickup:
+      // Left there on no mission (an operator drove it there): it is ready,
+      // as a parked car is — a user can be handed it where it stands
+      // (ServeInPlace), and make_room can move it aside — rather than a car
+      // nobody may move standing on the vertex every hand-over needs.
+      SetPhase(car_id, car, Phase::kParked, 0);
+      return;
     case Role::kNone:
       return;
   }
@@ -471,7 +477,9 @@ Result<PickupOutcome> ParkingManager::RequestPickup(const std::optional<std::str
     return PickupOutcome{request.id, std::nullopt, 0, position};
   }
   for (const auto& [id, car] : cars_) {
-    if (car.phase == Phase::kToPickup && car.pickup && car.pickup->id == request.id) {
+    // kHandedOver: it stood on the pick-up vertex already (ServeInPlace).
+    if ((car.phase == Phase::kToPickup || car.phase == Phase::kHandedOver) && car.pickup &&
+        car.pickup->id == request.id) {
       return PickupOutcome{request.id, id, car.target, 0};
     }
   }
@@ -617,7 +625,16 @@ bool ParkingManager::MakeRoom(const std::string& car_id, Car& car,
   const CarView* seen = view.Find(car_id);
   if (seen == nullptr) return false;
   car.vertex = seen->vertex;
-  const std::optional<VertexId> spot = FreeTarget(Role::kParking, car.vertex, view, keep_clear);
+  std::optional<VertexId> spot = FreeTarget(Role::kParking, car.vertex, view, keep_clear);
+  // Every parking spot taken: a free charging station will do for a car
+  // moved out of a stall (it charges there, and goes back to parking once
+  // charged and a spot frees). Not for a car of a ring, which asks for its
+  // old target again when it arrives aside.
+  Phase aside = Phase::kToParking;
+  if (!spot && !withdraw) {
+    spot = FreeTarget(Role::kCharging, car.vertex, view, keep_clear);
+    aside = Phase::kToCharging;
+  }
   if (!spot) return false;
   std::optional<VertexId> resume;
   const Phase resume_phase = car.phase;
@@ -631,7 +648,7 @@ bool ParkingManager::MakeRoom(const std::string& car_id, Car& car,
   Audit(AuditKind::kMakeRoom, car_id, *spot,
         "from=" + std::to_string(car.vertex) + " reason=" + why +
             (resume ? " then=" + std::to_string(*resume) : std::string()));
-  if (!Send(car_id, car, Phase::kToParking, *spot, why).ok()) {
+  if (!Send(car_id, car, aside, *spot, why).ok()) {
     if (resume) {
       (void)port_.Dispatch(car_id, *resume, "asked again: make_room failed");
     }

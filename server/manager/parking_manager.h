@@ -203,6 +203,7 @@ class ParkingManager {
     // parked car next to the pick-up vertex, which the nearest rule picks
     // first anyway.
     std::optional<PickupId> staged_for;
+    VertexId staged_bay = 0;  // the pick-up vertex it is staged beside
   };
   // Saves, when the outermost public call returns, what it changed in the
   // durable state that no audit row took along (parking_manager_durable.cc).
@@ -259,6 +260,7 @@ class ParkingManager {
   bool ServePickups(const LotView& view);
   void ServeAwaitingSpace(const LotView& view);
   // The pick-up policies (parking_manager_pickups.cc).
+  bool ServeInPlace(const LotView& view);
   bool ServePickupsInOrder(const LotView& view);  // PickupPolicy::kBaseline
   bool ServePickupsNearest(const LotView& view);  // PickupPolicy::kNearest
   // While every pick-up vertex is busy: the cars of the next requests drive

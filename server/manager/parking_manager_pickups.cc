@@ -43,8 +43,42 @@ bool ParkingManager::FreeVertex(VertexId v, const LotView& view) const {
 
 bool ParkingManager::ServePickups(const LotView& view) {
   if (lot_.WithRole(Role::kPickup).empty()) return false;
-  return options_.pickup_policy == PickupPolicy::kBaseline ? ServePickupsInOrder(view)
-                                                           : ServePickupsNearest(view);
+  const bool in_place = ServeInPlace(view);
+  return (options_.pickup_policy == PickupPolicy::kBaseline ? ServePickupsInOrder(view)
+                                                            : ServePickupsNearest(view)) ||
+         in_place;
+}
+
+// A ready car standing on a pick-up vertex (an operator left it there) is
+// handed over where it stands: sending any other car would wait for the
+// vertex it holds, and nothing else would ever move it.
+bool ParkingManager::ServeInPlace(const LotView& view) {
+  bool served = false;
+  const std::deque<PickupRequest> queued = pickups_.requests();
+  for (const PickupRequest& request : queued) {
+    for (auto& [id, car] : cars_) {
+      const Vertex* at = lot_.Find(car.vertex);
+      if (at == nullptr || at->role != Role::kPickup) continue;
+      if (request.car_id && *request.car_id != id) continue;
+      const CarView* seen = view.Find(id);
+      if (seen == nullptr || seen->vertex != car.vertex || !seen->waiting.empty() ||
+          !Available(id, car, request, view)) {
+        continue;
+      }
+      const std::string car_id = id;  // ArrivedAtTarget may not keep `id` valid
+      car.retry.reset();
+      SetPhase(car_id, car, Phase::kToPickup, car.vertex);
+      car.pickup = request;
+      pickups_.Remove(request.id);
+      Audit(AuditKind::kDispatch, car_id, car.vertex,
+            "mission=to_pickup reason=pick-up request " + std::to_string(request.id) +
+                "; it stands on the pick-up vertex");
+      ArrivedAtTarget(car_id, car);
+      served = true;
+      break;
+    }
+  }
+  return served;
 }
 
 bool ParkingManager::Available(const std::string& car_id, const Car& car,
@@ -106,9 +140,39 @@ bool ParkingManager::ServePickupsNearest(const LotView& view) {
   for (VertexId v : lot_.WithRole(Role::kPickup)) {
     if (FreeVertex(v, view)) free.push_back(v);
   }
+  std::set<PickupId> queued;
+  for (const PickupRequest& r : pickups_.requests()) queued.insert(r.id);
   bool served = false;
-  const std::deque<PickupRequest> queued = pickups_.requests();
-  for (const PickupRequest& request : queued) {
+  auto send = [&](const std::string& id, Car& car, const PickupRequest& request, VertexId to) {
+    // Staged for this request, or for another one a car nearer then took.
+    const bool staged = car.staged_for.has_value();
+    if (!Send(id, car, Phase::kToPickup, to,
+              "pick-up request " + std::to_string(request.id) +
+                  (staged ? " from its staging spot" : std::string()),
+              &request)
+             .ok()) {
+      return false;
+    }
+    served = true;
+    std::erase(free, to);
+    return true;
+  };
+  // A pick-up vertex that frees goes to the car staged beside it first: it
+  // is there in seconds, and its request is among the first few queued (one
+  // staged car per pick-up vertex, staged in queue order), so the queue's
+  // order bends by at most the number of pick-up vertices.
+  for (const VertexId u : std::vector<VertexId>(free)) {
+    for (auto& [id, car] : cars_) {
+      if (!car.staged_for || car.staged_bay != u || queued.count(*car.staged_for) == 0) continue;
+      const auto it = std::find_if(pickups_.requests().begin(), pickups_.requests().end(),
+                                   [&](const PickupRequest& r) { return r.id == *car.staged_for; });
+      if (it == pickups_.requests().end()) continue;  // served in this pass
+      const PickupRequest request = *it;
+      if (Available(id, car, request, view) && send(id, car, request, u)) break;
+    }
+  }
+  const std::deque<PickupRequest> waiting = pickups_.requests();
+  for (const PickupRequest& request : waiting) {
     if (free.empty()) break;  // every pick-up vertex busy: the rest can only stage
     std::optional<std::string> chosen;
     VertexId to = 0;
@@ -130,18 +194,7 @@ bool ParkingManager::ServePickupsNearest(const LotView& view) {
     } else {
       for (const auto& [id, car] : cars_) consider(id, car);
     }
-    if (!chosen) continue;
-    Car& car = cars_.at(*chosen);
-    const bool staged = car.staged_for == request.id;
-    if (!Send(*chosen, car, Phase::kToPickup, to,
-              "pick-up request " + std::to_string(request.id) +
-                  (staged ? " from its staging spot" : std::string()),
-              &request)
-             .ok()) {
-      continue;
-    }
-    served = true;
-    std::erase(free, to);
+    if (chosen) (void)send(*chosen, cars_.at(*chosen), request, to);
   }
   if (!free.empty() || pickups_.empty() || shutdown_) return served;
   Stage(view, routes);
@@ -149,26 +202,27 @@ bool ParkingManager::ServePickupsNearest(const LotView& view) {
 }
 
 // Every pick-up vertex is busy (a hand-over, a car driving onto it, a
-// block): the cars of the next requests, one per pick-up vertex, drive to
-// the free parking spot nearest to the pick-up vertex they are nearest to,
-// when that spot is nearer than where they stand. A car already standing
-// nearer than any free spot waits where it is.
+// block): the cars of the next requests, in queue order and one per pick-up
+// vertex, drive to the free parking spot nearest to a pick-up vertex that
+// has no staged car yet — the (car, pick-up vertex) pair with the shortest
+// drive — when that spot is nearer than where they stand. A car already
+// standing nearer than any free spot waits where it is.
 void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
-  const std::vector<VertexId> bays = lot_.WithRole(Role::kPickup);
   std::set<PickupId> queued;
   for (const PickupRequest& r : pickups_.requests()) queued.insert(r.id);
-  int slots = static_cast<int>(bays.size());
+  std::set<VertexId> open;  // pick-up vertices with no car staged beside them
+  for (VertexId u : lot_.WithRole(Role::kPickup)) open.insert(u);
   std::set<PickupId> staged;
   for (const auto& [id, car] : cars_) {
     if (car.staged_for && queued.count(*car.staged_for) != 0) {
       staged.insert(*car.staged_for);
-      --slots;
+      open.erase(car.staged_bay);
     }
   }
   // A spot a staging drive took in this pass is not free for the next.
   std::set<VertexId> taken;
   for (const PickupRequest& request : pickups_.requests()) {
-    if (slots <= 0) return;
+    if (open.empty()) return;
     if (staged.count(request.id) != 0) continue;
     std::optional<std::string> chosen;
     VertexId bay = 0;
@@ -176,7 +230,7 @@ void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
     auto consider = [&](const std::string& id, const Car& car) {
       if (car.staged_for && queued.count(*car.staged_for) != 0) return;  // staged for another
       if (!Ready(car.phase) || !Available(id, car, request, view)) return;
-      for (VertexId u : bays) {
+      for (VertexId u : open) {
         const double cost = routes.Cost(car.vertex, u);
         if (!chosen || cost < best) {
           chosen = id;
@@ -205,7 +259,7 @@ void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
         spot_cost = cost;
       }
     }
-    --slots;
+    open.erase(bay);
     // It stands as near as any free spot: it waits where it is, and is
     // looked at again next time (a nearer spot may free).
     if (!spot) continue;
@@ -214,6 +268,7 @@ void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
                             " (every pick-up vertex is busy)";
     if (Send(*chosen, car, Phase::kToParking, *spot, why).ok()) {
       car.staged_for = request.id;
+      car.staged_bay = bay;
       taken.insert(*spot);
     }
   }

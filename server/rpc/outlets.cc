@@ -24,6 +24,14 @@ LedgerListener Outlets::Listener() {
     v1::Event e;
     ToProto(row, e.mutable_audit());
     events_.Publish(e);
+    // An unblock, a leave, a withdrawn request... can serve a queued
+    // pick-up or a car awaiting space, and no car report will say so.
+    if (MayUnblockDecisions(row.kind) && !lot_change_queued_.exchange(true)) {
+      manager_.Post([this](ParkingManager& m) {
+        lot_change_queued_ = false;  // before it looks: a change after this posts again
+        m.OnLotChanged();
+      });
+    }
   };
   l.on_granted = [this](RequestId request, const Grant& grant) { board_.Post(request, grant); };
   // Pipelined grants (rules.h F3, F4): the follower hears at once that it

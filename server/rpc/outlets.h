@@ -7,6 +7,7 @@
 #ifndef VALET_SERVER_RPC_OUTLETS_H_
 #define VALET_SERVER_RPC_OUTLETS_H_
 
+#include <atomic>
 #include <cstddef>
 #include <string>
 
@@ -46,6 +47,10 @@ class Outlets {
   SessionRegistry sessions_;
   GrantBoard board_;
   EventHub events_;
+  // An OnLotChanged is queued for the manager and has not run yet: a burst
+  // of rows (a force-release of a hundred cars) makes one decision, not a
+  // hundred.
+  std::atomic<bool> lot_change_queued_ = false;
 };
 
 }  // namespace valet::rpc

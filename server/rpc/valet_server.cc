@@ -190,10 +190,13 @@ Result<std::unique_ptr<ValetServer>> ValetServer::Start(const Lot& lot, ServerCo
   const auto timeout = std::chrono::milliseconds(
       static_cast<std::int64_t>(lot.policy().heartbeat_timeout_s * 1000));
   s->watchdog_ = std::make_unique<HeartbeatWatchdog>(*s->core_, timeout);
-  spdlog::info("event=serving listen={} port={} lot={} db={} dropoff={} shutdown_deadline_ms={}",
+  spdlog::info("event=serving listen={} port={} lot={} db={} dropoff={} shutdown_deadline_ms={} "
+               "pickup_policy={} manager_check_ms={}",
                s->config_.listen, s->port_, lot.name(), DescribeStore(db),
                s->config_.manager.auto_dropoff ? "auto" : "operator",
-               s->config_.manager.shutdown_deadline_ms);
+               s->config_.manager.shutdown_deadline_ms,
+               s->config_.manager.pickup_policy == PickupPolicy::kBaseline ? "baseline" : "nearest",
+               s->config_.manager.sweep_ms);
   spdlog::info("{}", DescribeSecurity(s->config_.listen, security));
   if (security.operator_tokens.empty()) {
     spdlog::warn("event=admin_open why=\"no --operator-tokens: any client that can connect may "

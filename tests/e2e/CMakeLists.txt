@@ -17,7 +17,7 @@ add_dependencies(valet_e2e_harness valet-server valet-sim valet-car)
 
 valet_add_test(NAME e2e_test LABEL e2e TIMEOUT 120
   SOURCES user_story_test.cc precedence_test.cc obstruction_test.cc lost_car_test.cc
-    pipelined_lane_test.cc
+    pipelined_lane_test.cc rush_hour_test.cc
   LIBS valet_e2e_harness)
 
 # Issue 20: a car off its corridor (valet-sim's place, a restarted simulator).

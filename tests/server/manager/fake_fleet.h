@@ -42,6 +42,13 @@ class FakeFleet final : public FleetPort {
     view_.held.insert(vertex);
   }
   void Hold(VertexId vertex) { view_.held.insert(vertex); }
+  // The ledger reports `waiter`'s request for `path` stalled behind `blocker` on `at`.
+  void Stall(const std::string& waiter, std::vector<VertexId> path, const std::string& blocker,
+             VertexId at) {
+    view_.cars.at(waiter).waiting = path;
+    view_.booked.insert(path.back());
+    view_.stalls.push_back({waiter, std::move(path), blocker, at});
+  }
   void Free(VertexId vertex) { view_.held.erase(vertex); }
   CarView& car(const std::string& id) { return view_.cars.at(id); }
 

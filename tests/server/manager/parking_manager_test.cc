@@ -221,6 +221,23 @@ TEST_F(ParkingManagerTest, Charging_AChargedCarRestsAtTheChargerWhenParkingIsFul
   EXPECT_EQ(pickup->pickup_vertex, 6);
 }
 
+// ---- Stalls
+
+TEST_F(ParkingManagerTest, MakeRoom_EveryParkingSpotTaken_TheBlockerChargesAsideAtAFreeStation) {
+  Park("car-a");  // -> 3
+  Park("car-b");  // -> 4: every parking spot is taken
+  Enter("car-x", 2, 0.8);  // an operator's car on the lane, sent to 3
+  fleet_.Stall("car-x", {2, 3}, "car-a", 3);
+  manager_->OnStall();
+  EXPECT_EQ(fleet_.TargetOf("car-a"), 5);
+  EXPECT_EQ(PhaseOf("car-a"), Phase::kToCharging);
+  const AuditRow* row = fleet_.Last("make_room");
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->car_id, "car-a");
+  EXPECT_EQ(row->vertex, 5);
+  EXPECT_EQ(fleet_.Count("make_room_failed"), 0);
+}
+
 // ---- Pick-up and hand-over
 
 TEST_F(ParkingManagerTest, Pickup_AReadyCarIsSentHandsOverAndLeavesWhenDrivenAway) {

@@ -184,6 +184,27 @@ TEST_F(PickupPolicyTest, TheBaselineNeverStages) {
   EXPECT_TRUE(fleet_.dispatched.empty());
 }
 
+// Found by the liveness test: an operator drove a car onto the pick-up
+// vertex and left it there. Nobody could be served (every car sent would wait
+// for the vertex it holds) and nothing moved it.
+TEST_F(PickupPolicyTest, ACarLeftOnThePickUpVertexIsHandedOverWhereItStands) {
+  for (PickupPolicy policy : {PickupPolicy::kBaseline, PickupPolicy::kNearest}) {
+    fleet_ = FakeFleet();
+    Start(WithPolicy(policy));
+    Parked("car-far", 3);
+    fleet_.Stand("car-on-4", 6);
+    manager_->OnEntered("car-on-4", 1, 6, 0.9, false);
+    EXPECT_EQ(manager_->PhaseOf("car-on-4"), Phase::kParked) << "ready, as a parked car";
+    auto pickup = manager_->RequestPickup(std::nullopt);
+    ASSERT_TRUE(pickup.ok());
+    EXPECT_EQ(manager_->PhaseOf("car-on-4"), Phase::kHandedOver);
+    EXPECT_TRUE(fleet_.WasTold("car-on-4", CarCommand::kHandOver));
+    EXPECT_EQ(fleet_.TargetOf("car-on-4"), 0) << "no drive: it is there";
+    EXPECT_EQ(manager_->PhaseOf("car-far"), Phase::kParked);
+    EXPECT_TRUE(manager_->pickups().empty());
+  }
+}
+
 TEST(MayUnblockDecisions, NamesTheLedgerRowsNoCarReportCarries) {
   for (AuditKind kind : {AuditKind::kUnblock, AuditKind::kForceRelease, AuditKind::kLeave,
                          AuditKind::kWithdraw, AuditKind::kResume}) {

@@ -10,7 +10,7 @@ endif()
 set(grpc_proto_dir /usr/share/grpc-proto)
 set(rpc_tests fleet_test admin_test race_test lifecycle_test manager_test bad_input_test
   presence_test drain_test durable_manager_test reconnect_storm_test resync_test
-  pipelined_rpc_test)
+  pipelined_rpc_test pickup_reaction_test)
 set(v1alpha grpc/reflection/v1alpha/reflection)
 set(v1alpha_base "${CMAKE_CURRENT_BINARY_DIR}/${v1alpha}")
 add_custom_command(

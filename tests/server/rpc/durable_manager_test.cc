@@ -15,6 +15,11 @@ bool IsHandOver(const v1::ServerCommand& c) { return c.has_hand_over(); }
 
 class DurableManagerTest : public RpcTest {
  protected:
+  // The queue's order across a crash is under test, not the choice of car:
+  // under the nearest policy p5 would first drive to a staging spot beside
+  // the busy pick-up vertex (pickup_policy_test.cc covers that).
+  DurableManagerTest() { manager_flags_.insert(manager_flags_.end(), {"--pickup-policy", "baseline"}); }
+
   std::unique_ptr<CarClient> Open(const std::string& id, std::int32_t vertex) {
     auto car = std::make_unique<CarClient>(channel_, id);
     grpc::Status s = car->Open(vertex, 0.8);
