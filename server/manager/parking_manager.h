@@ -266,6 +266,14 @@ class ParkingManager {
   // While every pick-up vertex is busy: the cars of the next requests drive
   // to free parking spots next to them.
   void Stage(const LotView& view, PickupRoutes& routes);
+  struct Nearest {
+    std::string car_id;
+    VertexId to = 0;
+    double cost = 0;
+  };
+  std::optional<Nearest> NearestFor(const PickupRequest& request, const std::vector<VertexId>& to,
+                                    const LotView& view, PickupRoutes& routes,
+                                    const std::function<bool(const Car&)>& skip = {}) const;
   // Standing and free to be sent for `request`.
   bool Available(const std::string& car_id, const Car& car, const PickupRequest& request,
                  const LotView& view) const;

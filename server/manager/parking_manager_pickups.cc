@@ -16,7 +16,7 @@
 // drive (rules.h R3, and F1-F6 when pipelined). At most one car is staged per
 // pick-up vertex, so staging cannot empty the lot's spots onto one corner.
 #include <algorithm>
-#include <limits>
+#include <functional>
 #include <tuple>
 
 #include "server/manager/parking_manager.h"
@@ -134,6 +134,28 @@ bool ParkingManager::ServePickupsInOrder(const LotView& view) {
 
 // ---- kNearest
 
+// The car for `request` (the one it names, or any ready one) that reaches
+// one of `to` soonest, and that vertex; ties (and unreachable) go to the
+// lower car id, then the lower vertex id. `skip` leaves cars out.
+std::optional<ParkingManager::Nearest> ParkingManager::NearestFor(
+    const PickupRequest& request, const std::vector<VertexId>& to, const LotView& view,
+    PickupRoutes& routes, const std::function<bool(const Car&)>& skip) const {
+  std::optional<Nearest> best;
+  auto consider = [&](const std::string& id, const Car& car) {
+    if ((skip && skip(car)) || !Available(id, car, request, view)) return;
+    for (VertexId u : to) {
+      const double cost = routes.Cost(car.vertex, u);
+      if (!best || cost < best->cost) best = Nearest{id, u, cost};
+    }
+  };
+  if (request.car_id) {
+    if (auto it = cars_.find(*request.car_id); it != cars_.end()) consider(it->first, it->second);
+  } else {
+    for (const auto& [id, car] : cars_) consider(id, car);
+  }
+  return best;
+}
+
 bool ParkingManager::ServePickupsNearest(const LotView& view) {
   PickupRoutes routes(lot_, view.held);
   std::vector<VertexId> free;
@@ -174,27 +196,8 @@ bool ParkingManager::ServePickupsNearest(const LotView& view) {
   const std::deque<PickupRequest> waiting = pickups_.requests();
   for (const PickupRequest& request : waiting) {
     if (free.empty()) break;  // every pick-up vertex busy: the rest can only stage
-    std::optional<std::string> chosen;
-    VertexId to = 0;
-    double best = std::numeric_limits<double>::infinity();
-    auto consider = [&](const std::string& id, const Car& car) {
-      if (!Available(id, car, request, view)) return;
-      for (VertexId u : free) {
-        const double cost = routes.Cost(car.vertex, u);
-        // Ties (and unreachable): the lower car id, then the lower vertex id.
-        if (!chosen || cost < best) {
-          chosen = id;
-          to = u;
-          best = cost;
-        }
-      }
-    };
-    if (request.car_id) {
-      if (auto it = cars_.find(*request.car_id); it != cars_.end()) consider(it->first, it->second);
-    } else {
-      for (const auto& [id, car] : cars_) consider(id, car);
-    }
-    if (chosen) (void)send(*chosen, cars_.at(*chosen), request, to);
+    const std::optional<Nearest> chosen = NearestFor(request, free, view, routes);
+    if (chosen) (void)send(chosen->car_id, cars_.at(chosen->car_id), request, chosen->to);
   }
   if (!free.empty() || pickups_.empty() || shutdown_) return served;
   Stage(view, routes);
@@ -224,33 +227,19 @@ void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
   for (const PickupRequest& request : pickups_.requests()) {
     if (open.empty()) return;
     if (staged.count(request.id) != 0) continue;
-    std::optional<std::string> chosen;
-    VertexId bay = 0;
-    double best = std::numeric_limits<double>::infinity();
-    auto consider = [&](const std::string& id, const Car& car) {
-      if (car.staged_for && queued.count(*car.staged_for) != 0) return;  // staged for another
-      if (!Ready(car.phase) || !Available(id, car, request, view)) return;
-      for (VertexId u : open) {
-        const double cost = routes.Cost(car.vertex, u);
-        if (!chosen || cost < best) {
-          chosen = id;
-          bay = u;
-          best = cost;
-        }
-      }
-    };
-    if (request.car_id) {
-      if (auto it = cars_.find(*request.car_id); it != cars_.end()) consider(it->first, it->second);
-    } else {
-      for (const auto& [id, car] : cars_) consider(id, car);
-    }
+    const std::optional<Nearest> chosen = NearestFor(
+        request, std::vector<VertexId>(open.begin(), open.end()), view, routes,
+        [&](const Car& car) {  // staged for another request, or not standing ready
+          return (car.staged_for && queued.count(*car.staged_for) != 0) || !Ready(car.phase);
+        });
     if (!chosen) continue;
-    Car& car = cars_.at(*chosen);
+    Car& car = cars_.at(chosen->car_id);
+    const VertexId bay = chosen->to;
     // The spot must save more than a vertex's width of driving, or the
     // staging drive costs more than it gains.
     const double margin = 2 * lot_.policy().vertex_radius;
     std::optional<VertexId> spot;
-    double spot_cost = best - margin;
+    double spot_cost = chosen->cost - margin;
     for (VertexId v : lot_.WithRole(Role::kParking)) {
       if (v == car.vertex || taken.count(v) != 0 || !FreeVertex(v, view)) continue;
       const double cost = routes.Cost(v, bay);
@@ -266,7 +255,7 @@ void ParkingManager::Stage(const LotView& view, PickupRoutes& routes) {
     const std::string why = "stage for pick-up request " + std::to_string(request.id) +
                             " next to pick-up vertex " + std::to_string(bay) +
                             " (every pick-up vertex is busy)";
-    if (Send(*chosen, car, Phase::kToParking, *spot, why).ok()) {
+    if (Send(chosen->car_id, car, Phase::kToParking, *spot, why).ok()) {
       car.staged_for = request.id;
       car.staged_bay = bay;
       taken.insert(*spot);

@@ -21,7 +21,6 @@
 #include <filesystem>
 #include <random>
 
-#include "server/audit/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "server/planner/planner.h"
 #include "tests/server/ledger/follow_check.h"
@@ -113,17 +112,7 @@ class Day {
     return Drained();
   }
 
-  std::string Verify() {
-    auto source = SqliteAuditSource::Open(fleet_.db_path());
-    if (!source.ok()) return source.status().ToString();
-    auto verdict = VerifyAudit(**source);
-    if (!verdict.ok()) return verdict.status().ToString();
-    std::string out;
-    if (verdict->chain_break) out += "chain: " + *verdict->chain_break + "\n";
-    for (const auto& v : verdict->violations) out += v.what + "\n";
-    for (const auto& m : verdict->holds_mismatch) out += m + "\n";
-    return out;
-  }
+  std::string Verify() { return fleet_.VerifyLog(); }
 
   int blockage_reports() const { return reports_; }
   std::uint64_t handoffs() const { return fleet_.handoffs(); }

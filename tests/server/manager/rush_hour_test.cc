@@ -18,7 +18,6 @@
 #include <filesystem>
 #include <random>
 
-#include "server/audit/audit_replay.h"
 #include "server/lot/lot_file.h"
 #include "server/planner/planner.h"
 #include "tests/server/manager/sim_fleet.h"
@@ -97,17 +96,7 @@ class RushDay {
     return out;
   }
 
-  std::string Verify() {
-    auto source = SqliteAuditSource::Open(fleet_.db_path());
-    if (!source.ok()) return source.status().ToString();
-    auto verdict = VerifyAudit(**source);
-    if (!verdict.ok()) return verdict.status().ToString();
-    std::string out;
-    if (verdict->chain_break) out += "chain: " + *verdict->chain_break + "\n";
-    for (const auto& v : verdict->violations) out += v.what + "\n";
-    for (const auto& m : verdict->holds_mismatch) out += m + "\n";
-    return out;
-  }
+  std::string Verify() { return fleet_.VerifyLog(); }
 
   int blocks() const { return blocks_; }
   int pickup_blocks() const { return pickup_blocks_; }

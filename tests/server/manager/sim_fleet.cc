@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "server/audit/audit_replay.h"
 #include "server/planner/planner.h"
 
 namespace valet::manager_testing {
@@ -72,6 +73,18 @@ std::uint64_t SimFleet::handoffs() const {
 std::uint64_t SimFleet::cuts() const {
   std::lock_guard lock(mu_);
   return cuts_;
+}
+
+std::string SimFleet::VerifyLog() const {
+  auto source = SqliteAuditSource::Open(db_path_);
+  if (!source.ok()) return source.status().ToString();
+  auto verdict = VerifyAudit(**source);
+  if (!verdict.ok()) return verdict.status().ToString();
+  std::string out;
+  if (verdict->chain_break) out += "chain: " + *verdict->chain_break + "\n";
+  for (const auto& v : verdict->violations) out += v.what + "\n";
+  for (const auto& m : verdict->holds_mismatch) out += m + "\n";
+  return out;
 }
 
 int SimFleet::TakeBlockageReports() {

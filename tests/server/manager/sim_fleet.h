@@ -50,6 +50,9 @@ class SimFleet final : public FleetPort {
   // deadlocks, rows that may unblock a decision), as the server's loop does;
   // Step does it too. For a test that changed the ledger directly.
   void DeliverReports();
+  // The audit log replayed from the first row (VerifyAudit): "" when the
+  // chain holds, no invariant broke and the holds match; else what failed.
+  std::string VerifyLog() const;
   // Stalls and deadlocks announced since the last call.
   int TakeBlockageReports();
   std::uint64_t grants() const;
