@@ -96,7 +96,13 @@ int SimFleet::TakeBlockageReports() {
 
 void SimFleet::DeliverReports() {
   // The server hands the ledger's stall and deadlock reports to the manager
-  // on its own thread; here, after the operation that caused them.
+  // on its own thread; here, after the operation that caused them. The
+  // writer answers a call before it announces the call's rows, so a call
+  // that changes nothing, queued behind them, first waits until every row
+  // has been heard: simulated time must not run on past an unblock whose
+  // row has not reached the manager yet (the rush-hour test's seed 40 on
+  // gen-200 did, for 480 steps).
+  (void)ledger_->Withdraw("", 0, 0, "barrier");
   bool pending = false;
   bool changed = false;
   {
